@@ -1,0 +1,59 @@
+#pragma once
+/// @file
+/// Phases of a hybrid system: a vector field (or a closed-form flow) and the
+/// guards that are active while the system is in the phase.
+#include <string>
+#include <vector>
+
+#include "stridemap/core/errors.hpp"
+#include "stridemap/core/types.hpp"
+
+namespace stridemap {
+
+class Guard;
+
+/// A continuous phase xdot = f(x, p) with Jacobians df/dx, df/dp.
+///
+/// A phase may in addition provide its flow in closed form (the ballistic flight
+/// does); the simulator then evaluates the flow and finds the event times by a
+/// safeguarded scalar root solve on h(phi(t, x0, p)) instead of integrating.
+class Phase {
+ public:
+  Phase(std::string name, std::vector<int> guards, StrideStatus timeout_status)
+      : name_(std::move(name)), guards_(std::move(guards)), timeout_status_(timeout_status) {}
+  virtual ~Phase() = default;
+  Phase(const Phase&) = delete;
+  Phase& operator=(const Phase&) = delete;
+
+  const std::string& name() const { return name_; }
+  /// Indices (into the system's guard table) of the guards watched in this phase,
+  /// in priority order: when several fire at the same instant they are applied in
+  /// this order (failure guards always first).
+  const std::vector<int>& guards() const { return guards_; }
+  /// The failure reported when the phase exceeds its maximum duration
+  /// (kNoTouchdown for flights, kNoLiftoff for stances).
+  StrideStatus timeout_status() const { return timeout_status_; }
+
+  /// Vector field f(x, p).
+  virtual void vector_field(const CRef& x, const CRef& p, VRef f) const = 0;
+  /// Jacobians df/dx (nx x nx) and df/dp (nx x np).
+  virtual void jacobians(const CRef& x, const CRef& p, MRef fx, MRef fp) const = 0;
+
+  /// True when flow() and flow_jacobians() give the exact flow.
+  virtual bool has_closed_form() const { return false; }
+  /// Closed-form flow x(t) = phi(t, x0, p).
+  virtual void flow(double t, const CRef& x0, const CRef& p, VRef x) const;
+  /// Jacobians of the closed-form flow with respect to x0 and p.
+  virtual void flow_jacobians(double t, const CRef& x0, const CRef& p, MRef dx0, MRef dp) const;
+  /// An upper bound of |d^2 h / dt^2| along the closed-form flow from x0 over
+  /// [0, t_max], used to step safely towards the first zero of guard @p g.
+  virtual double guard_curvature_bound(const Guard& g, const CRef& x0, const CRef& p,
+                                       double t_max) const;
+
+ private:
+  std::string name_;
+  std::vector<int> guards_;
+  StrideStatus timeout_status_;
+};
+
+}  // namespace stridemap

@@ -1,0 +1,80 @@
+#pragma once
+/// @file
+/// Safeguarded scalar root search used for phases with a closed-form flow.
+#include <cmath>
+#include <limits>
+
+#include "stridemap/core/errors.hpp"
+
+namespace stridemap {
+
+/// Finds the first time t in (t_a, t_b] at which F(t) <= 0, given F(t_a) > 0 and a
+/// bound |F''| <= curvature on [t_a, t_b]. Returns +infinity when there is none.
+///
+/// Conservative stepping: from t with F > 0 and slope F', the parabola
+/// F + F' s - curvature s^2 / 2 is a lower bound of F, so no zero of F lies before
+/// its first positive root s*; the search steps by s* (which never jumps over a
+/// zero, and near a transversal zero behaves like Newton's method from below) and
+/// polishes the bracket it finds by Newton's method safeguarded by bisection to
+/// @p t_tol. @p fn(t, F, dF) evaluates F and F'.
+template <class Fn>
+double first_zero(Fn&& fn, double t_a, double t_b, double curvature, double t_tol = 1e-14,
+                  int max_iter = 400) {
+  const double inf = std::numeric_limits<double>::infinity();
+  double t = t_a, F = 0.0, dF = 0.0;
+  fn(t, F, dF);
+  double lo = t, hi = inf, Fhi = 0.0, dFhi = 0.0;
+  for (int it = 0; it < max_iter; ++it) {
+    double s;
+    const double disc = std::sqrt(dF * dF + 2.0 * curvature * F);
+    if (dF < 0.0)
+      s = 2.0 * F / (-dF + disc);
+    else
+      s = curvature > 0.0 ? (dF + disc) / curvature : inf;
+    if (t + s >= t_b) {
+      // No zero of the lower bound before t_b; check the end point itself.
+      double Fb, dFb;
+      fn(t_b, Fb, dFb);
+      if (Fb > 0.0) return inf;
+      hi = t_b;
+      Fhi = Fb;
+      dFhi = dFb;
+      lo = t;
+      break;
+    }
+    const double tn = t + s;
+    double Fnew, dFnew;
+    fn(tn, Fnew, dFnew);
+    if (Fnew <= 0.0) {
+      lo = t;
+      hi = tn;
+      Fhi = Fnew;
+      dFhi = dFnew;
+      break;
+    }
+    if (s <= t_tol) return tn;  // converged onto a zero from above
+    t = tn;
+    F = Fnew;
+    dF = dFnew;
+  }
+  if (!std::isfinite(hi))
+    throw IntegratorError(StrideStatus::kIntegratorFailure,
+                          "closed-form root search did not converge (grazing guard?)", "", t, Vec());
+  // Polish in [lo, hi] with F(lo) > 0 >= F(hi).
+  double x = hi, Fx = Fhi, dFx = dFhi;
+  for (int it = 0; it < 100 && hi - lo > t_tol; ++it) {
+    double xn = (dFx != 0.0) ? x - Fx / dFx : 0.5 * (lo + hi);
+    if (!(xn > lo && xn < hi)) xn = 0.5 * (lo + hi);
+    const double step = std::abs(xn - x);
+    fn(xn, Fx, dFx);
+    x = xn;
+    if (Fx > 0.0)
+      lo = xn;
+    else
+      hi = xn;
+    if (Fx == 0.0 || step <= t_tol) break;
+  }
+  return hi;
+}
+
+}  // namespace stridemap

@@ -1,0 +1,119 @@
+#pragma once
+/// @file
+/// The hybrid simulator: integrates a HybridSystem phase by phase, locates the
+/// events, applies resets and stride-policy updates, and carries the first-order
+/// sensitivities across every event with the saltation matrix.
+///
+/// Sensitivities. The simulator tracks S = d[x; q]/dw for a set of seed
+/// directions w (the columns of S), where q = [p; theta] stacks the model's
+/// parameter vector and the policy's parameters. Inside a phase, p and theta are
+/// constant and the state rows obey the variational equation
+///   d/dt S_x = f_x S_x + f_p S_p,
+/// integrated alongside the state (or given by the closed-form flow Jacobians).
+/// At an event of guard h at time t*, the event-time sensitivity is
+///   dt*/dw = -(h_x S_x + h_p S_p) / (h_x f^-),
+/// the reset (x+, p+) = Delta(x, p) and the policy p++ = pi(x+, p+, theta) map
+/// the event-point variation [S_x + f^- dt*/dw; S_p], and the fixed-time
+/// sensitivity after the event is S_x+ = (...) - f^+ dt*/dw. For a reset-free
+/// guard this is the classical saltation matrix
+///   Xi = Delta_x + (f^+ - Delta_x f^-) h_x^T / (h_x^T f^-).
+///
+/// Event semantics. Guards are watched for crossings in their direction. When a
+/// phase is entered, a transition guard whose value is within guard_tol of zero
+/// and moving in its direction fires at once (this is how simultaneous events,
+/// e.g. both legs touching down in a pronk, are taken: deterministically in the
+/// phase's guard order); any other guard that starts at or beyond zero is masked
+/// until it has become positive again (a toe below the ground at liftoff must
+/// first clear it). Failure guards always take precedence.
+#include <map>
+#include <memory>
+#include <vector>
+
+#include "stridemap/control/stride_policy.hpp"
+#include "stridemap/hybrid/hybrid_system.hpp"
+#include "stridemap/hybrid/ode_solver.hpp"
+#include "stridemap/hybrid/section.hpp"
+
+namespace stridemap {
+
+/// Options of a simulation.
+struct SimulationOptions {
+  IntegratorKind integrator = IntegratorKind::kCvodes;
+  double rtol = 1e-10;          ///< relative tolerance of the ODE backend
+  double atol = 1e-10;          ///< absolute tolerance (states and sensitivities)
+  double max_phase_time = 5.0;  ///< maximum duration of one phase, s
+  long max_steps = 50000;       ///< maximum internal steps per phase
+  int max_events = 40;          ///< maximum events per stride before giving up
+  double guard_tol = 1e-10;     ///< |h| below which a guard counts as at zero
+  double dense_dt = 0.0;        ///< spacing of recorded trajectory samples (0: steps only)
+  /// Throws InvalidArgument naming the first invalid option.
+  void validate() const;
+};
+
+/// One event (a guard firing) of a simulation.
+struct EventRecord {
+  int guard = -1;       ///< guard index
+  int from_phase = -1;  ///< phase in which it fired
+  int to_phase = -1;    ///< phase entered (-1 when the event ends the stride)
+  double t = 0.0;       ///< event time, s
+  Vec x;                ///< state at the event, before the reset
+  Vec p;                ///< model parameter vector at the event, before the reset
+  Mat S;                ///< d[x; q]/dw at the event (variation of the event point), or empty
+  Vec dt;               ///< d t_event / dw, or empty
+};
+
+/// Dense record of a simulation, for plotting.
+struct Trajectory {
+  std::vector<double> t;
+  std::vector<Vec> x;
+  std::vector<int> phase;
+  void push(double time, const Vec& state, int ph) {
+    t.push_back(time);
+    x.push_back(state);
+    phase.push_back(ph);
+  }
+};
+
+/// Result of simulate().
+struct SimulationResult {
+  bool reached_section = false;
+  double t = 0.0;           ///< final time (the section event's time)
+  int phase = -1;           ///< final phase
+  Vec x;                    ///< final state (before any reset)
+  Vec q;                    ///< final [p; theta]
+  Mat S;                    ///< final d[x; q]/dw (empty without sensitivities)
+  Vec dt;                   ///< d t_final / dw at a section event
+  std::vector<int> phases;  ///< the phase sequence, starting with the initial phase
+  std::vector<EventRecord> events;
+};
+
+/// Per-thread working memory: the SUNDIALS integrators (one per backend, size
+/// and number of roots, created on first use) and scratch space. A Workspace
+/// must not be shared between threads; models, policies and sections may.
+class Workspace {
+ public:
+  Workspace() = default;
+  Workspace(const Workspace&) = delete;
+  Workspace& operator=(const Workspace&) = delete;
+  OdeSolver& solver(IntegratorKind kind, int n, int nroots);
+
+ private:
+  std::map<std::tuple<int, int, int>, std::unique_ptr<OdeSolver>> solvers_;
+};
+
+/// Simulates @p system under @p policy (may be null) from phase @p phase0 and
+/// state (x0, q0) until @p section (may be null) fires or until @p t_final.
+/// With @p S0 non-null (rows nx + nq), sensitivities are propagated. Throws a
+/// StrideError subclass on failure. If @p trajectory is non-null, dense states
+/// are recorded into it.
+SimulationResult simulate(const HybridSystem& system, const StridePolicy* policy,
+                          const Section* section, int phase0, const Vec& x0, const Vec& q0,
+                          const Mat* S0, double t_final, const SimulationOptions& options,
+                          Workspace& workspace, Trajectory* trajectory = nullptr);
+
+/// The saltation matrix of guard @p guard fired from @p phase at (x, p), for
+/// the combined variation of [x; p] (size nx + np), policy excluded:
+/// maps the fixed-time variation just before the event to the one just after.
+Mat saltation_matrix(const HybridSystem& system, int guard, int phase, const Vec& x, const Vec& p);
+
+}  // namespace stridemap

@@ -1,0 +1,64 @@
+#include "stridemap/core/errors.hpp"
+
+#include <sstream>
+#include <utility>
+
+namespace stridemap {
+
+const char* status_name(StrideStatus s) {
+  switch (s) {
+    case StrideStatus::kOk: return "ok";
+    case StrideStatus::kFell: return "fell";
+    case StrideStatus::kNoTouchdown: return "no_touchdown";
+    case StrideStatus::kNoLiftoff: return "no_liftoff";
+    case StrideStatus::kIntegratorFailure: return "integrator_failure";
+    case StrideStatus::kInvalidState: return "invalid_state";
+    case StrideStatus::kSectionNotReached: return "section_not_reached";
+    case StrideStatus::kConstraintViolated: return "constraint_violated";
+  }
+  return "unknown";
+}
+
+namespace {
+std::string compose(const std::string& what, const std::string& phase, double time,
+                    const Vec& state) {
+  std::ostringstream os;
+  os.precision(10);
+  os << what;
+  if (!phase.empty()) os << " [phase " << phase << ", t = " << time << " s";
+  if (state.size() > 0) {
+    os << ", state = (";
+    for (Eigen::Index i = 0; i < state.size(); ++i) os << (i ? ", " : "") << state[i];
+    os << ")";
+  }
+  if (!phase.empty()) os << "]";
+  return os.str();
+}
+}  // namespace
+
+StrideError::StrideError(StrideStatus status, const std::string& what, std::string phase,
+                         double time, Vec state)
+    : std::runtime_error(compose(what, phase, time, state)),
+      status_(status),
+      phase_(std::move(phase)),
+      time_(time),
+      state_(std::move(state)) {}
+
+void StrideError::raise(StrideStatus status, const std::string& what, const std::string& phase,
+                        double time, const Vec& state) {
+  switch (status) {
+    case StrideStatus::kFell: throw FallError(status, what, phase, time, state);
+    case StrideStatus::kNoTouchdown: throw NoTouchdownError(status, what, phase, time, state);
+    case StrideStatus::kNoLiftoff: throw NoLiftoffError(status, what, phase, time, state);
+    case StrideStatus::kIntegratorFailure: throw IntegratorError(status, what, phase, time, state);
+    case StrideStatus::kInvalidState: throw InvalidStateError(status, what, phase, time, state);
+    case StrideStatus::kSectionNotReached:
+      throw SectionNotReachedError(status, what, phase, time, state);
+    case StrideStatus::kConstraintViolated:
+      throw ConstraintViolationError(status, what, phase, time, state);
+    case StrideStatus::kOk: break;
+  }
+  throw StrideError(status, what, phase, time, state);
+}
+
+}  // namespace stridemap

@@ -1,0 +1,34 @@
+#include "stridemap/hybrid/ballistic_flight.hpp"
+
+namespace stridemap {
+
+void BallisticFlight::vector_field(const CRef& x, const CRef& p, VRef f) const {
+  f.head(nq_) = x.tail(nq_);
+  f.tail(nq_).setZero();
+  f[nq_ + 1] = -p[ig_];
+}
+
+void BallisticFlight::jacobians(const CRef&, const CRef&, MRef fx, MRef fp) const {
+  fx.setZero();
+  fx.topRightCorner(nq_, nq_).setIdentity();
+  fp.setZero();
+  fp(nq_ + 1, ig_) = -1.0;
+}
+
+void BallisticFlight::flow(double t, const CRef& x0, const CRef& p, VRef x) const {
+  const double g = p[ig_];
+  x.head(nq_) = x0.head(nq_) + t * x0.tail(nq_);
+  x.tail(nq_) = x0.tail(nq_);
+  x[1] -= 0.5 * g * t * t;
+  x[nq_ + 1] -= g * t;
+}
+
+void BallisticFlight::flow_jacobians(double t, const CRef&, const CRef&, MRef dx0, MRef dp) const {
+  dx0.setIdentity();
+  dx0.topRightCorner(nq_, nq_).diagonal().setConstant(t);
+  dp.setZero();
+  dp(1, ig_) = -0.5 * t * t;
+  dp(nq_ + 1, ig_) = -t;
+}
+
+}  // namespace stridemap

@@ -1,0 +1,97 @@
+#include "stridemap/hybrid/hybrid_system.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace stridemap {
+
+namespace {
+int find_name(const std::vector<std::string>& names, const std::string& name,
+              const std::string& what) {
+  auto it = std::find(names.begin(), names.end(), name);
+  if (it == names.end()) {
+    std::string known;
+    for (const auto& n : names) known += (known.empty() ? "" : ", ") + n;
+    throw InvalidArgument(what, "unknown name '" + name + "' (known: " + known + ")");
+  }
+  return static_cast<int>(it - names.begin());
+}
+}  // namespace
+
+Vec HybridSystem::initial_p() const {
+  Vec p(num_p());
+  p << parameters_, internal_defaults_;
+  return p;
+}
+
+int HybridSystem::max_guards_per_phase() const {
+  std::size_t m = 0;
+  for (const auto& ph : phases_) m = std::max(m, ph->guards().size());
+  return static_cast<int>(m);
+}
+
+int HybridSystem::phase_index(const std::string& name) const {
+  std::vector<std::string> names;
+  for (const auto& ph : phases_) names.push_back(ph->name());
+  return find_name(names, name, "phase");
+}
+
+int HybridSystem::guard_index(const std::string& name) const {
+  std::vector<std::string> names;
+  for (const auto& g : guards_) names.push_back(g->name());
+  return find_name(names, name, "guard");
+}
+
+int HybridSystem::parameter_index(const std::string& name) const {
+  return find_name(parameter_names_, name, "parameter");
+}
+
+int HybridSystem::internal_index(const std::string& name) const {
+  return num_parameters() + find_name(internal_names_, name, "internal");
+}
+
+double HybridSystem::energy(int, const CRef&, const CRef&) const {
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+void HybridSystem::energy_gradient(int, const CRef&, const CRef&, VRef ex, VRef ep) const {
+  ex.setConstant(std::numeric_limits<double>::quiet_NaN());
+  ep.setConstant(std::numeric_limits<double>::quiet_NaN());
+}
+
+void HybridSystem::set_parameters(std::vector<std::string> names, Vec values) {
+  if (static_cast<Eigen::Index>(names.size()) != values.size())
+    throw std::logic_error("set_parameters: size mismatch");
+  for (std::size_t i = 0; i < names.size(); ++i)
+    if (!std::isfinite(values[static_cast<Eigen::Index>(i)]))
+      throw InvalidArgument(names[i], "must be finite");
+  parameter_names_ = std::move(names);
+  parameters_ = std::move(values);
+}
+
+void HybridSystem::set_internal(std::vector<std::string> names, Vec defaults) {
+  if (static_cast<Eigen::Index>(names.size()) != defaults.size())
+    throw std::logic_error("set_internal: size mismatch");
+  internal_names_ = std::move(names);
+  internal_defaults_ = std::move(defaults);
+}
+
+int HybridSystem::add_phase(std::unique_ptr<Phase> phase) {
+  phases_.push_back(std::move(phase));
+  return static_cast<int>(phases_.size()) - 1;
+}
+
+int HybridSystem::add_guard(std::unique_ptr<Guard> guard) {
+  guards_.push_back(std::move(guard));
+  return static_cast<int>(guards_.size()) - 1;
+}
+
+void HybridSystem::require_positive(const std::string& name, bool allow_zero) const {
+  const double v = parameters_[parameter_index(name)];
+  if (!(allow_zero ? v >= 0.0 : v > 0.0))
+    throw InvalidArgument(name, std::string("must be ") + (allow_zero ? ">= 0" : "> 0") +
+                                    ", got " + std::to_string(v));
+}
+
+}  // namespace stridemap

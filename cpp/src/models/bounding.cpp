@@ -1,0 +1,450 @@
+#include "stridemap/models/bounding.hpp"
+
+#include <cmath>
+
+#include "stridemap/hybrid/ballistic_flight.hpp"
+
+namespace stridemap {
+
+namespace {
+
+using B = Bounding;
+using V2 = Eigen::Vector2d;
+using M2 = Eigen::Matrix2d;
+constexpr int kNx = 6;
+
+inline double cross(const V2& a, const V2& b) { return a.x() * b.y() - a.y() * b.x(); }
+
+struct LegSlots {
+  int s;  // +1 anterior, -1 posterior
+  int gamma, tau, toe, had;
+};
+inline LegSlots slots(B::Leg leg) {
+  return leg == B::kAnterior ? LegSlots{+1, B::kGammaA, B::kTauA, B::kToeA, B::kHadA}
+                             : LegSlots{-1, B::kGammaP, B::kTauP, B::kToeP, B::kHadP};
+}
+
+/// Force and moment of one stance leg on the torso and their derivatives.
+/// Parameter columns of the derivatives: (L, l0, k, tau, toe).
+struct LegTerms {
+  V2 F;
+  double M;
+  Eigen::Matrix<double, 2, 3> Fq;  // d F / d(x, y, theta)
+  Eigen::RowVector3d Mq;
+  Eigen::Matrix<double, 2, 5> Fp;
+  Eigen::Matrix<double, 1, 5> Mp;
+};
+
+/// F = k (l0 - l) u + (tau / l) n, M = r x F - tau with r = H - C, d = H - T.
+void leg_terms(B::Leg leg, const CRef& x, const CRef& p, bool derivatives, LegTerms& out) {
+  const LegSlots sl = slots(leg);
+  const double L = p[B::kHipToCom], l0 = p[B::kLegLength], k = p[B::kStiffness];
+  const double tau = p[sl.tau], c = std::cos(x[2]), sn = std::sin(x[2]);
+  const V2 r(sl.s * L * c, sl.s * L * sn);
+  const V2 d(x[0] + r.x() - p[sl.toe], x[1] + r.y());
+  const double l = d.norm();
+  if (!(l > 1e-9 * l0))
+    throw StrideError(StrideStatus::kFell, "leg length reached zero", "stance", 0.0, Vec(x));
+  const V2 u = d / l, n(-u.y(), u.x());
+  out.F = k * (l0 - l) * u + (tau / l) * n;
+  out.M = cross(r, out.F) - tau;
+  if (!derivatives) return;
+  // dF/dd = -k u u^T + k (l0 - l)/l n n^T - tau/l^2 (n u^T + u n^T).
+  const M2 A = -k * u * u.transpose() + (k * (l0 - l) / l) * n * n.transpose() -
+               (tau / (l * l)) * (n * u.transpose() + u * n.transpose());
+  const V2 r_theta(-sl.s * L * sn, sl.s * L * c);
+  const V2 r_L(sl.s * c, sl.s * sn);
+  out.Fq.col(0) = A.col(0);
+  out.Fq.col(1) = A.col(1);
+  out.Fq.col(2) = A * r_theta;
+  for (int j = 0; j < 3; ++j) out.Mq[j] = cross(r, out.Fq.col(j));
+  out.Mq[2] += cross(r_theta, out.F);
+  out.Fp.col(0) = A * r_L;
+  out.Fp.col(1) = k * u;
+  out.Fp.col(2) = (l0 - l) * u;
+  out.Fp.col(3) = n / l;
+  out.Fp.col(4) = -A.col(0);
+  for (int j = 0; j < 5; ++j) out.Mp[j] = cross(r, out.Fp.col(j));
+  out.Mp[0] += cross(r_L, out.F);
+  out.Mp[3] -= 1.0;
+}
+
+/// Stance with one or both legs on the ground (seed eq. 1 with the forces above).
+class Stance final : public Phase {
+ public:
+  Stance(std::string name, std::vector<int> guards, bool anterior, bool posterior)
+      : Phase(std::move(name), std::move(guards), StrideStatus::kNoLiftoff),
+        on_{anterior, posterior} {}
+
+  void vector_field(const CRef& x, const CRef& p, VRef f) const override {
+    const double m = p[B::kMass], J = p[B::kInertia], g = p[B::kGravity];
+    V2 F = V2::Zero();
+    double M = 0.0;
+    LegTerms t;
+    for (int i = 0; i < 2; ++i) {
+      if (!on_[i]) continue;
+      leg_terms(static_cast<B::Leg>(i), x, p, false, t);
+      F += t.F;
+      M += t.M;
+    }
+    f << x[3], x[4], x[5], F.x() / m, F.y() / m - g, M / J;
+  }
+
+  void jacobians(const CRef& x, const CRef& p, MRef fx, MRef fp) const override {
+    const double m = p[B::kMass], J = p[B::kInertia];
+    fx.setZero();
+    fp.setZero();
+    fx(0, 3) = fx(1, 4) = fx(2, 5) = 1.0;
+    V2 F = V2::Zero();
+    double M = 0.0;
+    LegTerms t;
+    const int pcol_shared[3] = {B::kHipToCom, B::kLegLength, B::kStiffness};
+    for (int i = 0; i < 2; ++i) {
+      if (!on_[i]) continue;
+      const LegSlots sl = slots(static_cast<B::Leg>(i));
+      leg_terms(static_cast<B::Leg>(i), x, p, true, t);
+      F += t.F;
+      M += t.M;
+      for (int j = 0; j < 3; ++j) {
+        fx(3, j) += t.Fq(0, j) / m;
+        fx(4, j) += t.Fq(1, j) / m;
+        fx(5, j) += t.Mq[j] / J;
+      }
+      const int pcols[5] = {pcol_shared[0], pcol_shared[1], pcol_shared[2], sl.tau, sl.toe};
+      for (int j = 0; j < 5; ++j) {
+        fp(3, pcols[j]) += t.Fp(0, j) / m;
+        fp(4, pcols[j]) += t.Fp(1, j) / m;
+        fp(5, pcols[j]) += t.Mp[j] / J;
+      }
+    }
+    fp(3, B::kMass) = -F.x() / (m * m);
+    fp(4, B::kMass) = -F.y() / (m * m);
+    fp(5, B::kInertia) = -M / (J * J);
+    fp(4, B::kGravity) = -1.0;
+  }
+
+ private:
+  bool on_[2];
+};
+
+int stance_phase(bool a, bool p) {
+  if (a && p) return B::kDouble;
+  if (a) return B::kStanceA;
+  if (p) return B::kStanceP;
+  return B::kFlight;
+}
+
+/// Touchdown of leg i (seed eqs 4-5): h = y + s L sin(theta) - l0 cos(gamma_i).
+class Touchdown final : public Guard {
+ public:
+  explicit Touchdown(B::Leg leg)
+      : Guard(leg == B::kAnterior ? "touchdown_anterior" : "touchdown_posterior",
+              CrossingDirection::kDecreasing),
+        leg_(leg),
+        sl_(slots(leg)) {}
+  double value(const CRef& x, const CRef& p) const override {
+    return x[1] + sl_.s * p[B::kHipToCom] * std::sin(x[2]) -
+           p[B::kLegLength] * std::cos(p[sl_.gamma]);
+  }
+  void gradient(const CRef& x, const CRef& p, VRef hx, VRef hp) const override {
+    hx.setZero();
+    hp.setZero();
+    hx[1] = 1.0;
+    hx[2] = sl_.s * p[B::kHipToCom] * std::cos(x[2]);
+    hp[B::kHipToCom] = sl_.s * std::sin(x[2]);
+    hp[B::kLegLength] = -std::cos(p[sl_.gamma]);
+    hp[sl_.gamma] = p[B::kLegLength] * std::sin(p[sl_.gamma]);
+  }
+  int target_phase(int from) const override {
+    const bool a = B::in_stance(B::kAnterior, from) || leg_ == B::kAnterior;
+    const bool q = B::in_stance(B::kPosterior, from) || leg_ == B::kPosterior;
+    return stance_phase(a, q);
+  }
+  /// toe_i = x + s L cos(theta) + l0 sin(gamma_i), had_i = 1.
+  void reset(const CRef& x, const CRef& p, VRef xp, VRef pp) const override {
+    xp = x;
+    pp = p;
+    pp[sl_.toe] = x[0] + sl_.s * p[B::kHipToCom] * std::cos(x[2]) +
+                  p[B::kLegLength] * std::sin(p[sl_.gamma]);
+    pp[sl_.had] = 1.0;
+  }
+  void reset_jacobian(const CRef& x, const CRef& p, MRef D) const override {
+    D.setIdentity();
+    const int r = kNx + sl_.toe;
+    D.row(r).setZero();
+    D(r, 0) = 1.0;
+    D(r, 2) = -sl_.s * p[B::kHipToCom] * std::sin(x[2]);
+    D(r, kNx + B::kHipToCom) = sl_.s * std::cos(x[2]);
+    D(r, kNx + B::kLegLength) = std::sin(p[sl_.gamma]);
+    D(r, kNx + sl_.gamma) = p[B::kLegLength] * std::cos(p[sl_.gamma]);
+    D.row(kNx + sl_.had).setZero();
+  }
+
+ private:
+  B::Leg leg_;
+  LegSlots sl_;
+};
+
+/// Liftoff of leg i (seed eqs 2-3): h = l0 - |H_i - T_i|.
+class Liftoff final : public Guard {
+ public:
+  explicit Liftoff(B::Leg leg)
+      : Guard(leg == B::kAnterior ? "liftoff_anterior" : "liftoff_posterior",
+              CrossingDirection::kDecreasing),
+        leg_(leg),
+        sl_(slots(leg)) {}
+  double value(const CRef& x, const CRef& p) const override {
+    const double L = p[B::kHipToCom];
+    return p[B::kLegLength] - std::hypot(x[0] + sl_.s * L * std::cos(x[2]) - p[sl_.toe],
+                                         x[1] + sl_.s * L * std::sin(x[2]));
+  }
+  void gradient(const CRef& x, const CRef& p, VRef hx, VRef hp) const override {
+    const double L = p[B::kHipToCom], c = std::cos(x[2]), sn = std::sin(x[2]);
+    const V2 d(x[0] + sl_.s * L * c - p[sl_.toe], x[1] + sl_.s * L * sn);
+    const V2 u = d / d.norm();
+    hx.setZero();
+    hp.setZero();
+    hx[0] = -u.x();
+    hx[1] = -u.y();
+    hx[2] = -u.dot(V2(-sl_.s * L * sn, sl_.s * L * c));
+    hp[B::kHipToCom] = -u.dot(V2(sl_.s * c, sl_.s * sn));
+    hp[B::kLegLength] = 1.0;
+    hp[sl_.toe] = u.x();
+  }
+  int target_phase(int from) const override {
+    const bool a = B::in_stance(B::kAnterior, from) && leg_ != B::kAnterior;
+    const bool q = B::in_stance(B::kPosterior, from) && leg_ != B::kPosterior;
+    return stance_phase(a, q);
+  }
+
+ private:
+  B::Leg leg_;
+  LegSlots sl_;
+};
+
+/// Apex of the flight: h = yd.
+class Apex final : public Guard {
+ public:
+  Apex() : Guard("apex", CrossingDirection::kDecreasing) {}
+  double value(const CRef& x, const CRef&) const override { return x[4]; }
+  void gradient(const CRef&, const CRef&, VRef hx, VRef hp) const override {
+    hx.setZero();
+    hp.setZero();
+    hx[4] = 1.0;
+  }
+  int target_phase(int from) const override { return from; }
+};
+
+/// Failure: a point of the torso (CoM, s = 0, or a hip, s = +-1) reaches the ground:
+/// h = y + s L sin(theta).
+class Ground final : public Guard {
+ public:
+  Ground(std::string name, int s) : Guard(std::move(name), CrossingDirection::kDecreasing, StrideStatus::kFell), s_(s) {}
+  double value(const CRef& x, const CRef& p) const override {
+    return x[1] + s_ * p[B::kHipToCom] * std::sin(x[2]);
+  }
+  void gradient(const CRef& x, const CRef& p, VRef hx, VRef hp) const override {
+    hx.setZero();
+    hp.setZero();
+    hx[1] = 1.0;
+    hx[2] = s_ * p[B::kHipToCom] * std::cos(x[2]);
+    hp[B::kHipToCom] = s_ * std::sin(x[2]);
+  }
+  int target_phase(int) const override { return -1; }
+
+ private:
+  int s_;
+};
+
+/// Section at anterior touchdown (seed eqs 12-15).
+class AnteriorTouchdownSection final : public Section {
+ public:
+  AnteriorTouchdownSection(int td_a)
+      : Section("anterior_touchdown", {"y", "theta", "xd", "yd", "thetad"}, B::kStanceA, td_a,
+                {B::kFlight}) {}
+  void lift(const CRef& z, const CRef& p, VRef x0, VRef p0) const override {
+    const double L = p[B::kHipToCom], l0 = p[B::kLegLength];
+    const double hy = z[0] + L * std::sin(z[1]);
+    if (!(hy > 0.0 && hy < l0))
+      StrideError::raise(StrideStatus::kInvalidState,
+                         "z is not an anterior touchdown state: the anterior hip height y + L "
+                         "sin(theta) = " + std::to_string(hy) + " m must lie in (0, l0)",
+                         "stance_anterior", 0.0, Vec(z));
+    const double w = std::sqrt(l0 * l0 - hy * hy);
+    x0 << -L * std::cos(z[1]) - w, z[0], z[1], z[2], z[3], z[4];
+    p0 = p;
+    p0[B::kToeA] = 0.0;
+    p0[B::kHadA] = 1.0;
+    p0[B::kHadP] = 0.0;
+  }
+  void lift_jacobian(const CRef& z, const CRef& p, MRef xz, MRef xp, MRef pz,
+                     MRef pp) const override {
+    const double L = p[B::kHipToCom], l0 = p[B::kLegLength];
+    const double c = std::cos(z[1]), sn = std::sin(z[1]);
+    const double hy = z[0] + L * sn, w = std::sqrt(l0 * l0 - hy * hy);
+    xz.setZero();
+    xz(0, 0) = hy / w;
+    xz(0, 1) = L * sn + hy * L * c / w;
+    for (int i = 0; i < 5; ++i) xz(i + 1, i) = 1.0;
+    xp.setZero();
+    xp(0, B::kHipToCom) = -c + hy * sn / w;
+    xp(0, B::kLegLength) = -l0 / w;
+    pz.setZero();
+    pp.setIdentity();
+    pp(B::kToeA, B::kToeA) = pp(B::kHadA, B::kHadA) = pp(B::kHadP, B::kHadP) = 0.0;
+  }
+  void project(const CRef& x, const CRef&, VRef z) const override { z = x.tail(5); }
+  void project_jacobian(const CRef&, const CRef&, MRef zx, MRef zp) const override {
+    zx.setZero();
+    zx.rightCols(5).setIdentity();
+    zp.setZero();
+  }
+};
+
+/// Section at the flight apex after both legs have had a stance.
+class ApexSection final : public Section {
+ public:
+  ApexSection(int apex)
+      : Section("apex", {"y", "theta", "xd", "thetad"}, B::kFlight, apex, {B::kFlight}) {}
+  bool accepts(const CRef&, const CRef& p) const override {
+    return p[B::kHadA] > 0.5 && p[B::kHadP] > 0.5;
+  }
+  void lift(const CRef& z, const CRef& p, VRef x0, VRef p0) const override {
+    x0 << 0.0, z[0], z[1], z[2], 0.0, z[3];
+    p0 = p;
+    p0[B::kHadA] = p0[B::kHadP] = 0.0;
+  }
+  void lift_jacobian(const CRef&, const CRef&, MRef xz, MRef xp, MRef pz, MRef pp) const override {
+    xz.setZero();
+    xz(1, 0) = xz(2, 1) = xz(3, 2) = xz(5, 3) = 1.0;
+    xp.setZero();
+    pz.setZero();
+    pp.setIdentity();
+    pp(B::kHadA, B::kHadA) = pp(B::kHadP, B::kHadP) = 0.0;
+  }
+  void project(const CRef& x, const CRef&, VRef z) const override { z << x[1], x[2], x[3], x[5]; }
+  void project_jacobian(const CRef&, const CRef&, MRef zx, MRef zp) const override {
+    zx.setZero();
+    zx(0, 1) = zx(1, 2) = zx(2, 3) = zx(3, 5) = 1.0;
+    zp.setZero();
+  }
+};
+
+}  // namespace
+
+Bounding::Bounding(const Parameters& q) {
+  set_states({"x", "y", "theta", "xd", "yd", "thetad"});
+  Vec v(6);
+  v << q.mass, q.inertia, q.hip_to_com, q.leg_length, q.stiffness, q.gravity;
+  set_parameters({"mass", "inertia", "hip_to_com", "leg_length", "stiffness", "gravity"}, v);
+  Vec d = Vec::Zero(8);
+  set_internal({"touchdown_anterior", "touchdown_posterior", "torque_anterior", "torque_posterior",
+                "toe_anterior", "toe_posterior", "had_anterior", "had_posterior"},
+               d);
+  check_parameters(parameters());
+  td_a_ = add_guard(std::make_unique<Touchdown>(kAnterior));
+  td_p_ = add_guard(std::make_unique<Touchdown>(kPosterior));
+  lo_a_ = add_guard(std::make_unique<Liftoff>(kAnterior));
+  lo_p_ = add_guard(std::make_unique<Liftoff>(kPosterior));
+  apex_ = add_guard(std::make_unique<Apex>());
+  fall_a_ = add_guard(std::make_unique<Ground>("hip_anterior_ground", +1));
+  fall_p_ = add_guard(std::make_unique<Ground>("hip_posterior_ground", -1));
+  fall_c_ = add_guard(std::make_unique<Ground>("com_ground", 0));
+  auto bound = [](const Guard& g, const CRef& x0, const CRef& p, double) {
+    // Along the ballistic flow y'' = -g and theta'' = 0, so for h = y + s L sin(theta)
+    // |h''| = |-g - s L thetad^2 sin(theta)| <= g + L thetad^2; the apex guard is linear.
+    if (g.name() == "apex") return 0.0;
+    return p[kGravity] + p[kHipToCom] * x0[5] * x0[5];
+  };
+  const std::vector<int> falls{fall_a_, fall_p_, fall_c_};
+  auto with_falls = [&](std::vector<int> v) {
+    v.insert(v.end(), falls.begin(), falls.end());
+    return v;
+  };
+  add_phase(std::make_unique<BallisticFlight>("flight", with_falls({td_a_, td_p_, apex_}), 3,
+                                              kGravity, bound));
+  add_phase(std::make_unique<Stance>("stance_anterior", with_falls({lo_a_, td_p_}), true, false));
+  add_phase(std::make_unique<Stance>("stance_posterior", with_falls({lo_p_, td_a_}), false, true));
+  add_phase(std::make_unique<Stance>("double_stance", with_falls({lo_a_, lo_p_}), true, true));
+}
+
+void Bounding::check_parameters(const CRef& v) const {
+  const char* names[] = {"mass", "inertia", "hip_to_com", "leg_length", "stiffness", "gravity"};
+  for (int i = 0; i < 6; ++i)
+    if (!(v[i] > 0.0) || !std::isfinite(v[i]))
+      throw InvalidArgument(names[i], "must be finite and > 0, got " + std::to_string(v[i]));
+}
+
+double Bounding::leg_angle(Leg leg, const CRef& x, const CRef& p, VRef gx, VRef gp) {
+  const LegSlots sl = slots(leg);
+  const double L = p[kHipToCom], c = std::cos(x[2]), sn = std::sin(x[2]);
+  const double a = p[sl.toe] - x[0] - sl.s * L * c;  // toe - H_x
+  const double b = x[1] + sl.s * L * sn;             // H_y
+  const double r2 = a * a + b * b;
+  // d atan2(a, b) = (b da - a db) / r2.
+  gx.setZero();
+  gp.setZero();
+  const double ga = b / r2, gb = -a / r2;
+  gx[0] = -ga;
+  gx[1] = gb;
+  gx[2] = ga * sl.s * L * sn + gb * sl.s * L * c;
+  gp[sl.toe] = ga;
+  gp[kHipToCom] = -ga * sl.s * c + gb * sl.s * sn;
+  return std::atan2(a, b);
+}
+
+double Bounding::energy(int phase, const CRef& x, const CRef& p) const {
+  double e = 0.5 * p[kMass] * (x[3] * x[3] + x[4] * x[4]) + 0.5 * p[kInertia] * x[5] * x[5] +
+             p[kMass] * p[kGravity] * x[1];
+  const double L = p[kHipToCom], l0 = p[kLegLength];
+  for (int i = 0; i < 2; ++i) {
+    const Leg leg = static_cast<Leg>(i);
+    if (!in_stance(leg, phase)) continue;
+    const LegSlots sl = slots(leg);
+    const double l = std::hypot(x[0] + sl.s * L * std::cos(x[2]) - p[sl.toe],
+                                x[1] + sl.s * L * std::sin(x[2]));
+    e += 0.5 * p[kStiffness] * (l0 - l) * (l0 - l);
+  }
+  return e;
+}
+
+void Bounding::energy_gradient(int phase, const CRef& x, const CRef& p, VRef ex, VRef ep) const {
+  const double m = p[kMass], J = p[kInertia], g = p[kGravity];
+  ex.setZero();
+  ep.setZero();
+  ex[1] = m * g;
+  ex[3] = m * x[3];
+  ex[4] = m * x[4];
+  ex[5] = J * x[5];
+  ep[kMass] = 0.5 * (x[3] * x[3] + x[4] * x[4]) + g * x[1];
+  ep[kInertia] = 0.5 * x[5] * x[5];
+  ep[kGravity] = m * x[1];
+  const double L = p[kHipToCom], l0 = p[kLegLength], k = p[kStiffness];
+  for (int i = 0; i < 2; ++i) {
+    const Leg leg = static_cast<Leg>(i);
+    if (!in_stance(leg, phase)) continue;
+    const LegSlots sl = slots(leg);
+    const double c = std::cos(x[2]), sn = std::sin(x[2]);
+    const V2 d(x[0] + sl.s * L * c - p[sl.toe], x[1] + sl.s * L * sn);
+    const double l = d.norm();
+    const V2 u = d / l;
+    const double dEdl = -k * (l0 - l);
+    ex[0] += dEdl * u.x();
+    ex[1] += dEdl * u.y();
+    ex[2] += dEdl * u.dot(V2(-sl.s * L * sn, sl.s * L * c));
+    ep[sl.toe] += -dEdl * u.x();
+    ep[kHipToCom] += dEdl * u.dot(V2(sl.s * c, sl.s * sn));
+    ep[kLegLength] += k * (l0 - l);
+    ep[kStiffness] += 0.5 * (l0 - l) * (l0 - l);
+  }
+}
+
+std::shared_ptr<const Section> Bounding::anterior_touchdown_section() const {
+  return std::make_shared<AnteriorTouchdownSection>(td_a_);
+}
+
+std::shared_ptr<const Section> Bounding::apex_section() const {
+  return std::make_shared<ApexSection>(apex_);
+}
+
+}  // namespace stridemap
