@@ -85,6 +85,51 @@ rebuild_cache:
 rebuild_cache/fast: rebuild_cache
 .PHONY : rebuild_cache/fast
 
+# Special rule for the target list_install_components
+list_install_components:
+	@$(CMAKE_COMMAND) -E cmake_echo_color "--switch=$(COLOR)" --cyan "Available install components are: \"Unspecified\""
+.PHONY : list_install_components
+
+# Special rule for the target list_install_components
+list_install_components/fast: list_install_components
+.PHONY : list_install_components/fast
+
+# Special rule for the target install
+install: preinstall
+	@$(CMAKE_COMMAND) -E cmake_echo_color "--switch=$(COLOR)" --cyan "Install the project..."
+	/root/.pyenv/versions/3.11.7/lib/python3.11/site-packages/cmake/data/bin/cmake -P cmake_install.cmake
+.PHONY : install
+
+# Special rule for the target install
+install/fast: preinstall/fast
+	@$(CMAKE_COMMAND) -E cmake_echo_color "--switch=$(COLOR)" --cyan "Install the project..."
+	/root/.pyenv/versions/3.11.7/lib/python3.11/site-packages/cmake/data/bin/cmake -P cmake_install.cmake
+.PHONY : install/fast
+
+# Special rule for the target install/local
+install/local: preinstall
+	@$(CMAKE_COMMAND) -E cmake_echo_color "--switch=$(COLOR)" --cyan "Installing only the local directory..."
+	/root/.pyenv/versions/3.11.7/lib/python3.11/site-packages/cmake/data/bin/cmake -DCMAKE_INSTALL_LOCAL_ONLY=1 -P cmake_install.cmake
+.PHONY : install/local
+
+# Special rule for the target install/local
+install/local/fast: preinstall/fast
+	@$(CMAKE_COMMAND) -E cmake_echo_color "--switch=$(COLOR)" --cyan "Installing only the local directory..."
+	/root/.pyenv/versions/3.11.7/lib/python3.11/site-packages/cmake/data/bin/cmake -DCMAKE_INSTALL_LOCAL_ONLY=1 -P cmake_install.cmake
+.PHONY : install/local/fast
+
+# Special rule for the target install/strip
+install/strip: preinstall
+	@$(CMAKE_COMMAND) -E cmake_echo_color "--switch=$(COLOR)" --cyan "Installing the project stripped..."
+	/root/.pyenv/versions/3.11.7/lib/python3.11/site-packages/cmake/data/bin/cmake -DCMAKE_INSTALL_DO_STRIP=1 -P cmake_install.cmake
+.PHONY : install/strip
+
+# Special rule for the target install/strip
+install/strip/fast: preinstall/fast
+	@$(CMAKE_COMMAND) -E cmake_echo_color "--switch=$(COLOR)" --cyan "Installing the project stripped..."
+	/root/.pyenv/versions/3.11.7/lib/python3.11/site-packages/cmake/data/bin/cmake -DCMAKE_INSTALL_DO_STRIP=1 -P cmake_install.cmake
+.PHONY : install/strip/fast
+
 # The main all target
 all: cmake_check_build_system
 	cd /work/main/build && $(CMAKE_COMMAND) -E cmake_progress_start /work/main/build/CMakeFiles /work/main/build/cpp//CMakeFiles/progress.marks
@@ -131,6 +176,78 @@ stridemap_core/fast:
 	cd /work/main/build && $(MAKE) $(MAKESILENT) -f cpp/CMakeFiles/stridemap_core.dir/build.make cpp/CMakeFiles/stridemap_core.dir/build
 .PHONY : stridemap_core/fast
 
+src/analysis/batch.o: src/analysis/batch.cpp.o
+.PHONY : src/analysis/batch.o
+
+# target to build an object file
+src/analysis/batch.cpp.o:
+	cd /work/main/build && $(MAKE) $(MAKESILENT) -f cpp/CMakeFiles/stridemap_core.dir/build.make cpp/CMakeFiles/stridemap_core.dir/src/analysis/batch.cpp.o
+.PHONY : src/analysis/batch.cpp.o
+
+src/analysis/batch.i: src/analysis/batch.cpp.i
+.PHONY : src/analysis/batch.i
+
+# target to preprocess a source file
+src/analysis/batch.cpp.i:
+	cd /work/main/build && $(MAKE) $(MAKESILENT) -f cpp/CMakeFiles/stridemap_core.dir/build.make cpp/CMakeFiles/stridemap_core.dir/src/analysis/batch.cpp.i
+.PHONY : src/analysis/batch.cpp.i
+
+src/analysis/batch.s: src/analysis/batch.cpp.s
+.PHONY : src/analysis/batch.s
+
+# target to generate assembly for a file
+src/analysis/batch.cpp.s:
+	cd /work/main/build && $(MAKE) $(MAKESILENT) -f cpp/CMakeFiles/stridemap_core.dir/build.make cpp/CMakeFiles/stridemap_core.dir/src/analysis/batch.cpp.s
+.PHONY : src/analysis/batch.cpp.s
+
+src/analysis/dlqr.o: src/analysis/dlqr.cpp.o
+.PHONY : src/analysis/dlqr.o
+
+# target to build an object file
+src/analysis/dlqr.cpp.o:
+	cd /work/main/build && $(MAKE) $(MAKESILENT) -f cpp/CMakeFiles/stridemap_core.dir/build.make cpp/CMakeFiles/stridemap_core.dir/src/analysis/dlqr.cpp.o
+.PHONY : src/analysis/dlqr.cpp.o
+
+src/analysis/dlqr.i: src/analysis/dlqr.cpp.i
+.PHONY : src/analysis/dlqr.i
+
+# target to preprocess a source file
+src/analysis/dlqr.cpp.i:
+	cd /work/main/build && $(MAKE) $(MAKESILENT) -f cpp/CMakeFiles/stridemap_core.dir/build.make cpp/CMakeFiles/stridemap_core.dir/src/analysis/dlqr.cpp.i
+.PHONY : src/analysis/dlqr.cpp.i
+
+src/analysis/dlqr.s: src/analysis/dlqr.cpp.s
+.PHONY : src/analysis/dlqr.s
+
+# target to generate assembly for a file
+src/analysis/dlqr.cpp.s:
+	cd /work/main/build && $(MAKE) $(MAKESILENT) -f cpp/CMakeFiles/stridemap_core.dir/build.make cpp/CMakeFiles/stridemap_core.dir/src/analysis/dlqr.cpp.s
+.PHONY : src/analysis/dlqr.cpp.s
+
+src/analysis/fixed_point.o: src/analysis/fixed_point.cpp.o
+.PHONY : src/analysis/fixed_point.o
+
+# target to build an object file
+src/analysis/fixed_point.cpp.o:
+	cd /work/main/build && $(MAKE) $(MAKESILENT) -f cpp/CMakeFiles/stridemap_core.dir/build.make cpp/CMakeFiles/stridemap_core.dir/src/analysis/fixed_point.cpp.o
+.PHONY : src/analysis/fixed_point.cpp.o
+
+src/analysis/fixed_point.i: src/analysis/fixed_point.cpp.i
+.PHONY : src/analysis/fixed_point.i
+
+# target to preprocess a source file
+src/analysis/fixed_point.cpp.i:
+	cd /work/main/build && $(MAKE) $(MAKESILENT) -f cpp/CMakeFiles/stridemap_core.dir/build.make cpp/CMakeFiles/stridemap_core.dir/src/analysis/fixed_point.cpp.i
+.PHONY : src/analysis/fixed_point.cpp.i
+
+src/analysis/fixed_point.s: src/analysis/fixed_point.cpp.s
+.PHONY : src/analysis/fixed_point.s
+
+# target to generate assembly for a file
+src/analysis/fixed_point.cpp.s:
+	cd /work/main/build && $(MAKE) $(MAKESILENT) -f cpp/CMakeFiles/stridemap_core.dir/build.make cpp/CMakeFiles/stridemap_core.dir/src/analysis/fixed_point.cpp.s
+.PHONY : src/analysis/fixed_point.cpp.s
+
 src/analysis/return_map.o: src/analysis/return_map.cpp.o
 .PHONY : src/analysis/return_map.o
 
@@ -154,6 +271,54 @@ src/analysis/return_map.s: src/analysis/return_map.cpp.s
 src/analysis/return_map.cpp.s:
 	cd /work/main/build && $(MAKE) $(MAKESILENT) -f cpp/CMakeFiles/stridemap_core.dir/build.make cpp/CMakeFiles/stridemap_core.dir/src/analysis/return_map.cpp.s
 .PHONY : src/analysis/return_map.cpp.s
+
+src/analysis/stability.o: src/analysis/stability.cpp.o
+.PHONY : src/analysis/stability.o
+
+# target to build an object file
+src/analysis/stability.cpp.o:
+	cd /work/main/build && $(MAKE) $(MAKESILENT) -f cpp/CMakeFiles/stridemap_core.dir/build.make cpp/CMakeFiles/stridemap_core.dir/src/analysis/stability.cpp.o
+.PHONY : src/analysis/stability.cpp.o
+
+src/analysis/stability.i: src/analysis/stability.cpp.i
+.PHONY : src/analysis/stability.i
+
+# target to preprocess a source file
+src/analysis/stability.cpp.i:
+	cd /work/main/build && $(MAKE) $(MAKESILENT) -f cpp/CMakeFiles/stridemap_core.dir/build.make cpp/CMakeFiles/stridemap_core.dir/src/analysis/stability.cpp.i
+.PHONY : src/analysis/stability.cpp.i
+
+src/analysis/stability.s: src/analysis/stability.cpp.s
+.PHONY : src/analysis/stability.s
+
+# target to generate assembly for a file
+src/analysis/stability.cpp.s:
+	cd /work/main/build && $(MAKE) $(MAKESILENT) -f cpp/CMakeFiles/stridemap_core.dir/build.make cpp/CMakeFiles/stridemap_core.dir/src/analysis/stability.cpp.s
+.PHONY : src/analysis/stability.cpp.s
+
+src/control/bounding_controller.o: src/control/bounding_controller.cpp.o
+.PHONY : src/control/bounding_controller.o
+
+# target to build an object file
+src/control/bounding_controller.cpp.o:
+	cd /work/main/build && $(MAKE) $(MAKESILENT) -f cpp/CMakeFiles/stridemap_core.dir/build.make cpp/CMakeFiles/stridemap_core.dir/src/control/bounding_controller.cpp.o
+.PHONY : src/control/bounding_controller.cpp.o
+
+src/control/bounding_controller.i: src/control/bounding_controller.cpp.i
+.PHONY : src/control/bounding_controller.i
+
+# target to preprocess a source file
+src/control/bounding_controller.cpp.i:
+	cd /work/main/build && $(MAKE) $(MAKESILENT) -f cpp/CMakeFiles/stridemap_core.dir/build.make cpp/CMakeFiles/stridemap_core.dir/src/control/bounding_controller.cpp.i
+.PHONY : src/control/bounding_controller.cpp.i
+
+src/control/bounding_controller.s: src/control/bounding_controller.cpp.s
+.PHONY : src/control/bounding_controller.s
+
+# target to generate assembly for a file
+src/control/bounding_controller.cpp.s:
+	cd /work/main/build && $(MAKE) $(MAKESILENT) -f cpp/CMakeFiles/stridemap_core.dir/build.make cpp/CMakeFiles/stridemap_core.dir/src/control/bounding_controller.cpp.s
+.PHONY : src/control/bounding_controller.cpp.s
 
 src/control/fixed_controls.o: src/control/fixed_controls.cpp.o
 .PHONY : src/control/fixed_controls.o
@@ -402,11 +567,30 @@ help:
 	@echo "... clean"
 	@echo "... depend"
 	@echo "... edit_cache"
+	@echo "... install"
+	@echo "... install/local"
+	@echo "... install/strip"
+	@echo "... list_install_components"
 	@echo "... rebuild_cache"
 	@echo "... stridemap_core"
+	@echo "... src/analysis/batch.o"
+	@echo "... src/analysis/batch.i"
+	@echo "... src/analysis/batch.s"
+	@echo "... src/analysis/dlqr.o"
+	@echo "... src/analysis/dlqr.i"
+	@echo "... src/analysis/dlqr.s"
+	@echo "... src/analysis/fixed_point.o"
+	@echo "... src/analysis/fixed_point.i"
+	@echo "... src/analysis/fixed_point.s"
 	@echo "... src/analysis/return_map.o"
 	@echo "... src/analysis/return_map.i"
 	@echo "... src/analysis/return_map.s"
+	@echo "... src/analysis/stability.o"
+	@echo "... src/analysis/stability.i"
+	@echo "... src/analysis/stability.s"
+	@echo "... src/control/bounding_controller.o"
+	@echo "... src/control/bounding_controller.i"
+	@echo "... src/control/bounding_controller.s"
 	@echo "... src/control/fixed_controls.o"
 	@echo "... src/control/fixed_controls.i"
 	@echo "... src/control/fixed_controls.s"

@@ -1,0 +1,196 @@
+// Bindings of the analysis layer: return maps, batch evaluation, fixed points,
+// stability and discrete LQR. Long calls release the GIL.
+#include <atomic>
+#include <chrono>
+#include <thread>
+
+#include "bindings.hpp"
+#include "stridemap/analysis/batch.hpp"
+#include "stridemap/analysis/dlqr.hpp"
+#include "stridemap/analysis/fixed_point.hpp"
+#include "stridemap/analysis/return_map.hpp"
+#include "stridemap/analysis/stability.hpp"
+
+namespace stridemap::bindings {
+
+namespace {
+
+Derivatives parse_derivatives(const std::string& d) {
+  if (d == "none") return Derivatives::kNone;
+  if (d == "state") return Derivatives::kState;
+  if (d == "all") return Derivatives::kStateAndParameters;
+  throw InvalidArgument("derivatives", "must be 'none', 'state' or 'all', got '" + d + "'");
+}
+
+py::tuple trajectory_tuple(const Trajectory& traj, int nx) {
+  Mat X(static_cast<Eigen::Index>(traj.x.size()), nx);
+  for (std::size_t i = 0; i < traj.x.size(); ++i) X.row(static_cast<Eigen::Index>(i)) = traj.x[i].transpose();
+  return py::make_tuple(traj.t, X, traj.phase);
+}
+
+}  // namespace
+
+void init_analysis(py::module_& m) {
+  py::class_<StrideEvaluation>(m, "StrideEvaluation", "One evaluation of a return map.")
+      .def_readonly("z", &StrideEvaluation::z)
+      .def_readonly("jacobian", &StrideEvaluation::jacobian)
+      .def_readonly("parameter_jacobian", &StrideEvaluation::parameter_jacobian)
+      .def_readonly("period", &StrideEvaluation::period)
+      .def_readonly("period_gradient", &StrideEvaluation::period_gradient)
+      .def_readonly("simulation", &StrideEvaluation::simulation);
+
+  py::class_<ReturnMap, std::shared_ptr<ReturnMap>>(m, "ReturnMap", "Poincare return map P(z, alpha).")
+      .def(py::init<std::shared_ptr<const HybridSystem>, std::shared_ptr<const StridePolicy>,
+                    std::shared_ptr<const Section>, SimulationOptions>(),
+           py::arg("system"), py::arg("policy"), py::arg("section"),
+           py::arg("options") = SimulationOptions())
+      .def_property_readonly("dim", &ReturnMap::dim)
+      .def_property_readonly("alpha_names", &ReturnMap::alpha_names)
+      .def_property_readonly("alpha", &ReturnMap::alpha)
+      .def_property_readonly("options", &ReturnMap::options)
+      .def_property_readonly("system", &ReturnMap::system_ptr)
+      .def_property_readonly("section", &ReturnMap::section_ptr)
+      .def_property_readonly("policy", &ReturnMap::policy_ptr)
+      .def("alpha_index", &ReturnMap::alpha_index, py::arg("name"))
+      .def(
+          "lift",
+          [](const ReturnMap& P, const Vec& z) {
+            if (z.size() != P.dim()) throw InvalidArgument("z", "expected size " + std::to_string(P.dim()));
+            if (!z.allFinite()) throw InvalidArgument("z", "must be finite");
+            const HybridSystem& s = P.system();
+            Vec x0(s.num_states()), p0(s.num_p());
+            P.section().lift(z, s.initial_p(), x0, p0);
+            return py::make_tuple(x0, p0, P.section().start_phase());
+          },
+          py::arg("z"), "Lift Sigma(z): (x0, p0, start phase) of a stride from z.")
+      .def(
+          "evaluate",
+          [](const ReturnMap& P, const Vec& z, std::optional<Vec> alpha, const std::string& d) {
+            const Derivatives der = parse_derivatives(d);
+            py::gil_scoped_release release;
+            return alpha ? P.evaluate(z, *alpha, der, thread_workspace())
+                         : P.evaluate(z, der, thread_workspace());
+          },
+          py::arg("z"), py::arg("alpha") = py::none(), py::arg("derivatives") = "none",
+          "Evaluates one stride; derivatives in {'none', 'state', 'all'}.")
+      .def(
+          "trajectory",
+          [](const ReturnMap& P, const Vec& z, std::optional<Vec> alpha, double dense_dt) {
+            if (!(dense_dt >= 0.0)) throw InvalidArgument("dense_dt", "must be >= 0");
+            SimulationOptions opt = P.options();
+            opt.dense_dt = dense_dt;
+            ReturnMap Pd(P.system_ptr(), P.policy_ptr(), P.section_ptr(), opt);
+            Trajectory traj;
+            StrideEvaluation ev;
+            {
+              py::gil_scoped_release release;
+              ev = alpha ? Pd.evaluate(z, *alpha, Derivatives::kNone, thread_workspace(), &traj)
+                         : Pd.evaluate(z, Derivatives::kNone, thread_workspace(), &traj);
+            }
+            return py::make_tuple(ev, trajectory_tuple(traj, P.system().num_states()));
+          },
+          py::arg("z"), py::arg("alpha") = py::none(), py::arg("dense_dt") = 1e-3,
+          "One stride with a dense record: (evaluation, (t, x, phase)).")
+      .def(
+          "batch",
+          [](const ReturnMap& P, const Mat& Z, std::optional<Mat> alphas, bool jacobian,
+             int threads) {
+            std::atomic<bool> cancel{false}, done{false};
+            BatchResult out;
+            std::exception_ptr err;
+            {
+              py::gil_scoped_release release;
+              std::thread runner([&] {
+                try {
+                  out = batch_evaluate(P, Z, alphas ? &*alphas : nullptr, jacobian, threads, &cancel);
+                } catch (...) {
+                  err = std::current_exception();
+                }
+                done = true;
+              });
+              // Poll for Ctrl-C while the workers run.
+              while (!done) {
+                std::this_thread::sleep_for(std::chrono::milliseconds(20));
+                py::gil_scoped_acquire acquire;
+                if (PyErr_CheckSignals() != 0) {
+                  cancel = true;
+                  {
+                    py::gil_scoped_release again;
+                    runner.join();
+                  }
+                  throw py::error_already_set();
+                }
+              }
+              runner.join();
+            }
+            if (err) std::rethrow_exception(err);
+            py::dict d;
+            d["z"] = out.z;
+            d["status"] = out.status;
+            d["message"] = out.message;
+            d["period"] = out.period;
+            if (jacobian) d["jacobians"] = out.jacobians;
+            return d;
+          },
+          py::arg("z"), py::arg("alphas") = py::none(), py::arg("jacobian") = false,
+          py::arg("threads") = 0,
+          "Parallel evaluation of many rows; failures give a status code per sample.");
+
+  py::class_<StrideEquation, std::shared_ptr<StrideEquation>>(m, "StrideEquation")
+      .def_property_readonly("name", &StrideEquation::name);
+  m.def("fix_coordinate", &fix_coordinate, py::arg("index"), py::arg("target"),
+        "Extra equation z[index] = target.");
+  m.def("fix_parameter", &fix_parameter, py::arg("index"), py::arg("target"),
+        "Extra equation alpha[index] = target.");
+
+  py::class_<FixedPointOptions>(m, "FixedPointOptions")
+      .def(py::init<>())
+      .def_readwrite("tolerance", &FixedPointOptions::tolerance)
+      .def_readwrite("max_iterations", &FixedPointOptions::max_iterations)
+      .def_readwrite("initial_damping", &FixedPointOptions::initial_damping);
+
+  py::class_<FixedPointResult>(m, "FixedPointResult")
+      .def_readonly("z", &FixedPointResult::z)
+      .def_readonly("alpha", &FixedPointResult::alpha)
+      .def_readonly("residual", &FixedPointResult::residual)
+      .def_readonly("iterations", &FixedPointResult::iterations)
+      .def_readonly("stride", &FixedPointResult::stride);
+
+  m.def(
+      "solve_fixed_point",
+      [](const ReturnMap& P, const Vec& z0, const Vec& alpha0, const std::vector<int>& free,
+         const std::vector<std::shared_ptr<const StrideEquation>>& eqs,
+         const FixedPointOptions& opt) {
+        py::gil_scoped_release release;
+        return solve_fixed_point(P, z0, alpha0, free, eqs, opt, thread_workspace());
+      },
+      py::arg("map"), py::arg("z0"), py::arg("alpha0"), py::arg("free"), py::arg("equations"),
+      py::arg("options") = FixedPointOptions(),
+      "Gauss-Newton / Levenberg-Marquardt on z - P(z, alpha) = 0 plus extra equations.");
+  m.def(
+      "solve_fixed_point_bounded",
+      [](const ReturnMap& P, const Vec& z0, const Vec& alpha0, const std::vector<int>& free,
+         const std::vector<std::shared_ptr<const StrideEquation>>& eqs, const Vec& lower,
+         const Vec& upper, const FixedPointOptions& opt) {
+        py::gil_scoped_release release;
+        return solve_fixed_point_bounded(P, z0, alpha0, free, eqs, lower, upper, opt,
+                                         thread_workspace());
+      },
+      py::arg("map"), py::arg("z0"), py::arg("alpha0"), py::arg("free"), py::arg("equations"),
+      py::arg("lower"), py::arg("upper"), py::arg("options") = FixedPointOptions(),
+      "Bound-constrained fixed-point search (NLopt SLSQP on the squared residual).");
+
+  py::class_<StabilityReport>(m, "StabilityReport")
+      .def_readonly("eigenvalues", &StabilityReport::eigenvalues)
+      .def_readonly("spectral_radius", &StabilityReport::spectral_radius)
+      .def_readonly("abs_determinant", &StabilityReport::abs_determinant);
+  m.def("analyze_stability", &analyze_stability, py::arg("A"));
+
+  py::class_<DlqrResult>(m, "DlqrResult")
+      .def_readonly("K", &DlqrResult::K)
+      .def_readonly("P", &DlqrResult::P)
+      .def_readonly("closed_loop_eigenvalues", &DlqrResult::closed_loop_eigenvalues);
+  m.def("dlqr", &dlqr, py::arg("A"), py::arg("B"), py::arg("Q"), py::arg("R"));
+}
+
+}  // namespace stridemap::bindings

@@ -1,0 +1,22 @@
+#pragma once
+// Shared declarations of the binding layer (the only code that sees Python).
+#include <pybind11/eigen.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include "stridemap/hybrid/simulator.hpp"
+
+namespace stridemap::bindings {
+
+namespace py = pybind11;
+
+void init_errors(py::module_& m);
+void init_hybrid(py::module_& m);
+void init_analysis(py::module_& m);
+void init_models(py::module_& m);
+void init_control(py::module_& m);
+
+/// One Workspace per OS thread for calls made from Python.
+Workspace& thread_workspace();
+
+}  // namespace stridemap::bindings

@@ -1,0 +1,64 @@
+// Bindings of the models.
+#include "bindings.hpp"
+#include "stridemap/models/bounding.hpp"
+#include "stridemap/models/slip.hpp"
+
+namespace stridemap::bindings {
+
+void init_models(py::module_& m) {
+  py::class_<Slip, HybridSystem, std::shared_ptr<Slip>>(
+      m, "SLIP",
+      "Spring-loaded inverted pendulum: state (x, y, xd, yd), touchdown angle from the vertical "
+      "(toe ahead positive). Section 'apex': z = (y, xd).")
+      .def(py::init<double, double, double, double>(), py::arg("mass") = 80.0,
+           py::arg("stiffness") = 20000.0, py::arg("leg_length") = 1.0, py::arg("gravity") = 9.81)
+      .def("section",
+           [](const Slip& s, const std::string& name) -> std::shared_ptr<const Section> {
+             if (name == "apex") return s.apex_section();
+             throw InvalidArgument("section", "unknown section '" + name + "' (known: apex)");
+           },
+           py::arg("name") = "apex");
+
+  py::class_<Bounding, HybridSystem, std::shared_ptr<Bounding>>(
+      m, "Bounding",
+      "Sagittal bounding model with massless springy legs (seed 003, Table I). State "
+      "(x, y, theta, xd, yd, thetad); theta > 0 nose up; leg angles from the vertical, toe ahead "
+      "positive. Sections 'anterior_touchdown' (z = y, theta, xd, yd, thetad) and 'apex' "
+      "(z = y, theta, xd, thetad).")
+      .def(py::init([](double mass, double inertia, double hip_to_com, double leg_length,
+                       double stiffness, double gravity) {
+             BoundingParameters q;
+             q.mass = mass;
+             q.inertia = inertia;
+             q.hip_to_com = hip_to_com;
+             q.leg_length = leg_length;
+             q.stiffness = stiffness;
+             q.gravity = gravity;
+             return std::make_shared<Bounding>(q);
+           }),
+           py::arg("mass") = 20.865, py::arg("inertia") = 1.39, py::arg("hip_to_com") = 0.276,
+           py::arg("leg_length") = 0.323, py::arg("stiffness") = 7040.0, py::arg("gravity") = 9.81)
+      .def("section",
+           [](const Bounding& b, const std::string& name) -> std::shared_ptr<const Section> {
+             if (name == "anterior_touchdown") return b.anterior_touchdown_section();
+             if (name == "apex") return b.apex_section();
+             throw InvalidArgument("section", "unknown section '" + name +
+                                                  "' (known: anterior_touchdown, apex)");
+           },
+           py::arg("name") = "anterior_touchdown")
+      .def_static(
+          "leg_angle",
+          [](const std::string& leg, const Vec& x, const Vec& p) {
+            if (leg != "anterior" && leg != "posterior")
+              throw InvalidArgument("leg", "must be 'anterior' or 'posterior'");
+            if (x.size() != 6) throw InvalidArgument("x", "expected size 6");
+            if (p.size() != 14) throw InvalidArgument("p", "expected size 14");
+            Vec gx(6), gp(14);
+            return Bounding::leg_angle(leg == "anterior" ? Bounding::kAnterior : Bounding::kPosterior,
+                                       x, p, gx, gp);
+          },
+          py::arg("leg"), py::arg("x"), py::arg("p"),
+          "Angle of a stance leg from the vertical (toe ahead positive), rad.");
+}
+
+}  // namespace stridemap::bindings

@@ -1,0 +1,37 @@
+"""stridemap: hybrid dynamics of quadruped gaits.
+
+Poincare return maps with exact Jacobians, periodic gaits, stability and stride
+controllers, over a C++ core (SUNDIALS CVODES/ARKODE, Eigen, NLopt).
+
+Quick start::
+
+    import stridemap as sm
+    m = sm.models.Bounding()
+    g = sm.find_gait(m, forward_speed=1.2, touchdown=(0.20, 0.26))
+    print(g.z, g.eigenvalues)
+"""
+from . import _core
+from ._core import (
+    StrideError,
+    FallError,
+    NoTouchdownError,
+    NoLiftoffError,
+    IntegratorError,
+    InvalidStateError,
+    SectionNotReachedError,
+    ConstraintViolationError,
+    ConvergenceError,
+)
+from . import models, policies
+from .return_map import ReturnMap, Stride, Trajectory, STATUS
+from .gait import Gait, find_gait, fixed_point
+from .stability import stability, dlqr
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "models", "policies", "ReturnMap", "Stride", "Trajectory", "STATUS", "Gait", "find_gait",
+    "fixed_point", "stability", "dlqr", "StrideError", "FallError", "NoTouchdownError",
+    "NoLiftoffError", "IntegratorError", "InvalidStateError", "SectionNotReachedError",
+    "ConstraintViolationError", "ConvergenceError",
+]

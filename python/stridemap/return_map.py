@@ -1,0 +1,223 @@
+"""Poincare return maps: ``P(z)``, its exact Jacobian and parameter Jacobian, batches
+of strides in parallel, and dense trajectories for plotting."""
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import _core
+
+__all__ = ["ReturnMap", "Stride", "Trajectory", "STATUS"]
+
+#: Names of the per-sample status codes returned by :meth:`ReturnMap.batch`.
+STATUS = dict(_core.STATUS_NAMES)
+
+_DEFAULT_SECTION = {"SLIP": "apex", "Bounding": "anterior_touchdown"}
+
+
+@dataclass
+class Stride:
+    """One evaluated stride."""
+
+    z: np.ndarray                      #: image P(z)
+    period: float                      #: stride duration, s
+    phases: list                       #: phase names in the order visited
+    events: list                       #: dicts: guard, time, from, to, x, p
+    jacobian: np.ndarray = None        #: dP/dz, if computed
+    parameter_jacobian: np.ndarray = None  #: dP/dalpha, if computed (columns: alpha_names)
+
+
+@dataclass
+class Trajectory:
+    """Dense record of one or more strides."""
+
+    t: np.ndarray              #: times, s
+    x: np.ndarray              #: states (N, nx), x made continuous across strides
+    phase: np.ndarray          #: phase index per sample
+    phase_names: list          #: names of the phase indices
+    state_names: list          #: names of the state columns
+    events: list = field(default_factory=list)   #: dicts: guard, time, from, to, x
+    z: list = field(default_factory=list)        #: section states z_0, z_1, ..., z_strides
+
+
+def _as_vector(name, value, n):
+    try:
+        v = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name}: expected a numeric array of length {n}") from None
+    if v.shape != (n,):
+        raise ValueError(f"{name}: expected shape ({n},), got {v.shape}")
+    return v
+
+
+class ReturnMap:
+    """The return map of ``model`` under ``policy`` on ``section``.
+
+    ``P(z)`` runs one stride from the section state ``z`` back to the section.
+    ``alpha`` (the map's parameters) are the model's physical parameters followed by
+    the policy's; :attr:`alpha_names` lists them.
+
+    Options: ``integrator`` ("cvodes" or "arkode"), ``rtol``/``atol`` (1e-10),
+    ``max_phase_time`` (s), ``max_steps`` per phase, ``max_events`` per stride.
+    """
+
+    def __init__(self, model, policy=None, section=None, *, integrator="cvodes", rtol=1e-10,
+                 atol=1e-10, max_phase_time=5.0, max_steps=50000, max_events=40):
+        if not isinstance(model, _core.HybridSystem):
+            raise TypeError(f"model: expected a stridemap model, got {type(model).__name__}")
+        if section is None:
+            section = _DEFAULT_SECTION.get(model.name)
+        if not isinstance(section, str):
+            raise TypeError("section: expected a section name")
+        opt = _core.SimulationOptions()
+        if integrator not in ("cvodes", "arkode"):
+            raise ValueError(f"integrator: must be 'cvodes' or 'arkode', got {integrator!r}")
+        opt.integrator = getattr(_core.IntegratorKind, integrator)
+        for name, v in (("rtol", rtol), ("atol", atol), ("max_phase_time", max_phase_time)):
+            setattr(opt, name, float(v))
+        opt.max_steps = int(max_steps)
+        opt.max_events = int(max_events)
+        opt.validate()
+        self.model = model
+        self.policy = policy
+        self.section_name = section
+        self._section = model.section(section)
+        self._policy = policy.build(model) if policy is not None else None
+        self._map = _core.ReturnMap(model, self._policy, self._section, opt)
+        self._phase_names = model.phase_names
+        self._guard_names = model.guard_names
+        self.integrator = integrator
+
+    # -- description -------------------------------------------------------------
+    @property
+    def dim(self):
+        """Dimension of the section state z."""
+        return self._map.dim
+
+    @property
+    def coordinates(self):
+        """Names of the section coordinates."""
+        return list(self._section.coordinates)
+
+    @property
+    def alpha_names(self):
+        """Names of the map's parameters (model, then policy)."""
+        return list(self._map.alpha_names)
+
+    @property
+    def alpha(self):
+        """Values of the map's parameters."""
+        return np.array(self._map.alpha)
+
+    def __repr__(self):
+        return (f"ReturnMap({self.model.name}, {self.policy!r}, section={self.section_name!r}, "
+                f"integrator={self.integrator!r})")
+
+    # -- evaluation ----------------------------------------------------------------
+    def _alpha(self, alpha):
+        return None if alpha is None else _as_vector("alpha", alpha, len(self.alpha_names))
+
+    def _stride(self, ev):
+        sim = ev.simulation
+        events = [dict(guard=self._guard_names[e.guard], time=e.t,
+                       **{"from": self._phase_names[e.from_phase]},
+                       to=None if e.to_phase < 0 else self._phase_names[e.to_phase],
+                       x=np.array(e.x), p=np.array(e.p)) for e in sim.events]
+        jac = np.array(ev.jacobian) if ev.jacobian.size else None
+        pjac = np.array(ev.parameter_jacobian) if ev.parameter_jacobian.size else None
+        return Stride(z=np.array(ev.z), period=ev.period,
+                      phases=[self._phase_names[i] for i in sim.phases], events=events,
+                      jacobian=jac, parameter_jacobian=pjac)
+
+    def evaluate(self, z, alpha=None, derivatives="none"):
+        """One stride as a :class:`Stride`; ``derivatives`` in {"none", "state", "all"}."""
+        ev = self._map.evaluate(_as_vector("z", z, self.dim), self._alpha(alpha), derivatives)
+        return self._stride(ev)
+
+    def __call__(self, z, alpha=None):
+        """P(z, alpha) as an array of shape (dim,)."""
+        return np.array(self._map.evaluate(_as_vector("z", z, self.dim), self._alpha(alpha), "none").z)
+
+    def jacobian(self, z, alpha=None):
+        """(P(z), dP/dz) with the exact Jacobian (variational equations + saltation)."""
+        ev = self._map.evaluate(_as_vector("z", z, self.dim), self._alpha(alpha), "state")
+        return np.array(ev.z), np.array(ev.jacobian)
+
+    def parameter_jacobian(self, z, alpha=None):
+        """(P(z), dP/dz, dP/dalpha); the columns of dP/dalpha follow :attr:`alpha_names`."""
+        ev = self._map.evaluate(_as_vector("z", z, self.dim), self._alpha(alpha), "all")
+        return np.array(ev.z), np.array(ev.jacobian), np.array(ev.parameter_jacobian)
+
+    def lift(self, z):
+        """Sigma(z): the full state, parameter vector and phase at the start of a stride."""
+        x0, p0, ph = self._map.lift(_as_vector("z", z, self.dim))
+        return np.array(x0), np.array(p0), self._phase_names[ph]
+
+    def energy(self, z):
+        """Total mechanical energy (J) of the section state z."""
+        x0, p0, ph = self._map.lift(_as_vector("z", z, self.dim))
+        return self.model.energy(ph, x0, p0)
+
+    def batch(self, Z, alphas=None, *, jacobian=False, threads=None):
+        """Evaluates every row of ``Z`` (N, dim) in parallel, the GIL released.
+
+        Returns ``(Z1, status)`` or, with ``jacobian=True``, ``(Z1, J, status)`` with J of
+        shape (N, dim, dim). ``status[i]`` is 0 for a completed stride, else a code of
+        :data:`STATUS` (the row of Z1 is then NaN). ``alphas`` (N, nalpha) gives each
+        sample its own parameters. ``threads`` defaults to all cores.
+        """
+        try:
+            Z = np.asarray(Z, dtype=float)
+        except (TypeError, ValueError):
+            raise TypeError("Z: expected a numeric array of shape (N, dim)") from None
+        if Z.ndim != 2 or Z.shape[1] != self.dim:
+            raise ValueError(f"Z: expected shape (N, {self.dim}), got {Z.shape}")
+        if alphas is not None:
+            alphas = np.asarray(alphas, dtype=float)
+            if alphas.shape != (Z.shape[0], len(self.alpha_names)):
+                raise ValueError(f"alphas: expected shape ({Z.shape[0]}, {len(self.alpha_names)}), got {alphas.shape}")
+        if threads is None:
+            threads = 0
+        if not isinstance(threads, (int, np.integer)) or threads < 0:
+            raise ValueError(f"threads: must be a non-negative integer, got {threads!r}")
+        out = self._map.batch(Z, alphas, bool(jacobian), int(threads))
+        status = np.asarray(out["status"], dtype=int)
+        if jacobian:
+            J = np.asarray(out["jacobians"]).reshape(Z.shape[0], self.dim, self.dim)
+            return np.asarray(out["z"]), J, status
+        return np.asarray(out["z"]), status
+
+    def simulate(self, z0, strides=1, *, dense_dt=1e-3, alpha=None):
+        """Dense trajectory over ``strides`` consecutive strides from ``z0`` (for plots).
+
+        The horizontal position is made continuous across strides. Raises a
+        :class:`~stridemap.StrideError` subclass if a stride fails.
+        """
+        if not isinstance(strides, (int, np.integer)) or strides < 1:
+            raise ValueError(f"strides: must be a positive integer, got {strides!r}")
+        z = _as_vector("z0", z0, self.dim)
+        alpha = self._alpha(alpha)
+        ts, xs, phs, events, zs = [], [], [], [], [z.copy()]
+        t_off, x_off, x_end = 0.0, 0.0, None
+        for _ in range(int(strides)):
+            ev, (t, x, ph) = self._map.trajectory(z, alpha, float(dense_dt))
+            t = np.asarray(t) + t_off
+            x = np.array(x)
+            if x_end is not None:
+                x_off = x_end - x[0, 0]
+            x[:, 0] += x_off
+            ts.append(t)
+            xs.append(x)
+            phs.append(np.asarray(ph))
+            for e in ev.simulation.events:
+                xe = np.array(e.x)
+                xe[0] += x_off
+                events.append(dict(guard=self._guard_names[e.guard], time=e.t + t_off,
+                                   **{"from": self._phase_names[e.from_phase]},
+                                   to=None if e.to_phase < 0 else self._phase_names[e.to_phase], x=xe))
+            t_off = t[-1]
+            x_end = x[-1, 0]
+            z = np.array(ev.z)
+            zs.append(z.copy())
+        return Trajectory(t=np.concatenate(ts), x=np.vstack(xs), phase=np.concatenate(phs),
+                          phase_names=list(self._phase_names), state_names=list(self.model.state_names),
+                          events=events, z=zs)
