@@ -22,7 +22,7 @@ from ._core import (
     ConstraintViolationError,
     ConvergenceError,
 )
-from . import models, policies
+from . import models, plotting, policies
 from .return_map import ReturnMap, Stride, Trajectory, STATUS
 from .gait import Gait, find_gait, fixed_point
 from .stability import stability, dlqr
@@ -30,7 +30,7 @@ from .stability import stability, dlqr
 __version__ = "0.1.0"
 
 __all__ = [
-    "models", "policies", "ReturnMap", "Stride", "Trajectory", "STATUS", "Gait", "find_gait",
+    "models", "plotting", "policies", "ReturnMap", "Stride", "Trajectory", "STATUS", "Gait", "find_gait",
     "fixed_point", "stability", "dlqr", "StrideError", "FallError", "NoTouchdownError",
     "NoLiftoffError", "IntegratorError", "InvalidStateError", "SectionNotReachedError",
     "ConstraintViolationError", "ConvergenceError",

@@ -64,6 +64,8 @@ class ReturnMap:
                  atol=1e-10, max_phase_time=5.0, max_steps=50000, max_events=40):
         if not isinstance(model, _core.HybridSystem):
             raise TypeError(f"model: expected a stridemap model, got {type(model).__name__}")
+        if policy is not None and not callable(getattr(policy, "build", None)):
+            raise TypeError(f"policy: expected a stridemap policy (sm.policies), got {type(policy).__name__}")
         if section is None:
             section = _DEFAULT_SECTION.get(model.name)
         if not isinstance(section, str):

@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# Runs every test: the gtest suite through ctest, the Python tests (pytest,
+# hypothesis), the independent scipy reference, the examples and the notebooks
+# in quick mode (nbmake). Expects scripts/setup.sh to have run.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+cmake -S . -B build-ci -DSTRIDEMAP_BUILD_PYTHON=OFF -DSTRIDEMAP_BUILD_TESTS=ON \
+  -DCMAKE_BUILD_TYPE=Release >/dev/null
+cmake --build build-ci -j"$(nproc)"
+ctest --test-dir build-ci --output-on-failure
+
+export STRIDEMAP_QUICK=1 MPLBACKEND=Agg
+.venv/bin/python -m pytest tests/python tests/reference tests/notebooks tests/stubs \
+  --nbmake notebooks -q -p no:cacheprovider
