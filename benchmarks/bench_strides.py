@@ -304,6 +304,18 @@ def parallel_baseline(seconds=0.3):
     return statistics.median(rate(2) / rate(1) for _ in range(3))
 
 
+def git_revision():
+    """Commit of the working tree, with "+dirty" when tracked files are modified."""
+    try:
+        rev = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"],
+                             capture_output=True, text=True, timeout=10).stdout.strip()
+        dirty = subprocess.run(["git", "-C", str(ROOT), "status", "--porcelain", "--untracked-files=no"],
+                               capture_output=True, text=True, timeout=10).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return (rev + ("+dirty" if dirty else "")) if rev else "unknown"
+
+
 def machine_info():
     affinity = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     info = dict(
@@ -311,7 +323,7 @@ def machine_info():
         cpu=cpu_model(), cores=os.cpu_count(), usable_cores=affinity,
         system=f"{platform.system()} {platform.release()} {platform.machine()}",
         python=platform.python_version(), numpy=np.__version__, scipy=scipy.__version__,
-        stridemap=sm.__version__, libraries=debian_versions(),
+        stridemap=sm.__version__, revision=git_revision(), libraries=debian_versions(),
         parallel_baseline=parallel_baseline(),
         load_average=os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan"),
     )
@@ -393,7 +405,7 @@ def render(results):
         f"in DP and {refs['check_batch_arkode']:.1e} in the batch.",
         "",
         f"Machine ({m['date']}): {m['cpu']}, {m['cores']} cores ({m['usable_cores']} usable), {m['system']}; "
-        f"Python {m['python']}, numpy {m['numpy']}, scipy {m['scipy']}, stridemap {m['stridemap']}; {libs}. "
+        f"Python {m['python']}, numpy {m['numpy']}, scipy {m['scipy']}, stridemap {m['stridemap']} ({m['revision']}); {libs}. "
         f"GIL-free 2-thread / 1-thread baseline (hashlib): {m['parallel_baseline']:.2f} before, "
         f"{results['after']['parallel_baseline']:.2f} after the run; 1-min load average before: {m['load_average']:.2f}.",
     ]

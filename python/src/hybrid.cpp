@@ -20,6 +20,7 @@ void init_hybrid(py::module_& m) {
       .def_readwrite("max_events", &SimulationOptions::max_events)
       .def_readwrite("guard_tol", &SimulationOptions::guard_tol)
       .def_readwrite("dense_dt", &SimulationOptions::dense_dt)
+      .def_readwrite("sensitivity_error_control", &SimulationOptions::sensitivity_error_control)
       .def("validate", &SimulationOptions::validate);
 
   py::class_<HybridSystem, std::shared_ptr<HybridSystem>>(m, "HybridSystem",

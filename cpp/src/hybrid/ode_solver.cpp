@@ -6,6 +6,8 @@
 #include <sundials/sundials_context.h>
 #include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 
+#include <algorithm>
+#include <cmath>
 #include <vector>
 
 #include "stridemap/core/errors.hpp"
@@ -59,6 +61,15 @@ class SundialsBase : public OdeSolver {
     auto* s = static_cast<SundialsBase*>(ud);
     return s->guarded([&] { s->problem_->roots(t, NV_DATA_S(y), g); });
   }
+  /// Error weights w_i = 1 / (rtol |y_i| + atol) on the controlled components, 0 elsewhere.
+  static int weight_cb(N_Vector y, N_Vector w, void* ud) {
+    auto* s = static_cast<SundialsBase*>(ud);
+    const double* yd = NV_DATA_S(y);
+    double* wd = NV_DATA_S(w);
+    for (int i = 0; i < s->n_; ++i)
+      wd[i] = i < s->n_controlled_ ? 1.0 / (s->rtol_ * std::abs(yd[i]) + s->atol_) : 0.0;
+    return 0;
+  }
   static void err_cb(int, const char* module, const char* function, char* msg, void* ud) {
     auto* s = static_cast<SundialsBase*>(ud);
     s->message_ = std::string(module ? module : "") + "::" + (function ? function : "") + ": " +
@@ -72,6 +83,11 @@ class SundialsBase : public OdeSolver {
       std::rethrow_exception(e);
     }
     check_sundials(flag, call, flag_name, message_);
+  }
+  void set_tolerances(double rtol, double atol, int n_controlled) {
+    rtol_ = rtol;
+    atol_ = atol;
+    n_controlled_ = std::min(std::max(n_controlled, 1), n_);
   }
   void begin(OdeProblem& problem, const double* y0, const int* directions) {
     problem_ = &problem;
@@ -91,6 +107,8 @@ class SundialsBase : public OdeSolver {
   std::string message_;
   std::vector<int> directions_;
   bool initialized_ = false;
+  int n_controlled_ = 0;
+  double rtol_ = 0.0, atol_ = 0.0;
 };
 
 /// CVODES, variable-order Adams-Moulton with fixed-point (functional) iteration:
@@ -108,7 +126,8 @@ class CvodesSolver final : public SundialsBase {
   }
 
   void start(OdeProblem& problem, double t0, const double* y0, const int* directions,
-             double t_stop, double rtol, double atol, long max_steps) override {
+             double t_stop, double rtol, double atol, long max_steps,
+             int n_controlled) override {
     begin(problem, y0, directions);
     int flag;
     if (!initialized_) {
@@ -133,8 +152,14 @@ class CvodesSolver final : public SundialsBase {
       flag = CVodeReInit(mem_, t0, y_);
       check(flag, "CVodeReInit", CVodeGetReturnFlagName(flag));
     }
-    flag = CVodeSStolerances(mem_, rtol, atol);
-    check(flag, "CVodeSStolerances", CVodeGetReturnFlagName(flag));
+    set_tolerances(rtol, atol, n_controlled);
+    if (n_controlled < n_) {
+      flag = CVodeWFtolerances(mem_, weight_cb);
+      check(flag, "CVodeWFtolerances", CVodeGetReturnFlagName(flag));
+    } else {
+      flag = CVodeSStolerances(mem_, rtol, atol);
+      check(flag, "CVodeSStolerances", CVodeGetReturnFlagName(flag));
+    }
     flag = CVodeSetMaxNumSteps(mem_, max_steps);
     check(flag, "CVodeSetMaxNumSteps", CVodeGetReturnFlagName(flag));
     flag = CVodeSetStopTime(mem_, t_stop);
@@ -189,7 +214,8 @@ class ArkodeSolver final : public SundialsBase {
   }
 
   void start(OdeProblem& problem, double t0, const double* y0, const int* directions,
-             double t_stop, double rtol, double atol, long max_steps) override {
+             double t_stop, double rtol, double atol, long max_steps,
+             int n_controlled) override {
     begin(problem, y0, directions);
     int flag;
     if (!initialized_) {
@@ -213,8 +239,14 @@ class ArkodeSolver final : public SundialsBase {
     // Set the method after every (re)initialisation: ReInit does not keep it.
     flag = ERKStepSetTableNum(mem_, ARKODE_FEHLBERG_13_7_8);
     check(flag, "ERKStepSetTableNum", ERKStepGetReturnFlagName(flag));
-    flag = ERKStepSStolerances(mem_, rtol, atol);
-    check(flag, "ERKStepSStolerances", ERKStepGetReturnFlagName(flag));
+    set_tolerances(rtol, atol, n_controlled);
+    if (n_controlled < n_) {
+      flag = ERKStepWFtolerances(mem_, weight_cb);
+      check(flag, "ERKStepWFtolerances", ERKStepGetReturnFlagName(flag));
+    } else {
+      flag = ERKStepSStolerances(mem_, rtol, atol);
+      check(flag, "ERKStepSStolerances", ERKStepGetReturnFlagName(flag));
+    }
     flag = ERKStepSetMaxNumSteps(mem_, max_steps);
     check(flag, "ERKStepSetMaxNumSteps", ERKStepGetReturnFlagName(flag));
     flag = ERKStepSetStopTime(mem_, t_stop);

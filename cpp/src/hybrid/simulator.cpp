@@ -354,7 +354,8 @@ class Run {
       for (std::size_t i = 0; i < gl.size(); ++i)
         dirs[i] = masked_[i] ? 1 : static_cast<int>(sys_.guard(gl[i]).direction());
       try {
-        solver.start(ode, t_, y.data(), dirs.data(), t_stop, opt_.rtol, opt_.atol, opt_.max_steps);
+        solver.start(ode, t_, y.data(), dirs.data(), t_stop, opt_.rtol, opt_.atol, opt_.max_steps,
+                     opt_.sensitivity_error_control ? ny : nx_);
         OdeStop stop;
         double t_prev = t_;
         for (;;) {

@@ -46,6 +46,9 @@ struct SimulationOptions {
   int max_events = 40;          ///< maximum events per stride before giving up
   double guard_tol = 1e-10;     ///< |h| below which a guard counts as at zero
   double dense_dt = 0.0;        ///< spacing of recorded trajectory samples (0: steps only)
+  /// Whether the variational (sensitivity) components enter the integrator's
+  /// error test. With false the steps are chosen by the state alone.
+  bool sensitivity_error_control = true;
   /// Throws InvalidArgument naming the first invalid option.
   void validate() const;
 };
