@@ -17,8 +17,8 @@ off. Usage::
 
     cd /work/main && PYTHONPATH=python python3 benchmarks/bench_strides.py [--quick] [--json out.json]
 
-``--quick`` (fewer iterations and repeats) finishes in well under a minute, the full
-run in about two to three minutes on a 2-core machine. See benchmarks/README.md.
+``--quick`` (fewer iterations and repeats) takes about 25 s, the full run about 75 s
+on an idle 2-core machine. See benchmarks/README.md.
 """
 import argparse
 import datetime
@@ -316,6 +316,14 @@ def git_revision():
     return (rev + ("+dirty" if dirty else "")) if rev else "unknown"
 
 
+def core_build():
+    """sha256 prefix and modification time of the compiled module, to identify the build."""
+    path = Path(sm._core.__file__)
+    digest = hashlib.sha256(path.read_bytes()).hexdigest()[:12]
+    mtime = datetime.datetime.fromtimestamp(path.stat().st_mtime).isoformat(timespec="seconds")
+    return f"{path.name} {digest}, built {mtime}"
+
+
 def machine_info():
     affinity = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     info = dict(
@@ -323,21 +331,28 @@ def machine_info():
         cpu=cpu_model(), cores=os.cpu_count(), usable_cores=affinity,
         system=f"{platform.system()} {platform.release()} {platform.machine()}",
         python=platform.python_version(), numpy=np.__version__, scipy=scipy.__version__,
-        stridemap=sm.__version__, revision=git_revision(), libraries=debian_versions(),
+        stridemap=sm.__version__, revision=git_revision(), core_build=core_build(), libraries=debian_versions(),
         parallel_baseline=parallel_baseline(),
         load_average=os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan"),
     )
     return info
 
 
-def busy_warning(machine, after):
-    """A warning when other work shared the CPUs (timings and thread scaling then suffer)."""
+def after_run(machine):
+    """The parallel baseline and the build after the run, and warnings: when other work shared
+    the CPUs (times are then pessimistic, thread scaling unreliable), or when the compiled
+    module was replaced while the benchmark ran."""
+    after = dict(parallel_baseline=parallel_baseline(), core_build=core_build())
+    warnings = []
     baselines = (machine["parallel_baseline"], after["parallel_baseline"])
     if min(baselines) < 1.6 or machine["load_average"] > 0.5:
-        return (f"WARNING: the machine was busy (1-min load average {machine['load_average']:.2f} before the run; "
-                f"hashlib 2-thread baseline {baselines[0]:.2f} before, {baselines[1]:.2f} after): "
-                f"timings are pessimistic and the thread scaling is unreliable.")
-    return ""
+        warnings.append(f"WARNING: the machine was busy (1-min load average {machine['load_average']:.2f} "
+                        f"before the run; hashlib 2-thread baseline {baselines[0]:.2f} before, "
+                        f"{baselines[1]:.2f} after): times are pessimistic, the thread scaling is unreliable.")
+    if after["core_build"] != machine["core_build"]:
+        warnings.append(f"WARNING: the compiled module was replaced during the run (now {after['core_build']}); "
+                        "the results mix two builds.")
+    return after, warnings
 
 
 # -- report ---------------------------------------------------------------------------------
@@ -373,7 +388,7 @@ def render(results):
          *(fmt_ms(r["jacobian"]["median"]) for r in (c, a, s)), speedup("jacobian")),
         ("fixed-point solve from a 1e-3 guess, time",
          *(fmt_ms(r["fixed_point"]["median"]) for r in (c, a, s)), speedup("fixed_point")),
-        ("fixed-point solve, iterations (scipy: strides)",
+        ("fixed-point solve, iterations (scipy: Jacobians, strides)",
          str(c["fixed_point_iterations"]), str(a["fixed_point_iterations"]),
          f"{s['fixed_point_iterations']} ({s['fixed_point_strides']} strides)", "—"),
         (f"batch, 1 thread (scipy: serial loop), N = {c['batch_1']['iters']} / {s['batch_1']['iters']}",
@@ -405,12 +420,13 @@ def render(results):
         f"in DP and {refs['check_batch_arkode']:.1e} in the batch.",
         "",
         f"Machine ({m['date']}): {m['cpu']}, {m['cores']} cores ({m['usable_cores']} usable), {m['system']}; "
-        f"Python {m['python']}, numpy {m['numpy']}, scipy {m['scipy']}, stridemap {m['stridemap']} ({m['revision']}); {libs}. "
+        f"Python {m['python']}, numpy {m['numpy']}, scipy {m['scipy']}, "
+        f"stridemap {m['stridemap']} ({m['revision']}; {m['core_build']}); {libs}. "
         f"GIL-free 2-thread / 1-thread baseline (hashlib): {m['parallel_baseline']:.2f} before, "
         f"{results['after']['parallel_baseline']:.2f} after the run; 1-min load average before: {m['load_average']:.2f}.",
     ]
-    if results["warning"]:
-        notes += ["", results["warning"]]
+    for warning in results["warnings"]:
+        notes += ["", warning]
     return "\n".join(lines + notes)
 
 
@@ -432,9 +448,7 @@ def main(argv=None):
     results["scipy"] = bench_scipy(settings, model, Z_batch, refs)
     results["references"] = {k: v for k, v in refs.items() if not isinstance(v, np.ndarray)}
     results["elapsed_s"] = time.perf_counter() - t_start
-    results["after"] = dict(parallel_baseline=parallel_baseline(),
-                            load_average=os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan"))
-    results["warning"] = busy_warning(results["machine"], results["after"])
+    results["after"], results["warnings"] = after_run(results["machine"])
 
     print(render(results))
     print(f"\n(total {results['elapsed_s']:.0f} s)", flush=True)

@@ -17,6 +17,7 @@ void init_hybrid(py::module_& m) {
       .def_readwrite("atol", &SimulationOptions::atol)
       .def_readwrite("max_phase_time", &SimulationOptions::max_phase_time)
       .def_readwrite("max_steps", &SimulationOptions::max_steps)
+      .def_readwrite("max_step", &SimulationOptions::max_step)
       .def_readwrite("max_events", &SimulationOptions::max_events)
       .def_readwrite("guard_tol", &SimulationOptions::guard_tol)
       .def_readwrite("dense_dt", &SimulationOptions::dense_dt)

@@ -57,11 +57,12 @@ class ReturnMap:
     the policy's; :attr:`alpha_names` lists them.
 
     Options: ``integrator`` ("cvodes" or "arkode"), ``rtol``/``atol`` (1e-10),
-    ``max_phase_time`` (s), ``max_steps`` per phase, ``max_events`` per stride.
+    ``max_phase_time`` (s), ``max_steps`` per phase, ``max_step`` (s, 0: unbounded),
+    ``max_events`` per stride.
     """
 
     def __init__(self, model, policy=None, section=None, *, integrator="cvodes", rtol=1e-10,
-                 atol=1e-10, max_phase_time=5.0, max_steps=50000, max_events=40):
+                 atol=1e-10, max_phase_time=5.0, max_steps=50000, max_step=0.0, max_events=40):
         if not isinstance(model, _core.HybridSystem):
             raise TypeError(f"model: expected a stridemap model, got {type(model).__name__}")
         if policy is not None and not callable(getattr(policy, "build", None)):
@@ -74,7 +75,8 @@ class ReturnMap:
         if integrator not in ("cvodes", "arkode"):
             raise ValueError(f"integrator: must be 'cvodes' or 'arkode', got {integrator!r}")
         opt.integrator = getattr(_core.IntegratorKind, integrator)
-        for name, v in (("rtol", rtol), ("atol", atol), ("max_phase_time", max_phase_time)):
+        for name, v in (("rtol", rtol), ("atol", atol), ("max_phase_time", max_phase_time),
+                        ("max_step", max_step)):
             setattr(opt, name, float(v))
         opt.max_steps = int(max_steps)
         opt.max_events = int(max_events)

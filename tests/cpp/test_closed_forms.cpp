@@ -7,8 +7,10 @@
 
 #include <cmath>
 #include <limits>
+#include <string>
 #include <vector>
 
+#include "deadline.hpp"
 #include "stridemap/hybrid/simulator.hpp"
 #include "test_systems.hpp"
 
@@ -45,15 +47,52 @@ SimulationOptions tight(Flow f) {
 
 SimulationResult run(const HybridSystem& sys, const Vec& x0, double t_final,
                      const SimulationOptions& opt, const Mat* S0 = nullptr, int phase0 = 0) {
-  Workspace ws;
-  return stridemap::simulate(sys, nullptr, nullptr, phase0, x0, sys.initial_p(), S0, t_final, opt,
-                             ws);
+  // Under a deadline: a simulation that never returns fails the test instead
+  // of hanging the suite.
+  return with_deadline([&] {
+    Workspace ws;
+    return stridemap::simulate(sys, nullptr, nullptr, phase0, x0, sys.initial_p(), S0, t_final,
+                               opt, ws);
+  });
 }
 
 Vec vec4(double a, double b, double c, double d) {
   Vec v(4);
   v << a, b, c, d;
   return v;
+}
+
+// --- Reaching the final time ---------------------------------------------------
+
+TEST(FinalTime, OdePhaseReturnsAtTheFinalTime) {
+  // The simplest use of simulate(): integrate an ODE phase up to t_final. It
+  // must return with t = t_final, whether or not a trajectory is recorded (the
+  // backends are then driven in normal or in one-step mode).
+  const double T = 1.0;
+  for (IntegratorKind kind : kIntegrators) {
+    for (bool record : {false, true}) {
+      SCOPED_TRACE(std::string(integrator_name(kind)) + (record ? ", recording" : ", not recording"));
+      SpringMass sys(1.0, 4.0, 10.0);  // the touch guard h = x + 10 never fires
+      Vec x0(2);
+      x0 << 0.5, 0.0;
+      SimulationOptions o;
+      o.integrator = kind;
+      try {
+        const SimulationResult r = with_deadline([&] {
+          Workspace ws;
+          stridemap::Trajectory traj;
+          return stridemap::simulate(sys, nullptr, nullptr, 0, x0, sys.initial_p(), nullptr, T, o,
+                                     ws, record ? &traj : nullptr);
+        });
+        EXPECT_FALSE(r.reached_section);
+        EXPECT_EQ(r.t, T);
+        // x = 0.5 cos(2 t) at rtol = 1e-10: global error ~1e-10.
+        EXPECT_NEAR(r.x[0], 0.5 * std::cos(2.0 * T), 1e-8);
+      } catch (const DeadlineExceeded& e) {
+        ADD_FAILURE() << e.what();
+      }
+    }
+  }
 }
 
 // --- Ballistic flight -------------------------------------------------------
@@ -243,13 +282,15 @@ TEST(GuardAtStopTime, ClosedFormZeroExactlyAtMaxPhaseTimeIsAnEventNotATimeout) {
   const Vec x0 = vec4(0.0, 1.0, 0.0, 0.0);
   SimulationOptions o = tight(Flow::kClosedForm);
   o.max_phase_time = 0.5;
-  // The phase ends exactly when the guard reaches zero: that is an event.
-  const SimulationResult r = run(sys, x0, 10.0, o);
-  ASSERT_GE(r.events.size(), 1u);
+  // The phase ends exactly when the guard reaches zero: that is an event (the
+  // run then ends at t_final = 0.75 s in the guard-free phase "after").
+  const SimulationResult r = run(sys, x0, 0.75, o);
+  ASSERT_EQ(r.events.size(), 1u);
   EXPECT_EQ(r.events[0].t, 0.5);
+  EXPECT_EQ(r.phase, LevelCrossing::kAfter);
   // A hair shorter and the flight times out.
   o.max_phase_time = 0.5 - 1e-9;
-  EXPECT_THROW(run(sys, x0, 10.0, o), stridemap::NoTouchdownError);
+  EXPECT_THROW(run(sys, x0, 0.75, o), stridemap::NoTouchdownError);
 }
 
 TEST(GuardAtStopTime, OdeZeroAtFinalTimeIsNeitherLostNorDuplicated) {
@@ -345,35 +386,64 @@ TEST(GuardGrazing, NearTangentialTouchDoesNotFire) {
 
 // --- Crossing directions --------------------------------------------------------
 
-TEST(CrossingDirection, EveryDirectionFiresAtItsCrossing) {
-  // y = 4 t - g t^2 / 2 crosses y = 0.5 upwards at t_up and downwards at t_down.
-  const double g = 9.81, v = 4.0, c = 0.5;
-  const double disc = std::sqrt(v * v - 2.0 * g * c);
-  const double t_up = (v - disc) / g, t_down = (v + disc) / g;
-  struct Case {
-    double sign;
-    CrossingDirection dir;
-    double t;
-    const char* what;
-  };
-  const Case cases[] = {
-      {+1.0, CrossingDirection::kDecreasing, t_down, "h = y - c, + to -"},
-      {+1.0, CrossingDirection::kIncreasing, t_up, "h = y - c, - to +"},
-      {+1.0, CrossingDirection::kEither, t_up, "h = y - c, either"},
-      {-1.0, CrossingDirection::kDecreasing, t_up, "h = c - y, + to -"},
-      {-1.0, CrossingDirection::kIncreasing, t_down, "h = c - y, - to +"},
-  };
+struct DirectionCase {
+  double sign;             // h = sign (y - c)
+  CrossingDirection dir;
+  bool fires;              // whether the guard fires in the window
+  const char* what;
+};
+
+/// Runs every case on a trajectory that crosses y = c exactly once in the time
+/// window (so no integrator step can step over a pair of crossings) and checks
+/// the event against the closed-form crossing time @p t_cross.
+void check_directions(const Vec& x0, double g, double c, double t_final, double t_cross,
+                      const std::vector<DirectionCase>& cases) {
   for (Flow f : kAllFlows) {
-    for (const Case& cs : cases) {
+    for (const DirectionCase& cs : cases) {
       SCOPED_TRACE(std::string(flow_name(f)) + ": " + cs.what);
       LevelCrossing sys(f == Flow::kClosedForm, cs.sign, cs.dir, g, c);
-      const SimulationResult r = run(sys, vec4(0.0, 0.0, 0.0, v), 1.0, tight(f));
-      ASSERT_EQ(r.events.size(), 1u);
+      const SimulationResult r = run(sys, x0, t_final, tight(f));
+      if (!cs.fires) {
+        EXPECT_TRUE(r.events.empty()) << "fired at t = " << r.events[0].t;
+        continue;
+      }
+      EXPECT_EQ(r.events.size(), 1u) << "never fired";
+      if (r.events.size() != 1u) continue;
       // Root of a quadratic flow: ~1e-14 s (closed form), ~rtol (ODE).
-      EXPECT_NEAR(r.events[0].t, cs.t, 1e-10);
+      EXPECT_NEAR(r.events[0].t, t_cross, 1e-10);
       EXPECT_EQ(r.phase, LevelCrossing::kAfter);
     }
   }
+}
+
+TEST(CrossingDirection, RisingThroughTheLevel) {
+  // y = 4 t - g t^2 / 2 rises through c = 0.5 at t_up and peaks at t = 0.41 s;
+  // the window [0, 0.3] s contains the upward crossing only.
+  const double g = 9.81, v = 4.0, c = 0.5;
+  const double t_up = (v - std::sqrt(v * v - 2.0 * g * c)) / g;
+  check_directions(vec4(0.0, 0.0, 0.0, v), g, c, 0.3, t_up,
+                   {{+1.0, CrossingDirection::kIncreasing, true, "h = y - c (from -0.5), - to +"},
+                    {+1.0, CrossingDirection::kEither, true, "h = y - c (from -0.5), either"},
+                    {-1.0, CrossingDirection::kDecreasing, true, "h = c - y (from +0.5), + to -"},
+                    {-1.0, CrossingDirection::kEither, true, "h = c - y (from +0.5), either"},
+                    // Crossings against the guard's direction never fire; these
+                    // guards start on their firing side ("beyond zero") and must
+                    // first come back before they can fire.
+                    {+1.0, CrossingDirection::kDecreasing, false, "h = y - c (from -0.5), + to -"},
+                    {-1.0, CrossingDirection::kIncreasing, false, "h = c - y (from +0.5), - to +"}});
+}
+
+TEST(CrossingDirection, FallingThroughTheLevel) {
+  // Dropped from y = 1 at rest: falls through c = 0.5 at t = sqrt(2 (1 - c) / g).
+  const double g = 9.81, c = 0.5;
+  const double t_down = std::sqrt(2.0 * (1.0 - c) / g);
+  check_directions(vec4(0.0, 1.0, 0.0, 0.0), g, c, 0.5, t_down,
+                   {{+1.0, CrossingDirection::kDecreasing, true, "h = y - c (from +0.5), + to -"},
+                    {+1.0, CrossingDirection::kEither, true, "h = y - c (from +0.5), either"},
+                    {-1.0, CrossingDirection::kIncreasing, true, "h = c - y (from -0.5), - to +"},
+                    {-1.0, CrossingDirection::kEither, true, "h = c - y (from -0.5), either"},
+                    {+1.0, CrossingDirection::kIncreasing, false, "h = y - c (from +0.5), - to +"},
+                    {-1.0, CrossingDirection::kDecreasing, false, "h = c - y (from -0.5), + to -"}});
 }
 
 // --- Two guards at the same instant --------------------------------------------
@@ -419,11 +489,15 @@ TEST(SimultaneousGuards, BothFireInPhaseGuardOrderDeterministically) {
       ex(1, 4) = -0.5 * T * T;
       ex(3, 4) = -T;
       EXPECT_LT((r.S.topRows(4) - ex).cwiseAbs().maxCoeff(), 1e-10);
-      // The event-time sensitivity of each contact depends on its own height:
-      // dt/dheight = 1 / |yd| at the contact.
-      const double yd = g * t_star;
-      EXPECT_NEAR(r.events[0].dt[4 + (b_first ? 2 : 1)], 1.0 / yd, 1e-9);
-      EXPECT_NEAR(r.events[1].dt[4 + (b_first ? 1 : 2)], 1.0 / yd, 1e-9);
+      // The event-time sensitivity of each contact depends on its own height
+      // only: dt/dheight = 1 / yd = -1 / (g t*) (a higher contact is reached
+      // earlier); roundoff-level agreement for the closed-form crossing.
+      const double yd = -g * t_star;
+      const int ha = 4 + TwoContacts::kHeightA, hb = 4 + TwoContacts::kHeightB;
+      EXPECT_NEAR(r.events[0].dt[b_first ? hb : ha], 1.0 / yd, 1e-9);
+      EXPECT_NEAR(r.events[1].dt[b_first ? ha : hb], 1.0 / yd, 1e-9);
+      EXPECT_EQ(r.events[0].dt[b_first ? ha : hb], 0.0);
+      EXPECT_EQ(r.events[1].dt[b_first ? hb : ha], 0.0);
       // Deterministic: repeated runs give bit-identical results.
       for (int i = 1; i < 3; ++i) {
         EXPECT_EQ(runs[static_cast<std::size_t>(i)].events.size(), r.events.size());

@@ -17,6 +17,10 @@
 ///    phase: the phases only record which contacts were made); guards contact_a:
 ///    h = y - height_a and contact_b: h = y - height_b (both + to -); each reset
 ///    adds 1 to its counter. With height_a == height_b both fire at one instant.
+///    Section "impact" (BallImpactSection): z = (xd, yd), the velocity just
+///    before an impact; the lift applies the impact, x0 = (0, 0, xd, -e yd), and
+///    the stride ends at the next impact, so in closed form P(z) = (xd, e yd),
+///    the period is T = -2 e yd / g.
 ///  - LevelCrossing: state (x, y, xd, yd) under gravity (parameters gravity,
 ///    level c); one guard "level": h = s (y - c) (s = +1 or -1) with a chosen
 ///    crossing direction, from phase "flight" to the terminal phase "after"
@@ -30,6 +34,7 @@
 #include "stridemap/hybrid/guard.hpp"
 #include "stridemap/hybrid/hybrid_system.hpp"
 #include "stridemap/hybrid/phase.hpp"
+#include "stridemap/hybrid/section.hpp"
 
 namespace stridemap_test {
 
@@ -42,6 +47,7 @@ using stridemap::InvalidArgument;
 using stridemap::Mat;
 using stridemap::MRef;
 using stridemap::Phase;
+using stridemap::Section;
 using stridemap::StrideStatus;
 using stridemap::Vec;
 using stridemap::VRef;
@@ -143,6 +149,38 @@ class BouncingBall final : public HybridSystem {
 
  private:
   bool closed_form_;
+};
+
+/// The impact section of BouncingBall (see the file comment).
+class BallImpactSection final : public Section {
+ public:
+  BallImpactSection()
+      : Section("impact", {"xd", "yd"}, BouncingBall::kFlight, BouncingBall::kImpact,
+                {BouncingBall::kFlight}) {}
+  void lift(const CRef& z, const CRef& p, VRef x0, VRef p0) const override {
+    if (!(z[1] < 0.0))
+      stridemap::StrideError::raise(StrideStatus::kInvalidState,
+                                    "the ball must be falling before an impact (yd < 0)", "flight",
+                                    0.0, Vec(z));
+    x0 << 0.0, 0.0, z[0], -p[BouncingBall::kRestitution] * z[1];
+    p0 = p;
+  }
+  void lift_jacobian(const CRef& z, const CRef& p, MRef xz, MRef xp, MRef pz,
+                     MRef pp) const override {
+    xz.setZero();
+    xz(2, 0) = 1.0;
+    xz(3, 1) = -p[BouncingBall::kRestitution];
+    xp.setZero();
+    xp(3, BouncingBall::kRestitution) = -z[1];
+    pz.setZero();
+    pp.setIdentity();
+  }
+  void project(const CRef& x, const CRef&, VRef z) const override { z << x[2], x[3]; }
+  void project_jacobian(const CRef&, const CRef&, MRef zx, MRef zp) const override {
+    zx.setZero();
+    zx(0, 2) = zx(1, 3) = 1.0;
+    zp.setZero();
+  }
 };
 
 // ---------------------------------------------------------------------------

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <vector>
 
 #include "stridemap/core/errors.hpp"
@@ -75,14 +76,21 @@ class SundialsBase : public OdeSolver {
     s->message_ = std::string(module ? module : "") + "::" + (function ? function : "") + ": " +
                   (msg ? msg : "");
   }
-  /// Rethrows an exception captured in a callback, else checks @p flag.
-  void check(int flag, const char* call, const char* flag_name) {
+  /// SUNDIALS' GetReturnFlagName functions return a malloc'ed string.
+  using FlagNamer = char* (*)(long int);
+  /// Rethrows an exception captured in a callback, else checks @p flag; the flag
+  /// name is only looked up (and freed) on failure.
+  void check(int flag, const char* call, FlagNamer namer) {
     if (error_) {
       std::exception_ptr e = error_;
       error_ = nullptr;
       std::rethrow_exception(e);
     }
-    check_sundials(flag, call, flag_name, message_);
+    if (flag >= 0) return;
+    char* name = namer ? namer(flag) : nullptr;
+    const std::string flag_name = name ? name : "?";
+    std::free(name);
+    check_sundials(flag, call, flag_name.c_str(), message_);
   }
   void set_tolerances(double rtol, double atol, int n_controlled) {
     rtol_ = rtol;
@@ -126,71 +134,75 @@ class CvodesSolver final : public SundialsBase {
   }
 
   void start(OdeProblem& problem, double t0, const double* y0, const int* directions,
-             double t_stop, double rtol, double atol, long max_steps,
+             double t_stop, double rtol, double atol, long max_steps, double max_step,
              int n_controlled) override {
     begin(problem, y0, directions);
     int flag;
     if (!initialized_) {
       flag = CVodeInit(mem_, rhs_cb, t0, y_);
-      check(flag, "CVodeInit", CVodeGetReturnFlagName(flag));
+      check(flag, "CVodeInit", CVodeGetReturnFlagName);
       flag = CVodeSetUserData(mem_, this);
-      check(flag, "CVodeSetUserData", CVodeGetReturnFlagName(flag));
+      check(flag, "CVodeSetUserData", CVodeGetReturnFlagName);
       flag = CVodeSetErrHandlerFn(mem_, err_cb, this);
-      check(flag, "CVodeSetErrHandlerFn", CVodeGetReturnFlagName(flag));
+      check(flag, "CVodeSetErrHandlerFn", CVodeGetReturnFlagName);
       nls_ = SUNNonlinSol_FixedPoint(y_, 0, ctx_);
-      if (nls_ == nullptr) check(-1, "SUNNonlinSol_FixedPoint", "NULL");
+      if (nls_ == nullptr) check(-1, "SUNNonlinSol_FixedPoint", nullptr);
       flag = CVodeSetNonlinearSolver(mem_, nls_);
-      check(flag, "CVodeSetNonlinearSolver", CVodeGetReturnFlagName(flag));
+      check(flag, "CVodeSetNonlinearSolver", CVodeGetReturnFlagName);
       if (nroots_ > 0) {
         flag = CVodeRootInit(mem_, nroots_, root_cb);
-        check(flag, "CVodeRootInit", CVodeGetReturnFlagName(flag));
+        check(flag, "CVodeRootInit", CVodeGetReturnFlagName);
         flag = CVodeSetNoInactiveRootWarn(mem_);
-        check(flag, "CVodeSetNoInactiveRootWarn", CVodeGetReturnFlagName(flag));
+        check(flag, "CVodeSetNoInactiveRootWarn", CVodeGetReturnFlagName);
       }
       initialized_ = true;
     } else {
       flag = CVodeReInit(mem_, t0, y_);
-      check(flag, "CVodeReInit", CVodeGetReturnFlagName(flag));
+      check(flag, "CVodeReInit", CVodeGetReturnFlagName);
     }
     set_tolerances(rtol, atol, n_controlled);
     if (n_controlled < n_) {
       flag = CVodeWFtolerances(mem_, weight_cb);
-      check(flag, "CVodeWFtolerances", CVodeGetReturnFlagName(flag));
+      check(flag, "CVodeWFtolerances", CVodeGetReturnFlagName);
     } else {
       flag = CVodeSStolerances(mem_, rtol, atol);
-      check(flag, "CVodeSStolerances", CVodeGetReturnFlagName(flag));
+      check(flag, "CVodeSStolerances", CVodeGetReturnFlagName);
     }
     flag = CVodeSetMaxNumSteps(mem_, max_steps);
-    check(flag, "CVodeSetMaxNumSteps", CVodeGetReturnFlagName(flag));
+    check(flag, "CVodeSetMaxNumSteps", CVodeGetReturnFlagName);
+    flag = CVodeSetMaxStep(mem_, max_step);
+    check(flag, "CVodeSetMaxStep", CVodeGetReturnFlagName);
     flag = CVodeSetStopTime(mem_, t_stop);
-    check(flag, "CVodeSetStopTime", CVodeGetReturnFlagName(flag));
+    check(flag, "CVodeSetStopTime", CVodeGetReturnFlagName);
     if (nroots_ > 0) {
       flag = CVodeSetRootDirection(mem_, directions_.data());
-      check(flag, "CVodeSetRootDirection", CVodeGetReturnFlagName(flag));
+      check(flag, "CVodeSetRootDirection", CVodeGetReturnFlagName);
     }
     t_stop_ = t_stop;
   }
 
   OdeStop advance(bool one_step, double& t, double* y) override {
     const int flag = CVode(mem_, t_stop_, y_, &t, one_step ? CV_ONE_STEP : CV_NORMAL);
-    check(flag, "CVode", CVodeGetReturnFlagName(flag));
+    check(flag, "CVode", CVodeGetReturnFlagName);
     const double* d = NV_DATA_S(y_);
     for (int i = 0; i < n_; ++i) y[i] = d[i];
     if (flag == CV_ROOT_RETURN) return OdeStop::kRoot;
-    if (flag == CV_TSTOP_RETURN) return OdeStop::kStopTime;
+    // In normal mode the output time is t_stop: reaching it is the stop time
+    // (CVode reports CV_SUCCESS there, not CV_TSTOP_RETURN).
+    if (flag == CV_TSTOP_RETURN || !one_step || t >= t_stop_) return OdeStop::kStopTime;
     return OdeStop::kStep;
   }
 
   void root_info(int* found) override {
     const int flag = CVodeGetRootInfo(mem_, found);
-    check(flag, "CVodeGetRootInfo", CVodeGetReturnFlagName(flag));
+    check(flag, "CVodeGetRootInfo", CVodeGetReturnFlagName);
   }
 
   void interpolate(double t, double* y) override {
     N_Vector out = N_VMake_Serial(n_, y, ctx_);
     const int flag = CVodeGetDky(mem_, t, 0, out);
     N_VDestroy(out);
-    check(flag, "CVodeGetDky", CVodeGetReturnFlagName(flag));
+    check(flag, "CVodeGetDky", CVodeGetReturnFlagName);
   }
 
   long steps() const override {
@@ -205,7 +217,8 @@ class CvodesSolver final : public SundialsBase {
   double t_stop_ = 0.0;
 };
 
-/// ARKODE ERKStep with the Verner 8(7) explicit Runge-Kutta pair.
+/// ARKODE ERKStep with the Fehlberg 7(8) explicit Runge-Kutta pair (13 stages,
+/// the highest-order ERK table SUNDIALS 6.4 ships).
 class ArkodeSolver final : public SundialsBase {
  public:
   using SundialsBase::SundialsBase;
@@ -214,70 +227,72 @@ class ArkodeSolver final : public SundialsBase {
   }
 
   void start(OdeProblem& problem, double t0, const double* y0, const int* directions,
-             double t_stop, double rtol, double atol, long max_steps,
+             double t_stop, double rtol, double atol, long max_steps, double max_step,
              int n_controlled) override {
     begin(problem, y0, directions);
     int flag;
     if (!initialized_) {
       mem_ = ERKStepCreate(rhs_cb, t0, y_, ctx_);
-      if (mem_ == nullptr) check(-1, "ERKStepCreate", "NULL");
+      if (mem_ == nullptr) check(-1, "ERKStepCreate", nullptr);
       flag = ERKStepSetUserData(mem_, this);
-      check(flag, "ERKStepSetUserData", ERKStepGetReturnFlagName(flag));
+      check(flag, "ERKStepSetUserData", ERKStepGetReturnFlagName);
       flag = ERKStepSetErrHandlerFn(mem_, err_cb, this);
-      check(flag, "ERKStepSetErrHandlerFn", ERKStepGetReturnFlagName(flag));
+      check(flag, "ERKStepSetErrHandlerFn", ERKStepGetReturnFlagName);
       if (nroots_ > 0) {
         flag = ERKStepRootInit(mem_, nroots_, root_cb);
-        check(flag, "ERKStepRootInit", ERKStepGetReturnFlagName(flag));
+        check(flag, "ERKStepRootInit", ERKStepGetReturnFlagName);
         flag = ERKStepSetNoInactiveRootWarn(mem_);
-        check(flag, "ERKStepSetNoInactiveRootWarn", ERKStepGetReturnFlagName(flag));
+        check(flag, "ERKStepSetNoInactiveRootWarn", ERKStepGetReturnFlagName);
       }
       initialized_ = true;
     } else {
       flag = ERKStepReInit(mem_, rhs_cb, t0, y_);
-      check(flag, "ERKStepReInit", ERKStepGetReturnFlagName(flag));
+      check(flag, "ERKStepReInit", ERKStepGetReturnFlagName);
     }
     // Set the method after every (re)initialisation: ReInit does not keep it.
     flag = ERKStepSetTableNum(mem_, ARKODE_FEHLBERG_13_7_8);
-    check(flag, "ERKStepSetTableNum", ERKStepGetReturnFlagName(flag));
+    check(flag, "ERKStepSetTableNum", ERKStepGetReturnFlagName);
     set_tolerances(rtol, atol, n_controlled);
     if (n_controlled < n_) {
       flag = ERKStepWFtolerances(mem_, weight_cb);
-      check(flag, "ERKStepWFtolerances", ERKStepGetReturnFlagName(flag));
+      check(flag, "ERKStepWFtolerances", ERKStepGetReturnFlagName);
     } else {
       flag = ERKStepSStolerances(mem_, rtol, atol);
-      check(flag, "ERKStepSStolerances", ERKStepGetReturnFlagName(flag));
+      check(flag, "ERKStepSStolerances", ERKStepGetReturnFlagName);
     }
     flag = ERKStepSetMaxNumSteps(mem_, max_steps);
-    check(flag, "ERKStepSetMaxNumSteps", ERKStepGetReturnFlagName(flag));
+    check(flag, "ERKStepSetMaxNumSteps", ERKStepGetReturnFlagName);
+    flag = ERKStepSetMaxStep(mem_, max_step);
+    check(flag, "ERKStepSetMaxStep", ERKStepGetReturnFlagName);
     flag = ERKStepSetStopTime(mem_, t_stop);
-    check(flag, "ERKStepSetStopTime", ERKStepGetReturnFlagName(flag));
+    check(flag, "ERKStepSetStopTime", ERKStepGetReturnFlagName);
     if (nroots_ > 0) {
       flag = ERKStepSetRootDirection(mem_, directions_.data());
-      check(flag, "ERKStepSetRootDirection", ERKStepGetReturnFlagName(flag));
+      check(flag, "ERKStepSetRootDirection", ERKStepGetReturnFlagName);
     }
     t_stop_ = t_stop;
   }
 
   OdeStop advance(bool one_step, double& t, double* y) override {
     const int flag = ERKStepEvolve(mem_, t_stop_, y_, &t, one_step ? ARK_ONE_STEP : ARK_NORMAL);
-    check(flag, "ERKStepEvolve", ERKStepGetReturnFlagName(flag));
+    check(flag, "ERKStepEvolve", ERKStepGetReturnFlagName);
     const double* d = NV_DATA_S(y_);
     for (int i = 0; i < n_; ++i) y[i] = d[i];
     if (flag == ARK_ROOT_RETURN) return OdeStop::kRoot;
-    if (flag == ARK_TSTOP_RETURN) return OdeStop::kStopTime;
+    if (flag == ARK_TSTOP_RETURN || !one_step || t >= t_stop_) return OdeStop::kStopTime;
     return OdeStop::kStep;
   }
 
   void root_info(int* found) override {
     const int flag = ERKStepGetRootInfo(mem_, found);
-    check(flag, "ERKStepGetRootInfo", ERKStepGetReturnFlagName(flag));
+    check(flag, "ERKStepGetRootInfo", ERKStepGetReturnFlagName);
   }
 
   void interpolate(double t, double* y) override {
     N_Vector out = N_VMake_Serial(n_, y, ctx_);
     const int flag = ERKStepGetDky(mem_, t, 0, out);
     N_VDestroy(out);
-    check(flag, "ERKStepGetDky", ERKStepGetReturnFlagName(flag));
+    check(flag, "ERKStepGetDky", ERKStepGetReturnFlagName);
   }
 
   long steps() const override {

@@ -18,6 +18,8 @@ void SimulationOptions::validate() const {
   positive(guard_tol, "guard_tol");
   if (max_steps < 1) throw InvalidArgument("max_steps", "must be >= 1");
   if (max_events < 1) throw InvalidArgument("max_events", "must be >= 1");
+  if (!(max_step >= 0.0) || !std::isfinite(max_step))
+    throw InvalidArgument("max_step", "must be finite and >= 0");
   if (!(dense_dt >= 0.0) || !std::isfinite(dense_dt))
     throw InvalidArgument("dense_dt", "must be finite and >= 0");
 }
@@ -41,12 +43,13 @@ bool all_finite(const Vec& v) { return v.allFinite(); }
 class PhaseOde final : public OdeProblem {
  public:
   PhaseOde(const HybridSystem& sys, const Phase& phase, const Vec& p, const Mat* Sp,
-           const std::vector<char>& masked, int nroots, double tol)
+           const std::vector<char>& masked, const std::vector<double>& sign, int nroots, double tol)
       : sys_(sys),
         phase_(phase),
         p_(p),
         Sp_(Sp),
         masked_(masked),
+        sign_(sign),
         nx_(sys.num_states()),
         nc_(Sp ? static_cast<int>(Sp->cols()) : 0),
         nroots_(nroots),
@@ -62,9 +65,8 @@ class PhaseOde final : public OdeProblem {
     Eigen::Map<Vec> xd(ydot, nx_);
     phase_.vector_field(x, p_, xd);
     if (!xd.allFinite())
-      throw IntegratorError(StrideStatus::kIntegratorFailure,
-                            "non-finite vector field in phase " + phase_.name(), phase_.name(), 0.0,
-                            Vec(x));
+      StrideError::raise(StrideStatus::kIntegratorFailure,
+                         "non-finite vector field in phase " + phase_.name(), "", 0.0, Vec(x));
     if (nc_ > 0) {
       phase_.jacobians(x, p_, fx_, fp_);
       Eigen::Map<const Mat> Sx(y + nx_, nx_, nc_);
@@ -79,8 +81,12 @@ class PhaseOde final : public OdeProblem {
     const auto& guards = phase_.guards();
     for (int i = 0; i < nroots_; ++i) {
       if (i < static_cast<int>(guards.size())) {
-        const double h = sys_.guard(guards[static_cast<std::size_t>(i)]).value(x, p_);
-        g[i] = masked_[static_cast<std::size_t>(i)] ? h - tol_ : h;
+        const auto si = static_cast<std::size_t>(i);
+        const double h = sys_.guard(guards[si]).value(x, p_);
+        // Root functions are the signed guard values s h, which fire decreasing
+        // through zero; a masked guard watches s h (|h| while the side of an
+        // "either" guard is unknown) rising through +tol instead.
+        g[i] = masked_[si] ? (sign_[si] == 0.0 ? std::abs(h) : sign_[si] * h) - tol_ : sign_[si] * h;
       } else {
         g[i] = 1.0;
       }
@@ -93,6 +99,7 @@ class PhaseOde final : public OdeProblem {
   const Vec& p_;
   const Mat* Sp_;
   const std::vector<char>& masked_;
+  const std::vector<double>& sign_;
   int nx_, nc_, nroots_;
   double tol_;
   Mat fx_, fp_;
@@ -112,6 +119,10 @@ class Run {
         nx_(sys.num_states()),
         np_(sys.num_p()),
         nth_(policy ? policy->num_parameters() : 0) {}
+
+  int phase() const { return phase_; }
+  double time() const { return t_; }
+  const Vec& state() const { return x_; }
 
   SimulationResult go(int phase0, const Vec& x0, const Vec& q0, const Mat* S0, double t_final) {
     if (phase0 < 0 || phase0 >= sys_.num_phases()) throw InvalidArgument("phase", "out of range");
@@ -270,8 +281,10 @@ class Run {
     const Phase& ph = sys_.phase(phase_);
     const auto& gl = ph.guards();
     masked_.assign(gl.size(), 0);
+    sign_.assign(gl.size(), 1.0);
     Vec f(nx_), hx(nx_), hp(np_);
     ph.vector_field(x_, p_, f);
+    const double tol = opt_.guard_tol;
     int failure = -1, transition = -1;
     for (std::size_t i = 0; i < gl.size(); ++i) {
       const Guard& g = sys_.guard(gl[i]);
@@ -279,16 +292,21 @@ class Run {
       if (!std::isfinite(h))
         StrideError::raise(StrideStatus::kInvalidState, "guard '" + g.name() + "' is not finite",
                            ph.name(), t_, x_);
+      // Signed value s h: the guard fires when s h decreases through zero.
+      const int dir = static_cast<int>(g.direction());
+      double s = dir < 0 ? 1.0 : -1.0;
+      if (dir == 0) s = h > tol ? 1.0 : (h < -tol ? -1.0 : 0.0);
+      sign_[i] = s;
+      const double v = s == 0.0 ? 0.0 : s * h;
       if (g.is_failure()) {
-        if (h <= 0.0 && failure < 0) failure = gl[i];
+        if (v <= 0.0 && failure < 0) failure = gl[i];
         continue;
       }
-      if (h > opt_.guard_tol) continue;
+      if (v > tol) continue;
       g.gradient(x_, p_, hx, hp);
       const double hdot = hx.dot(f);
-      const int dir = static_cast<int>(g.direction());
-      const bool moving = dir == 0 ? true : (dir < 0 ? hdot < 0.0 : hdot > 0.0);
-      if (std::abs(h) <= opt_.guard_tol && moving) {
+      const bool moving = s == 0.0 ? hdot != 0.0 : s * hdot < 0.0;
+      if (std::abs(v) <= tol && moving) {
         if (transition < 0) transition = gl[i];
       } else {
         masked_[i] = 1;
@@ -309,9 +327,7 @@ class Run {
       bool at_zero = reported[i] != 0;
       if (!at_zero) {
         const double h = g.value(x_, p_);
-        const int dir = static_cast<int>(g.direction());
-        at_zero = dir <= 0 ? h <= opt_.guard_tol : -h <= opt_.guard_tol;
-        if (dir == 0) at_zero = std::abs(h) <= opt_.guard_tol;
+        at_zero = sign_[i] == 0.0 ? std::abs(h) <= opt_.guard_tol : sign_[i] * h <= opt_.guard_tol;
       }
       if (!at_zero) continue;
       if (g.is_failure()) {
@@ -343,7 +359,7 @@ class Run {
     OdeSolver& solver = ws_.solver(opt_.integrator, ny, nroots);
     Mat Sp;
     if (sens_) Sp = S_.middleRows(nx_, np_);
-    PhaseOde ode(sys_, ph, p_, sens_ ? &Sp : nullptr, masked_, nroots, opt_.guard_tol);
+    PhaseOde ode(sys_, ph, p_, sens_ ? &Sp : nullptr, masked_, sign_, nroots, opt_.guard_tol);
     Vec y(ny);
     std::vector<int> dirs(static_cast<std::size_t>(nroots), 0), found(static_cast<std::size_t>(nroots), 0);
     const double t_limit = t_ + opt_.max_phase_time;
@@ -352,10 +368,10 @@ class Run {
       y.head(nx_) = x_;
       if (sens_) Eigen::Map<Mat>(y.data() + nx_, nx_, nc_) = S_.topRows(nx_);
       for (std::size_t i = 0; i < gl.size(); ++i)
-        dirs[i] = masked_[i] ? 1 : static_cast<int>(sys_.guard(gl[i]).direction());
+        dirs[i] = masked_[i] ? 1 : -1;
       try {
         solver.start(ode, t_, y.data(), dirs.data(), t_stop, opt_.rtol, opt_.atol, opt_.max_steps,
-                     opt_.sensitivity_error_control ? ny : nx_);
+                     opt_.max_step, opt_.sensitivity_error_control ? ny : nx_);
         OdeStop stop;
         double t_prev = t_;
         for (;;) {
@@ -384,6 +400,7 @@ class Run {
         if (!found[i]) continue;
         if (masked_[i]) {
           masked_[i] = 0;
+          if (sign_[i] == 0.0) sign_[i] = sys_.guard(gl[i]).value(x_, p_) > 0.0 ? 1.0 : -1.0;
           unmasked = true;
         } else {
           reported[i] = 1;
@@ -423,10 +440,8 @@ class Run {
     for (std::size_t i = 0; i < gl.size(); ++i) {
       const Guard& g = sys_.guard(gl[i]);
       const double M = ph.guard_curvature_bound(g, x0, p_, span);
-      const int dir = static_cast<int>(g.direction());
-      // Sign s such that the guard fires when s*h decreases through zero.
-      double s = dir > 0 ? -1.0 : 1.0;
-      if (dir == 0) s = g.value(x0, p_) >= 0.0 ? 1.0 : -1.0;
+      // The guard fires when s h decreases through zero (sign_ from enter_phase).
+      double s = sign_[i];
       auto F = [&](double tau, double& v, double& dv) {
         ph.flow(tau, x0, p_, xt);
         ph.vector_field(xt, p_, f);
@@ -437,16 +452,27 @@ class Run {
       double start = 0.0;
       if (masked_[i]) {
         // Wait until s*h has risen above guard_tol.
+        // Wait until s h (|h| for an "either" guard at zero) has risen above guard_tol.
+        const double s_mask = s;
         auto G = [&](double tau, double& v, double& dv) {
-          F(tau, v, dv);
-          v = opt_.guard_tol - v;
-          dv = -dv;
+          ph.flow(tau, x0, p_, xt);
+          ph.vector_field(xt, p_, f);
+          g.gradient(xt, p_, hx, hp);
+          const double h = g.value(xt, p_);
+          const double sg = s_mask == 0.0 ? (h >= 0.0 ? 1.0 : -1.0) : s_mask;
+          v = opt_.guard_tol - sg * h;
+          dv = -sg * hx.dot(f);
         };
         double v, dv;
         G(0.0, v, dv);
         if (v > 0.0) start = first_zero(G, 0.0, span, M);
         t_unmask[i] = start;
         if (!std::isfinite(start)) continue;
+        if (s == 0.0) {
+          ph.flow(start, x0, p_, xt);
+          s = g.value(xt, p_) >= 0.0 ? 1.0 : -1.0;
+          sign_[i] = s;
+        }
       }
       double v, dv;
       F(start, v, dv);
@@ -497,6 +523,7 @@ class Run {
   Vec x_, p_, theta_;
   Mat S_;
   std::vector<char> masked_;
+  std::vector<double> sign_;  ///< per watched guard: it fires when sign * h decreases through 0
   SimulationResult res_;
 };
 
@@ -508,7 +535,16 @@ SimulationResult simulate(const HybridSystem& system, const StridePolicy* policy
                           Workspace& workspace, Trajectory* trajectory) {
   options.validate();
   Run run(system, policy, section, options, workspace, trajectory);
-  return run.go(phase0, x0, q0, S0, t_final);
+  try {
+    return run.go(phase0, x0, q0, S0, t_final);
+  } catch (const StrideError& e) {
+    // Failures raised below the event loop (e.g. in a model's vector field)
+    // get the phase, time and state here.
+    if (e.phase().empty() && phase0 >= 0 && phase0 < system.num_phases())
+      StrideError::raise(e.status(), e.what(), system.phase(run.phase()).name(), run.time(),
+                         run.state());
+    throw;
+  }
 }
 
 Mat saltation_matrix(const HybridSystem& system, int guard, int phase, const Vec& x, const Vec& p) {

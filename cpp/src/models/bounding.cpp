@@ -44,7 +44,7 @@ void leg_terms(B::Leg leg, const CRef& x, const CRef& p, bool derivatives, LegTe
   const V2 d(x[0] + r.x() - p[sl.toe], x[1] + r.y());
   const double l = d.norm();
   if (!(l > 1e-9 * l0))
-    throw StrideError(StrideStatus::kFell, "leg length reached zero", "stance", 0.0, Vec(x));
+    StrideError::raise(StrideStatus::kFell, "leg length reached zero", "", 0.0, Vec(x));
   const V2 u = d / l, n(-u.y(), u.x());
   out.F = k * (l0 - l) * u + (tau / l) * n;
   out.M = cross(r, out.F) - tau;

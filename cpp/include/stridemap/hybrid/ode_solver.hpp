@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// The ODE backends used inside a phase: SUNDIALS CVODES (Adams) and ARKODE
-/// (explicit Verner 8(7) Runge-Kutta), both with rootfinding. The simulator
+/// (explicit Fehlberg 7(8) Runge-Kutta), both with rootfinding. The simulator
 /// integrates the state together with its variational system as one vector.
 #include <exception>
 #include <memory>
@@ -39,10 +39,11 @@ class OdeSolver {
   virtual int num_roots() const = 0;
   /// Starts a new integration at (t0, y0) with the given root directions
   /// (-1, 0, +1 per root), stop time, tolerances and maximum number of steps.
-  /// Only the first @p n_controlled components enter the local error test (the
-  /// others, e.g. sensitivities, get zero error weight).
+  /// @p max_step bounds the step size (0: unbounded). Only the first
+  /// @p n_controlled components enter the local error test (the others, e.g.
+  /// sensitivities, get zero error weight).
   virtual void start(OdeProblem& problem, double t0, const double* y0, const int* directions,
-                     double t_stop, double rtol, double atol, long max_steps,
+                     double t_stop, double rtol, double atol, long max_steps, double max_step,
                      int n_controlled) = 0;
   /// Advances to the next root or to the stop time (or by one internal step if
   /// @p one_step); writes the time and state reached.

@@ -1,6 +1,7 @@
 #pragma once
 /// @file
 /// Safeguarded scalar root search used for phases with a closed-form flow.
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -23,7 +24,21 @@ double first_zero(Fn&& fn, double t_a, double t_b, double curvature, double t_to
   const double inf = std::numeric_limits<double>::infinity();
   double t = t_a, F = 0.0, dF = 0.0;
   fn(t, F, dF);
+  // Values of F within f_noise of zero are rounding noise of its evaluation.
+  const double f_noise = 1e-14 * std::max(1.0, std::abs(F));
   double lo = t, hi = inf, Fhi = 0.0, dFhi = 0.0;
+  // Whether F crosses below zero just after a near-zero point t0: probes at
+  // growing distances until F leaves the rounding band. Returns true for a
+  // crossing (F < -f_noise at tp) and false for a touch (F > f_noise at tp, or F
+  // stuck at zero for 1e-6 s); tp, Fp, dFp: the last probe.
+  auto past_zero = [&](double t0, double& tp, double& Fp, double& dFp) {
+    for (double d = std::max(1e3 * t_tol, 1e-10);; d *= 10.0) {
+      tp = std::min(t0 + d, t_b);
+      fn(tp, Fp, dFp);
+      if (Fp < -f_noise) return true;
+      if (Fp > f_noise || d >= 1e-6 || tp >= t_b) return Fp < 0.0 && tp >= t_b;
+    }
+  };
   for (int it = 0; it < max_iter; ++it) {
     double s;
     const double disc = std::sqrt(dF * dF + 2.0 * curvature * F);
@@ -45,6 +60,18 @@ double first_zero(Fn&& fn, double t_a, double t_b, double curvature, double t_to
     const double tn = t + s;
     double Fnew, dFnew;
     fn(tn, Fnew, dFnew);
+    if (Fnew <= 0.0 && Fnew > -f_noise) {
+      // At rounding level: a crossing only if F goes clearly below zero after
+      // tn, else a tangential touch (which does not fire) and the search goes on.
+      double tp, Fp, dFp;
+      if (!past_zero(tn, tp, Fp, dFp)) {
+        if (tp >= t_b) return inf;
+        t = tp;
+        F = Fp;
+        dF = dFp;
+        continue;
+      }
+    }
     if (Fnew <= 0.0) {
       lo = t;
       hi = tn;
@@ -52,7 +79,23 @@ double first_zero(Fn&& fn, double t_a, double t_b, double curvature, double t_to
       dFhi = dFnew;
       break;
     }
-    if (s <= t_tol) return tn;  // converged onto a zero from above
+    if (s <= t_tol) {
+      // Converged onto a zero from above: a crossing only if F goes clearly below
+      // zero after it; otherwise a tangential touch, and the search resumes past it.
+      double tp, Fp, dFp;
+      if (past_zero(tn, tp, Fp, dFp)) {
+        lo = tn;
+        hi = tp;
+        Fhi = Fp;
+        dFhi = dFp;
+        break;
+      }
+      if (tp >= t_b) return inf;
+      t = tp;
+      F = Fp;
+      dF = dFp;
+      continue;
+    }
     t = tn;
     F = Fnew;
     dF = dFnew;

@@ -43,6 +43,7 @@ struct SimulationOptions {
   double atol = 1e-10;          ///< absolute tolerance (states and sensitivities)
   double max_phase_time = 5.0;  ///< maximum duration of one phase, s
   long max_steps = 50000;       ///< maximum internal steps per phase
+  double max_step = 0.0;        ///< maximum step size of the ODE backend, s (0: unbounded)
   int max_events = 40;          ///< maximum events per stride before giving up
   double guard_tol = 1e-10;     ///< |h| below which a guard counts as at zero
   double dense_dt = 0.0;        ///< spacing of recorded trajectory samples (0: steps only)

@@ -1,0 +1,503 @@
+"""
+stridemap C++ core: hybrid integration, return maps and exact Jacobians
+"""
+from __future__ import annotations
+import collections.abc
+import numpy
+import numpy.typing
+import typing
+__all__: list[str] = ['Bounding', 'BoundingController', 'BoundingGaitReference', 'ConstraintViolationError', 'ConvergenceError', 'DlqrResult', 'EventRecord', 'FallError', 'FixedControls', 'FixedPointOptions', 'FixedPointResult', 'HybridSystem', 'IntegratorError', 'IntegratorKind', 'InvalidStateError', 'NoLiftoffError', 'NoTouchdownError', 'ReturnMap', 'SLIP', 'STATUS_NAMES', 'Section', 'SectionNotReachedError', 'SimulationOptions', 'SimulationResult', 'StabilityReport', 'StrideEquation', 'StrideError', 'StrideEvaluation', 'StridePolicy', 'analyze_stability', 'dlqr', 'fix_coordinate', 'fix_parameter', 'saltation_matrix', 'simulate', 'solve_fixed_point', 'solve_fixed_point_bounded']
+class StrideError(RuntimeError):
+    """
+    A stride could not be completed. Attributes: status, phase, time, state.
+    """
+class FallError(StrideError):
+    """
+    A hip or the torso reached the ground.
+    """
+class NoTouchdownError(StrideError):
+    """
+    A flight phase exceeded its maximum duration.
+    """
+class NoLiftoffError(StrideError):
+    """
+    A stance phase exceeded its maximum duration.
+    """
+class IntegratorError(StrideError):
+    """
+    SUNDIALS or the event search failed.
+    """
+class InvalidStateError(StrideError):
+    """
+    The state lies outside the section's domain.
+    """
+class SectionNotReachedError(StrideError):
+    """
+    Too many events before the section was reached.
+    """
+class ConstraintViolationError(StrideError):
+    """
+    A model constraint was violated.
+    """
+class ConvergenceError(RuntimeError):
+    """
+    A numerical search (Newton, NLopt, Riccati) did not converge.
+    """
+class IntegratorKind:
+    """
+    Members:
+    
+      cvodes
+    
+      arkode
+    """
+    __members__: typing.ClassVar[dict[str, IntegratorKind]]
+    arkode: typing.ClassVar[IntegratorKind]
+    cvodes: typing.ClassVar[IntegratorKind]
+    @typing.overload
+    def __eq__(self, other: IntegratorKind) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: IntegratorKind) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class SimulationOptions:
+    """
+    Options of a hybrid simulation.
+    """
+    integrator: IntegratorKind
+    sensitivity_error_control: bool
+    def __init__(self) -> None:
+        ...
+    def validate(self) -> None:
+        ...
+    @property
+    def atol(self) -> float:
+        ...
+    @atol.setter
+    def atol(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def dense_dt(self) -> float:
+        ...
+    @dense_dt.setter
+    def dense_dt(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def guard_tol(self) -> float:
+        ...
+    @guard_tol.setter
+    def guard_tol(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_events(self) -> int:
+        ...
+    @max_events.setter
+    def max_events(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_phase_time(self) -> float:
+        ...
+    @max_phase_time.setter
+    def max_phase_time(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_steps(self) -> int:
+        ...
+    @max_steps.setter
+    def max_steps(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def rtol(self) -> float:
+        ...
+    @rtol.setter
+    def rtol(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class HybridSystem:
+    """
+    Base class of all models.
+    """
+    def energy(self, phase: typing.SupportsInt | typing.SupportsIndex, x: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], p: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> float:
+        """
+        Total mechanical energy, J.
+        """
+    def guard_index(self, name: str) -> int:
+        ...
+    def guard_value(self, guard: typing.SupportsInt | typing.SupportsIndex, x: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], p: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> float:
+        ...
+    def initial_p(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        ...
+    def internal_index(self, name: str) -> int:
+        ...
+    def phase_index(self, name: str) -> int:
+        ...
+    def vector_field(self, phase: typing.SupportsInt | typing.SupportsIndex, x: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], p: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        ...
+    @property
+    def guard_names(self) -> list[str]:
+        ...
+    @property
+    def internal_names(self) -> list[str]:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def parameter_names(self) -> list[str]:
+        ...
+    @property
+    def parameter_values(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        ...
+    @property
+    def phase_names(self) -> list[str]:
+        ...
+    @property
+    def state_names(self) -> list[str]:
+        ...
+class Section:
+    """
+    A Poincare section.
+    """
+    @property
+    def coordinates(self) -> list[str]:
+        ...
+    @property
+    def dim(self) -> int:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+class EventRecord:
+    """
+    One event of a simulation.
+    """
+    @property
+    def S(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+        ...
+    @property
+    def dt(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        ...
+    @property
+    def from_phase(self) -> int:
+        ...
+    @property
+    def guard(self) -> int:
+        ...
+    @property
+    def p(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        ...
+    @property
+    def t(self) -> float:
+        ...
+    @property
+    def to_phase(self) -> int:
+        ...
+    @property
+    def x(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        ...
+class SimulationResult:
+    @property
+    def S(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+        ...
+    @property
+    def dt(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        ...
+    @property
+    def events(self) -> list[EventRecord]:
+        ...
+    @property
+    def phase(self) -> int:
+        ...
+    @property
+    def phases(self) -> list[int]:
+        ...
+    @property
+    def q(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        ...
+    @property
+    def reached_section(self) -> bool:
+        ...
+    @property
+    def t(self) -> float:
+        ...
+    @property
+    def x(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        ...
+class SLIP(HybridSystem):
+    """
+    Spring-loaded inverted pendulum: state (x, y, xd, yd), touchdown angle from the vertical (toe ahead positive). Section 'apex': z = (y, xd).
+    """
+    def __init__(self, mass: typing.SupportsFloat | typing.SupportsIndex = 80.0, stiffness: typing.SupportsFloat | typing.SupportsIndex = 20000.0, leg_length: typing.SupportsFloat | typing.SupportsIndex = 1.0, gravity: typing.SupportsFloat | typing.SupportsIndex = 9.81) -> None:
+        ...
+    def section(self, name: str = 'apex') -> Section:
+        ...
+class Bounding(HybridSystem):
+    """
+    Sagittal bounding model with massless springy legs (seed 003, Table I). State (x, y, theta, xd, yd, thetad); theta > 0 nose up; leg angles from the vertical, toe ahead positive. Sections 'anterior_touchdown' (z = y, theta, xd, yd, thetad) and 'apex' (z = y, theta, xd, thetad).
+    """
+    @staticmethod
+    def leg_angle(leg: str, x: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], p: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> float:
+        """
+        Angle of a stance leg from the vertical (toe ahead positive), rad.
+        """
+    def __init__(self, mass: typing.SupportsFloat | typing.SupportsIndex = 20.865, inertia: typing.SupportsFloat | typing.SupportsIndex = 1.39, hip_to_com: typing.SupportsFloat | typing.SupportsIndex = 0.276, leg_length: typing.SupportsFloat | typing.SupportsIndex = 0.323, stiffness: typing.SupportsFloat | typing.SupportsIndex = 7040.0, gravity: typing.SupportsFloat | typing.SupportsIndex = 9.81) -> None:
+        ...
+    def section(self, name: str = 'anterior_touchdown') -> Section:
+        ...
+class StridePolicy:
+    """
+    Base class of stride policies.
+    """
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def parameter_names(self) -> list[str]:
+        ...
+    @property
+    def parameter_values(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        ...
+class FixedControls(StridePolicy):
+    """
+    Internal control slots held at constant values.
+    """
+    def __init__(self, system: HybridSystem, slots: collections.abc.Sequence[str], values: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> None:
+        ...
+class BoundingGaitReference:
+    """
+    Nominal values of a bounding gait for the controllers of seed 003.
+    """
+    def __init__(self) -> None:
+        ...
+    @property
+    def dphi_a(self) -> float:
+        ...
+    @dphi_a.setter
+    def dphi_a(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def dphi_p(self) -> float:
+        ...
+    @dphi_p.setter
+    def dphi_p(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def energy(self) -> float:
+        ...
+    @energy.setter
+    def energy(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def forward_speed(self) -> float:
+        ...
+    @forward_speed.setter
+    def forward_speed(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def gamma_a_td(self) -> float:
+        ...
+    @gamma_a_td.setter
+    def gamma_a_td(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def gamma_p_lo(self) -> float:
+        ...
+    @gamma_p_lo.setter
+    def gamma_p_lo(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def gamma_p_td(self) -> float:
+        ...
+    @gamma_p_td.setter
+    def gamma_p_td(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class BoundingController(StridePolicy):
+    """
+    Seed 003 controller: (32)-(33) with gain c, energy controller (35) with gain K, velocity feedback (36) with gain K_vel.
+    """
+    def __init__(self, model: Bounding, gait: BoundingGaitReference, c: typing.SupportsFloat | typing.SupportsIndex, K: typing.SupportsFloat | typing.SupportsIndex = 0.0, K_vel: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+        ...
+class StrideEvaluation:
+    """
+    One evaluation of a return map.
+    """
+    @property
+    def jacobian(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+        ...
+    @property
+    def parameter_jacobian(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+        ...
+    @property
+    def period(self) -> float:
+        ...
+    @property
+    def period_gradient(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        ...
+    @property
+    def simulation(self) -> SimulationResult:
+        ...
+    @property
+    def z(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        ...
+class ReturnMap:
+    """
+    Poincare return map P(z, alpha).
+    """
+    def __init__(self, system: HybridSystem, policy: StridePolicy, section: Section, options: SimulationOptions = ...) -> None:
+        ...
+    def alpha_index(self, name: str) -> int:
+        ...
+    def batch(self, z: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, n]"], alphas: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, n]"] | None = None, jacobian: bool = False, threads: typing.SupportsInt | typing.SupportsIndex = 0) -> dict:
+        """
+        Parallel evaluation of many rows; failures give a status code per sample.
+        """
+    def evaluate(self, z: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], alpha: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, derivatives: str = 'none') -> StrideEvaluation:
+        """
+        Evaluates one stride; derivatives in {'none', 'state', 'all'}.
+        """
+    def lift(self, z: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], int]:
+        """
+        Lift Sigma(z): (x0, p0, start phase) of a stride from z.
+        """
+    def trajectory(self, z: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], alpha: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, dense_dt: typing.SupportsFloat | typing.SupportsIndex = 0.001) -> tuple[StrideEvaluation, tuple]:
+        """
+        One stride with a dense record: (evaluation, (t, x, phase)).
+        """
+    @property
+    def alpha(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        ...
+    @property
+    def alpha_names(self) -> list[str]:
+        ...
+    @property
+    def dim(self) -> int:
+        ...
+    @property
+    def options(self) -> SimulationOptions:
+        ...
+    @property
+    def policy(self) -> StridePolicy:
+        ...
+    @property
+    def section(self) -> Section:
+        ...
+    @property
+    def system(self) -> HybridSystem:
+        ...
+class StrideEquation:
+    @property
+    def name(self) -> str:
+        ...
+class FixedPointOptions:
+    def __init__(self) -> None:
+        ...
+    @property
+    def initial_damping(self) -> float:
+        ...
+    @initial_damping.setter
+    def initial_damping(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_iterations(self) -> int:
+        ...
+    @max_iterations.setter
+    def max_iterations(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def tolerance(self) -> float:
+        ...
+    @tolerance.setter
+    def tolerance(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class FixedPointResult:
+    @property
+    def alpha(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        ...
+    @property
+    def iterations(self) -> int:
+        ...
+    @property
+    def residual(self) -> float:
+        ...
+    @property
+    def stride(self) -> StrideEvaluation:
+        ...
+    @property
+    def z(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        ...
+class StabilityReport:
+    @property
+    def abs_determinant(self) -> float:
+        ...
+    @property
+    def eigenvalues(self) -> typing.Annotated[numpy.typing.NDArray[numpy.complex128], "[m, 1]"]:
+        ...
+    @property
+    def spectral_radius(self) -> float:
+        ...
+class DlqrResult:
+    @property
+    def K(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+        ...
+    @property
+    def P(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+        ...
+    @property
+    def closed_loop_eigenvalues(self) -> typing.Annotated[numpy.typing.NDArray[numpy.complex128], "[m, 1]"]:
+        ...
+def analyze_stability(A: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, n]"]) -> StabilityReport:
+    ...
+def dlqr(A: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, n]"], B: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, n]"], Q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, n]"], R: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, n]"]) -> DlqrResult:
+    ...
+def fix_coordinate(index: typing.SupportsInt | typing.SupportsIndex, target: typing.SupportsFloat | typing.SupportsIndex) -> StrideEquation:
+    """
+    Extra equation z[index] = target.
+    """
+def fix_parameter(index: typing.SupportsInt | typing.SupportsIndex, target: typing.SupportsFloat | typing.SupportsIndex) -> StrideEquation:
+    """
+    Extra equation alpha[index] = target.
+    """
+def saltation_matrix(system: HybridSystem, guard: typing.SupportsInt | typing.SupportsIndex, phase: typing.SupportsInt | typing.SupportsIndex, x: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], p: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+    """
+    Saltation matrix of a guard for the combined variation of [x; p].
+    """
+def simulate(system: HybridSystem, phase: typing.SupportsInt | typing.SupportsIndex, x0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], p: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], t_final: typing.SupportsFloat | typing.SupportsIndex, options: SimulationOptions = ...) -> tuple[SimulationResult, list[float], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], list[int]]:
+    """
+    Simulates a model without policy or section until t_final; returns (result, t, x, phase).
+    """
+def solve_fixed_point(map: ReturnMap, z0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], alpha0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], free: collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], equations: collections.abc.Sequence[StrideEquation], options: FixedPointOptions = ...) -> FixedPointResult:
+    """
+    Gauss-Newton / Levenberg-Marquardt on z - P(z, alpha) = 0 plus extra equations.
+    """
+def solve_fixed_point_bounded(map: ReturnMap, z0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], alpha0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], free: collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], equations: collections.abc.Sequence[StrideEquation], lower: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], upper: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], options: FixedPointOptions = ...) -> FixedPointResult:
+    """
+    Bound-constrained fixed-point search (NLopt SLSQP on the squared residual).
+    """
+STATUS_NAMES: dict = {0: 'ok', 1: 'fell', 2: 'no_touchdown', 3: 'no_liftoff', 4: 'integrator_failure', 5: 'invalid_state', 6: 'section_not_reached', 7: 'constraint_violated'}
