@@ -347,18 +347,22 @@ def _stride_error(model, model_kwargs, policy_kwargs, options, z, call):
     return None
 
 
-_SLIP_LONG_STANCE = ("SLIP", dict(angle=0.3), 0.15, [1.0, 3.0])   # stance lasts 0.21 s
-_BOUNDING_LONG_STANCE = ("Bounding", dict(anterior=0.2, posterior=0.26), 0.1, list(BOUNDING_Z))  # 0.128 s
+#: (model, touchdown, max_phase_time, z, start of the stance): the SLIP's stance (0.21 s)
+#: begins after the closed-form flight sqrt(2 (y - l0 cos gamma) / g) = 0.0954 s; the
+#: bounding stride begins in its anterior stance (0.128 s).
+_SLIP_LONG_STANCE = ("SLIP", dict(angle=0.3), 0.15, [1.0, 3.0], math.sqrt(2 * (1 - math.cos(0.3)) / 9.81))
+_BOUNDING_LONG_STANCE = ("Bounding", dict(anterior=0.2, posterior=0.26), 0.1, list(BOUNDING_Z), 0.0)
 
 
-@pytest.mark.parametrize("model, td, max_phase_time, z, call", [
+@pytest.mark.parametrize("model, td, max_phase_time, z, t_stance, call", [
     (*_SLIP_LONG_STANCE, "map"), (*_SLIP_LONG_STANCE, "jacobian"),
     (*_BOUNDING_LONG_STANCE, "map"), (*_BOUNDING_LONG_STANCE, "batch"),
 ], ids=["slip-map", "slip-jacobian", "bounding-map", "bounding-batch"])
-def test_stance_longer_than_max_phase_time_raises_no_liftoff(sandbox, model, td, max_phase_time, z, call):
+def test_stance_longer_than_max_phase_time_raises_no_liftoff(sandbox, model, td, max_phase_time, z, t_stance,
+                                                            call):
     # Documented: a stance phase that exceeds max_phase_time is a NoLiftoffError (status
-    # no_liftoff in a batch), with the stance phase and t = max_phase_time. The flight
-    # before it is shorter than max_phase_time (SLIP: 0.095 s; bounding: none).
+    # no_liftoff in a batch) in the stance phase, at the stride time where the phase ran
+    # out (its start + max_phase_time). The flight before it is shorter than max_phase_time.
     out = sandbox.run(_stride_error, model, {}, td, dict(max_phase_time=max_phase_time), z, call, timeout=5)
     assert out[0] == "returned", describe(out)
     if call == "batch":
@@ -366,7 +370,8 @@ def test_stance_longer_than_max_phase_time_raises_no_liftoff(sandbox, model, td,
     else:
         name, status, phase, t = out[1]
         assert (name, status) == ("NoLiftoffError", "no_liftoff")
-        assert phase.startswith("stance") and t == pytest.approx(max_phase_time, rel=1e-12)
+        assert phase.startswith("stance")
+        assert t == pytest.approx(t_stance + max_phase_time, rel=1e-12)
 
 
 @pytest.mark.parametrize("model_kwargs, options", [

@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import Phase, event, example, given, settings
+from hypothesis import Phase, currently_in_test_context, event, example, given, settings
 from hypothesis import strategies as st
 
 import stridemap as sm
@@ -38,7 +38,9 @@ GAIT_LIMIT = 40.0
 def check(sandbox, fn, *args, limit=LIMIT):
     out = sandbox.run(fn, *args, timeout=limit)
     # Statistics (pytest --hypothesis-show-statistics): how many examples got how far.
-    event(out[0] if out[0] != "raised" else out[1] + ": " + out[2][:50])
+    if currently_in_test_context():
+        event(out[0] if out[0] != "raised" else out[1] + ": " + out[2][:50])
+    if out[-1] > 0.3: print("SLOW", round(out[-1], 2), fn.__name__, out[0], str(out[1])[:60], flush=True)
     assert out[0] in ("returned", "raised"), f"{fn.__name__}{args!r}: {describe(out)}"
     return out
 
@@ -61,13 +63,18 @@ RARELY = st.sampled_from([False, False, False, True])
 
 
 def around(value, rel):
-    lo, hi = value - rel * abs(value), value + rel * abs(value)
-    return st.floats(min(lo, hi), max(lo, hi))
+    """value (1 + rel u), u in [-1, 1]: Hypothesis' simplest draw (u = 0) is the value itself."""
+    return st.floats(-1.0, 1.0).map(lambda u: value * (1.0 + rel * u))
+
+
+#: Valid (finite, positive) but extreme parameter magnitudes: stiff or sluggish dynamics.
+extreme = st.sampled_from([1e-300, 1e300, 1e-12, 1e12, 1e-6, 1e6, 5e-324])
 
 
 def hostile_number(default):
-    """Special values, the negated default, any float."""
-    return st.one_of(special, around(-default, 0.5), any_float)
+    """Extreme magnitudes, special values, the negated default, any float."""
+    return st.one_of(extreme.map(lambda f: f * default if f > 1e-300 else f), special, around(-default, 0.5),
+                     any_float)
 
 
 @st.composite
@@ -96,7 +103,7 @@ hostile_angle = st.one_of(st.floats(-4.0, 4.0), st.sampled_from([math.pi / 2, -m
 def vector(draw, nominal, scale, hostile):
     """A tuple near ``nominal`` (+- ``scale``), with some or all entries from ``hostile``."""
     mode = draw(MODES)
-    z = [draw(st.floats(v - s, v + s)) for v, s in zip(nominal, scale)]
+    z = [v + s * draw(st.floats(-1.0, 1.0)) for v, s in zip(nominal, scale)]
     if mode == "one":
         for i in draw(st.lists(st.integers(0, len(z) - 1), min_size=1, max_size=2)):
             z[i] = draw(hostile)
@@ -360,9 +367,12 @@ def options(draw):
     return out
 
 
-@settings(max_examples=80, deadline=None, phases=NO_SHRINK)
+@settings(max_examples=100, deadline=None, phases=NO_SHRINK)
 @given(case=stride_case(), options=options(),
        section=st.sampled_from([None, None, None, "apex", "anterior_touchdown", "foo", 3]))
+# Found by this test: a stance longer than max_phase_time (documented: NoLiftoffError).
+@example(case=("SLIP", {}, (0.3,), None, (1.0, 3.0)), options={"max_phase_time": 0.15}, section=None)
+@example(case=("Bounding", {}, BOUNDING_TD, None, tuple(BOUNDING_Z)), options={"max_phase_time": 0.1}, section=None)
 def test_return_map_construction_and_options(sandbox, case, options, section):
     kind, params, td, _, z = case
     if section in ("apex", "anterior_touchdown") and kind == "SLIP":
@@ -379,14 +389,14 @@ alpha_changes = st.lists(st.tuples(st.integers(0, 20), st.one_of(special, any_fl
 
 
 @pytest.mark.parametrize("what", ["map", "jacobian", "parameter_jacobian", "energy", "lift"])
-@settings(max_examples=100, deadline=None, phases=NO_SHRINK)
+@settings(max_examples=150, deadline=None, phases=NO_SHRINK)
 @given(case=stride_case(), changes=st.one_of(st.just([]), st.just([]), st.just([]), alpha_changes))
 def test_stride_evaluations(sandbox, what, case, changes):
     kind, params, td, section, z = case
     check(sandbox, call_map, kind, params, td, section, z, what, changes)
 
 
-@settings(max_examples=60, deadline=None, phases=NO_SHRINK)
+@settings(max_examples=80, deadline=None, phases=NO_SHRINK)
 @given(case=stride_case(), extra=st.lists(bounding_state(), max_size=3),
        threads=st.sampled_from([None, 1, 2, 3]), jacobian=st.booleans())
 def test_batch(sandbox, case, extra, threads, jacobian):
@@ -397,12 +407,23 @@ def test_batch(sandbox, case, extra, threads, jacobian):
     check(sandbox, call_batch, kind, params, td, section, Z, threads, jacobian)
 
 
-@settings(max_examples=60, deadline=None, phases=NO_SHRINK)
+@settings(max_examples=100, deadline=None, phases=NO_SHRINK)
 @given(case=stride_case(), strides=st.integers(1, 3),
        dense_dt=st.one_of(st.just(1e-3), st.floats(1e-4, 0.1), st.sampled_from([0.0, NAN, -1.0])))
 def test_simulate(sandbox, case, strides, dense_dt):
     kind, params, td, section, z = case
     check(sandbox, call_simulate, kind, params, td, section, z, strides, dense_dt)
+
+
+@pytest.mark.parametrize("case, dense_dt", [
+    (("Bounding", {"inertia": 1e-300}, BOUNDING_TD, None, tuple(BOUNDING_Z)), 1e-3),
+    (("SLIP", {"gravity": 7.305858989953343, "mass": 1e-300}, (0.3,), None, (0.9626669149493203, 3.029627501558103)),
+     1e-4),
+], ids=["bounding-inertia=1e-300", "slip-mass=1e-300"])
+def test_simulate_found_cases(sandbox, case, dense_dt):
+    # Found by test_simulate (fuzz profile): dynamics too fast to resolve. P(z) raises
+    # IntegratorError after max_steps at once; the dense record must stop as well.
+    check(sandbox, call_simulate, *case, 1, dense_dt)
 
 
 @settings(max_examples=12, deadline=None, phases=NO_SHRINK)
@@ -419,7 +440,7 @@ def test_find_gait(sandbox, kind, data):
     check(sandbox, call_find_gait, kind, params, speed, td, limit=GAIT_LIMIT)
 
 
-@settings(max_examples=40, deadline=None, phases=NO_SHRINK)
+@settings(max_examples=60, deadline=None, phases=NO_SHRINK)
 @given(z0=bounding_state(), td=touchdown(BOUNDING_TD),
        xd=st.one_of(around(1.2, 0.05), around(1.2, 0.05), special, any_float),
        extra=st.sampled_from([{}, {}, {"theta": -0.023}, {"touchdown_posterior": 0.26}]),
@@ -468,7 +489,7 @@ def test_stability(sandbox, n, data):
     check(sandbox, call_stability, A)
 
 
-@settings(max_examples=30, deadline=None, phases=NO_SHRINK)
+@settings(max_examples=60, deadline=None, phases=NO_SHRINK)
 @given(gait=st.sampled_from([0, 1]),
        c=st.one_of(st.floats(-2, 2), st.floats(-2, 2), special, any_float),
        K=st.one_of(st.just(0.0), st.floats(0, 1), special),
