@@ -51,9 +51,22 @@ class FixedPoint:
     period: float
 
 
+def _number(name, value):
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name}: expected a number, got {value!r}") from None
+    if not np.isfinite(v):
+        raise ValueError(f"{name}: must be finite, got {v}")
+    return v
+
+
 def _fixes(P, fix):
     eqs = []
+    if fix is not None and not isinstance(fix, dict):
+        raise TypeError("fix: expected a dict {name: value}")
     for name, value in (fix or {}).items():
+        value = _number(f"fix[{name!r}]", value)
         if name in P.coordinates:
             eqs.append(_core.fix_coordinate(P.coordinates.index(name), float(value)))
         elif name in P.alpha_names:
@@ -71,7 +84,10 @@ def fixed_point(P, z0, *, fix=None, free=(), alpha=None, bounds=None, tol=1e-8, 
     ``[z, alpha_free]`` the search runs NLopt SLSQP instead. Raises
     :class:`~stridemap.ConvergenceError` when no fixed point is found.
     """
-    z0 = np.asarray(z0, dtype=float)
+    try:
+        z0 = np.asarray(z0, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(f"z0: expected a numeric array of length {P.dim}") from None
     if z0.shape != (P.dim,):
         raise ValueError(f"z0: expected shape ({P.dim},), got {z0.shape}")
     idx = []
@@ -177,17 +193,20 @@ def find_gait(model, forward_speed, touchdown, *, guess=None, section=None, tol=
     :class:`~stridemap.ConvergenceError` when no gait is found near the request.
     ``options`` go to :class:`ReturnMap` (integrator, rtol, ...).
     """
+    if not isinstance(model, _core.HybridSystem):
+        raise TypeError(f"model: expected a stridemap model, got {type(model).__name__}")
     if model.name not in _SEEDS:
-        raise TypeError(f"find_gait: unsupported model {model.name}")
+        raise TypeError(f"model: find_gait does not support {model.name}")
     nt = 1 if model.name == "SLIP" else 2
-    td = np.atleast_1d(np.asarray(touchdown, dtype=float))
+    try:
+        td = np.atleast_1d(np.asarray(touchdown, dtype=float))
+    except (TypeError, ValueError):
+        raise TypeError(f"touchdown: expected {nt} angle(s) in rad, got {touchdown!r}") from None
     if td.shape != (nt,):
         raise ValueError(f"touchdown: expected {nt} angle(s), got {td.shape}")
     if not np.all(np.isfinite(td)) or np.any(np.abs(td) >= np.pi / 2):
         raise ValueError(f"touchdown: angles must be finite and within (-pi/2, pi/2), got {td}")
-    v = float(forward_speed)
-    if not np.isfinite(v):
-        raise ValueError(f"forward_speed: must be finite, got {forward_speed}")
+    v = _number("forward_speed", forward_speed)
     seed = _nearest_seed(model, v, td)
     speed_index = 1 if model.name == "SLIP" else 2
     target_section = section or ("apex" if model.name == "SLIP" else "anterior_touchdown")

@@ -77,9 +77,14 @@ class ReturnMap:
         opt.integrator = getattr(_core.IntegratorKind, integrator)
         for name, v in (("rtol", rtol), ("atol", atol), ("max_phase_time", max_phase_time),
                         ("max_step", max_step)):
-            setattr(opt, name, float(v))
-        opt.max_steps = int(max_steps)
-        opt.max_events = int(max_events)
+            try:
+                setattr(opt, name, float(v))
+            except (TypeError, ValueError):
+                raise TypeError(f"{name}: expected a number, got {v!r}") from None
+        for name, v in (("max_steps", max_steps), ("max_events", max_events)):
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+                raise TypeError(f"{name}: expected an integer, got {v!r}")
+            setattr(opt, name, int(v))
         opt.validate()
         self.model = model
         self.policy = policy

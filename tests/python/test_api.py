@@ -624,7 +624,7 @@ def test_fixed_point_under_bounds(bounding_map):
     np.testing.assert_allclose(fp.z, BOUNDING_Z, atol=1e-6)
 
 
-def test_find_gait_from_a_guess_and_repr(bounding):
+def test_find_gait_from_a_guess_and_repr(bounding, bounding_map):
     g = sm.find_gait(bounding, forward_speed=1.2, touchdown=BOUNDING_TD)
     again = sm.find_gait(bounding, forward_speed=1.2, touchdown=BOUNDING_TD, guess=g)
     np.testing.assert_allclose(again.z, g.z, atol=1e-8)
@@ -632,8 +632,4 @@ def test_find_gait_from_a_guess_and_repr(bounding):
     assert "Bounding" in repr(g) and "xd=1.2" in repr(g)
     np.testing.assert_allclose(g.eigenvalues, sm.stability(g.jacobian).eigenvalues)
     assert g.spectral_radius == pytest.approx(np.abs(g.eigenvalues).max())
-    assert g.energy == pytest.approx(bounding_map_energy(bounding, g.z), rel=1e-14)
-
-
-def bounding_map_energy(model, z):
-    return sm.ReturnMap(model, FT(anterior=0.2, posterior=0.26)).energy(z)
+    assert g.energy == pytest.approx(bounding_map.energy(g.z), rel=1e-14)

@@ -14,7 +14,8 @@ at 1e300 m/s that exhaust max_steps with sensitivities, take ~1-2 s).
 Hypothesis' deadline cannot interrupt a call that never returns, so it is off
 (deadline=None) and the sandbox enforces the wall-clock limits; shrinking is off
 because each shrink step of a hang would cost a full limit. The "ci" profile
-(conftest.py) is derandomised: the same examples on every run, about 30 s in all.
+(conftest.py) is derandomised: the same examples on every run, about 20 s in all plus
+the limit of each call that hangs; HYPOTHESIS_PROFILE=fuzz draws new ones.
 """
 import math
 
@@ -40,7 +41,6 @@ def check(sandbox, fn, *args, limit=LIMIT):
     # Statistics (pytest --hypothesis-show-statistics): how many examples got how far.
     if currently_in_test_context():
         event(out[0] if out[0] != "raised" else out[1] + ": " + out[2][:50])
-    if out[-1] > 0.3: print("SLOW", round(out[-1], 2), fn.__name__, out[0], str(out[1])[:60], flush=True)
     assert out[0] in ("returned", "raised"), f"{fn.__name__}{args!r}: {describe(out)}"
     return out
 
@@ -73,8 +73,8 @@ extreme = st.sampled_from([1e-300, 1e300, 1e-12, 1e12, 1e-6, 1e6, 5e-324])
 
 def hostile_number(default):
     """Extreme magnitudes, special values, the negated default, any float."""
-    return st.one_of(extreme.map(lambda f: f * default if f > 1e-300 else f), special, around(-default, 0.5),
-                     any_float)
+    return st.one_of(extreme.map(lambda f: f if f == 5e-324 else f * default), special,
+                     around(-default, 0.5), any_float)
 
 
 @st.composite

@@ -42,6 +42,8 @@ DlqrResult dlqr(const Mat& A, const Mat& B, const Mat& Q, const Mat& R) {
   DlqrResult r;
   r.P = Hk;
   r.K = (R + B.transpose() * Hk * B).ldlt().solve(B.transpose() * Hk * A);
+  if (!r.K.allFinite() || !r.P.allFinite())
+    throw ConvergenceError("dlqr: overflow in the Riccati solution (rescale A, B, Q, R)");
   Eigen::EigenSolver<Mat> es(A - B * r.K, false);
   r.closed_loop_eigenvalues = es.eigenvalues();
   if (r.closed_loop_eigenvalues.cwiseAbs().maxCoeff() >= 1.0)

@@ -135,9 +135,11 @@ class Problem {
 }  // namespace
 
 std::shared_ptr<const StrideEquation> fix_coordinate(int index, double target) {
+  if (!std::isfinite(target)) throw InvalidArgument("target", "must be finite");
   return std::make_shared<FixCoordinate>(index, target);
 }
 std::shared_ptr<const StrideEquation> fix_parameter(int index, double target) {
+  if (!std::isfinite(target)) throw InvalidArgument("target", "must be finite");
   return std::make_shared<FixParameter>(index, target);
 }
 

@@ -377,7 +377,15 @@ class Run {
         for (;;) {
           double tr = t_;
           stop = solver.advance(traj_ != nullptr, tr, y.data());
-          if (traj_) record_dense(solver, t_prev, tr, y);
+          if (traj_) {
+            // One-step mode: the backends count max_steps per call, so count here.
+            if (stop == OdeStop::kStep && solver.steps() >= opt_.max_steps)
+              StrideError::raise(StrideStatus::kIntegratorFailure,
+                                 "more than max_steps = " + std::to_string(opt_.max_steps) +
+                                     " steps in one phase",
+                                 "", tr, Vec(y.head(nx_)));
+            record_dense(solver, t_prev, tr, y);
+          }
           t_prev = tr;
           t_ = tr;
           if (stop != OdeStop::kStep) break;
