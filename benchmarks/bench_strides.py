@@ -333,21 +333,45 @@ def machine_info():
         python=platform.python_version(), numpy=np.__version__, scipy=scipy.__version__,
         stridemap=sm.__version__, revision=git_revision(), core_build=core_build(), libraries=debian_versions(),
         parallel_baseline=parallel_baseline(),
-        load_average=os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan"),
     )
     return info
 
 
-def after_run(machine):
+class OtherLoad:
+    """CPU time that *other* processes used while the benchmark ran, in cores on average:
+    the machine's busy time (/proc/stat) minus this process's own CPU time (all threads).
+    Near 0 on an idle machine; 1 means another process kept one core busy throughout."""
+
+    def __init__(self):
+        self.start = self._sample()
+
+    @staticmethod
+    def _sample():
+        try:
+            fields = [int(v) for v in Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:]]
+        except (OSError, ValueError):
+            return None
+        busy = sum(fields[:8]) - fields[3] - fields[4]          # all but idle and iowait
+        return busy / os.sysconf("SC_CLK_TCK"), time.process_time(), time.perf_counter()
+
+    def cores(self):
+        end = self._sample()
+        if self.start is None or end is None:
+            return float("nan")
+        (b0, own0, t0), (b1, own1, t1) = self.start, end
+        return max(0.0, (b1 - b0) - (own1 - own0)) / (t1 - t0)
+
+
+def after_run(machine, other_load):
     """The parallel baseline and the build after the run, and warnings: when other work shared
     the CPUs (times are then pessimistic, thread scaling unreliable), or when the compiled
     module was replaced while the benchmark ran."""
-    after = dict(parallel_baseline=parallel_baseline(), core_build=core_build())
+    after = dict(other_load=other_load, parallel_baseline=parallel_baseline(), core_build=core_build())
     warnings = []
     baselines = (machine["parallel_baseline"], after["parallel_baseline"])
-    if min(baselines) < 1.6 or machine["load_average"] > 0.5:
-        warnings.append(f"WARNING: the machine was busy (1-min load average {machine['load_average']:.2f} "
-                        f"before the run; hashlib 2-thread baseline {baselines[0]:.2f} before, "
+    if min(baselines) < 1.6 or not other_load < 0.1:
+        warnings.append(f"WARNING: the machine was busy (other processes used {other_load:.2f} cores on average "
+                        f"during the run; hashlib 2-thread baseline {baselines[0]:.2f} before, "
                         f"{baselines[1]:.2f} after): times are pessimistic, the thread scaling is unreliable.")
     if after["core_build"] != machine["core_build"]:
         warnings.append(f"WARNING: the compiled module was replaced during the run (now {after['core_build']}); "
@@ -423,7 +447,8 @@ def render(results):
         f"Python {m['python']}, numpy {m['numpy']}, scipy {m['scipy']}, "
         f"stridemap {m['stridemap']} ({m['revision']}; {m['core_build']}); {libs}. "
         f"GIL-free 2-thread / 1-thread baseline (hashlib): {m['parallel_baseline']:.2f} before, "
-        f"{results['after']['parallel_baseline']:.2f} after the run; 1-min load average before: {m['load_average']:.2f}.",
+        f"{results['after']['parallel_baseline']:.2f} after the run; CPU used by other processes during the run: "
+        f"{results['after']['other_load']:.2f} cores on average.",
     ]
     for warning in results["warnings"]:
         notes += ["", warning]
@@ -437,6 +462,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
     settings = QUICK if args.quick else FULL
     t_start = time.perf_counter()
+    other_load = OtherLoad()
 
     model = sm.models.Bounding()
     policy = sm.policies.FixedTouchdown(anterior=TOUCHDOWN[0], posterior=TOUCHDOWN[1])
@@ -448,7 +474,7 @@ def main(argv=None):
     results["scipy"] = bench_scipy(settings, model, Z_batch, refs)
     results["references"] = {k: v for k, v in refs.items() if not isinstance(v, np.ndarray)}
     results["elapsed_s"] = time.perf_counter() - t_start
-    results["after"], results["warnings"] = after_run(results["machine"])
+    results["after"], results["warnings"] = after_run(results["machine"], other_load.cores())
 
     print(render(results))
     print(f"\n(total {results['elapsed_s']:.0f} s)", flush=True)

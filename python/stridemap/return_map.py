@@ -164,7 +164,10 @@ class ReturnMap:
     def energy(self, z):
         """Total mechanical energy (J) of the section state z."""
         x0, p0, ph = self._map.lift(_as_vector("z", z, self.dim))
-        return self.model.energy(ph, x0, p0)
+        e = self.model.energy(ph, x0, p0)
+        if not np.isfinite(e):
+            raise ValueError(f"z: the energy of this state is not finite (overflow), z = {z}")
+        return e
 
     def batch(self, Z, alphas=None, *, jacobian=False, threads=None):
         """Evaluates every row of ``Z`` (N, dim) in parallel, the GIL released.
