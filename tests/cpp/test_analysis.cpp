@@ -3,6 +3,8 @@
 /// discrete LQR and batch evaluation.
 #include <gtest/gtest.h>
 
+#include "fixtures.hpp"
+
 #include <atomic>
 #include <cmath>
 #include <complex>
@@ -23,18 +25,6 @@ namespace stridemap_test {
 namespace {
 
 using namespace stridemap;
-
-Vec vec(std::initializer_list<double> v) {
-  Vec out(static_cast<Eigen::Index>(v.size()));
-  Eigen::Index i = 0;
-  for (double a : v) out[i++] = a;
-  return out;
-}
-
-/// The passive bounding fixed point (gamma_a = 0.2, gamma_p = 0.26, Table I).
-Vec fixed_point() {
-  return vec({0.322965936451375, -0.023206545975564, 1.2, -0.048585848929677, -4.685648620654215});
-}
 
 std::shared_ptr<ReturnMap> bounding_map() {
   auto model = std::make_shared<Bounding>();

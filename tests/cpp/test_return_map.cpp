@@ -4,6 +4,8 @@
 /// ReturnMap::evaluate.
 #include <gtest/gtest.h>
 
+#include "fixtures.hpp"
+
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -25,18 +27,6 @@ using namespace stridemap;
 const IntegratorKind kIntegrators[] = {IntegratorKind::kCvodes, IntegratorKind::kArkode};
 const char* integrator_name(IntegratorKind k) {
   return k == IntegratorKind::kCvodes ? "CVODES" : "ARKODE";
-}
-
-Vec vec(std::initializer_list<double> v) {
-  Vec out(static_cast<Eigen::Index>(v.size()));
-  Eigen::Index i = 0;
-  for (double a : v) out[i++] = a;
-  return out;
-}
-
-/// The passive bounding fixed point (gamma_a = 0.2, gamma_p = 0.26, Table I).
-Vec fixed_point() {
-  return vec({0.322965936451375, -0.023206545975564, 1.2, -0.048585848929677, -4.685648620654215});
 }
 
 struct BoundingMap {
