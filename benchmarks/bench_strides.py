@@ -17,7 +17,7 @@ off. Usage::
 
     cd /work/main && PYTHONPATH=python python3 benchmarks/bench_strides.py [--quick] [--json out.json]
 
-``--quick`` (fewer iterations and repeats) takes about 25 s, the full run about 75 s
+``--quick`` (fewer iterations and repeats) takes about 15-25 s, the full run about 60-90 s
 on an idle 2-core machine. See benchmarks/README.md.
 """
 import argparse
@@ -437,6 +437,7 @@ def render(results):
         f"rtol = atol = {TOL:g} everywhere; medians of {results['settings']['repeats']} repeats"
         f"{' (--quick)' if results['quick'] else ''}. Speed-up = scipy time / C++ time "
         f"(for throughputs C++ / scipy).",
+        "",
         f"References at rtol = atol = {TOL_REF:g} (C++ CVODES): z_ref = P(z*), DP_ref (max \\|DP_ref\\| = "
         f"{refs['jacobian_scale']:.3g}), ref_i = P(z_i); z_ref* = z*, whose residual at {TOL_REF:g} is "
         f"{refs['fixed_point_residual']:.1e}. Checks of the references: scipy at {TOL_REF:g} differs by "
