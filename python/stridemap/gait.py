@@ -279,7 +279,7 @@ def _continuation(model, P, seed, v, td, speed_index, tol):
 def _to_apex(gait, model, td, v, options, tol):
     """Re-expresses a bounding gait on the apex section (top of the flight after both stances)."""
     lo_p = [e for e in gait.events if e["guard"] == "liftoff_posterior"][0]["x"]
-    g = model.parameter_values[5]
+    g = dict(zip(model.parameter_names, model.parameter_values))["gravity"]
     y, th, xd, yd, thd = lo_p[1:]
     if yd <= 0:
         raise _core.ConvergenceError("the gait has no flight apex after the posterior stance")

@@ -67,13 +67,12 @@ void BoundingController::apply_jacobian(int e, int phase, const CRef& x, const C
   }
   if (e == lo_a_) {
     const int r = Bounding::kGammaP;
-    const double g = Bounding::leg_angle(Bounding::kAnterior, x, p, gx, gp);
+    Bounding::leg_angle(Bounding::kAnterior, x, p, gx, gp);  // fills the gradients
     px.row(r) = -gx.transpose();
     px(r, 3) -= th[kKvel];
     pp.row(r) = -gp.transpose();
     pt(r, kKvel) = th[kXd] - x[3];
     pt(r, kXd) = th[kKvel];
-    (void)g;
   } else if (e == lo_p_) {
     const int r = Bounding::kGammaA;
     const double g = Bounding::leg_angle(Bounding::kPosterior, x, p, gx, gp);

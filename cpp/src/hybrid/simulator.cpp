@@ -403,13 +403,12 @@ class Run {
         throw;
       }
       std::vector<char> reported(gl.size(), 0);
-      bool any = false, unmasked = false;
+      bool any = false;
       for (std::size_t i = 0; i < gl.size(); ++i) {
         if (!found[i]) continue;
         if (masked_[i]) {
           masked_[i] = 0;
           if (sign_[i] == 0.0) sign_[i] = sys_.guard(gl[i]).value(x_, p_) > 0.0 ? 1.0 : -1.0;
-          unmasked = true;
         } else {
           reported[i] = 1;
           any = true;
@@ -419,7 +418,7 @@ class Run {
         const int g = select_fired(reported);
         if (g >= 0) return g;
       }
-      (void)unmasked;  // restart the integration with the updated masks
+      // Only masks changed: restart the integration with the updated masks.
     }
   }
 
