@@ -8,7 +8,7 @@ namespace stridemap::bindings {
 
 namespace {
 PyObject* g_stride = nullptr;
-PyObject* g_classes[8] = {nullptr};
+PyObject* g_classes[kNumStatus] = {nullptr};
 PyObject* g_convergence = nullptr;
 
 PyObject* make_class(py::module_& m, const char* name, PyObject* base, const char* doc) {
@@ -21,7 +21,7 @@ PyObject* make_class(py::module_& m, const char* name, PyObject* base, const cha
 
 void raise_stride(const StrideError& e) {
   const int s = static_cast<int>(e.status());
-  PyObject* cls = (s >= 0 && s < 8 && g_classes[s]) ? g_classes[s] : g_stride;
+  PyObject* cls = (s >= 0 && s < kNumStatus && g_classes[s]) ? g_classes[s] : g_stride;
   py::object inst = py::reinterpret_steal<py::object>(PyObject_CallFunction(cls, "s", e.what()));
   if (!inst) return;  // error already set
   inst.attr("status") = py::str(status_name(e.status()));
@@ -63,7 +63,7 @@ void init_errors(py::module_& m) {
     }
   });
   py::dict codes;
-  for (int s = 0; s < 8; ++s) codes[py::int_(s)] = py::str(status_name(static_cast<StrideStatus>(s)));
+  for (int s = 0; s < kNumStatus; ++s) codes[py::int_(s)] = py::str(status_name(static_cast<StrideStatus>(s)));
   m.attr("STATUS_NAMES") = codes;
 }
 

@@ -280,7 +280,7 @@ TEST(Batch, PerRowParameters) {
   Workspace ws;
   EXPECT_EQ(b.status[0], static_cast<int>(StrideStatus::kOk));
   EXPECT_EQ(b.status[1], static_cast<int>(StrideStatus::kOk));
-  EXPECT_EQ(b.status[2], static_cast<int>(StrideStatus::kInvalidState));
+  EXPECT_EQ(b.status[2], static_cast<int>(StrideStatus::kInvalidParameter));
   EXPECT_NE(b.message[2].find("mass"), std::string::npos) << b.message[2];
   for (int i = 0; i < 2; ++i) {
     const StrideEvaluation ev =
@@ -296,7 +296,7 @@ TEST(Batch, CancelledBeforeStartMarksEverySample) {
   std::atomic<bool> cancel{true};
   const BatchResult b = batch_evaluate(*map, Z, nullptr, false, 2, &cancel);
   for (std::size_t i = 0; i < 3; ++i) {
-    EXPECT_EQ(b.status[i], static_cast<int>(StrideStatus::kIntegratorFailure));
+    EXPECT_EQ(b.status[i], static_cast<int>(StrideStatus::kCancelled));
     EXPECT_EQ(b.message[i], "cancelled");
   }
 }

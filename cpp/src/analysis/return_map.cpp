@@ -91,4 +91,10 @@ StrideEvaluation ReturnMap::evaluate(const Vec& z, const Vec& alpha, Derivatives
   return ev;
 }
 
+void ReturnMap::evaluate_into(const Vec& z, const Vec& alpha, Derivatives derivatives,
+                              Workspace& workspace, StrideEvaluation& out,
+                              Trajectory* trajectory) const {
+  out = evaluate(z, alpha, derivatives, workspace, trajectory);
+}
+
 }  // namespace stridemap

@@ -15,6 +15,8 @@ const char* status_name(StrideStatus s) {
     case StrideStatus::kInvalidState: return "invalid_state";
     case StrideStatus::kSectionNotReached: return "section_not_reached";
     case StrideStatus::kConstraintViolated: return "constraint_violated";
+    case StrideStatus::kInvalidParameter: return "invalid_parameter";
+    case StrideStatus::kCancelled: return "cancelled";
   }
   return "unknown";
 }
@@ -56,7 +58,9 @@ void StrideError::raise(StrideStatus status, const std::string& what, const std:
       throw SectionNotReachedError(status, what, phase, time, state);
     case StrideStatus::kConstraintViolated:
       throw ConstraintViolationError(status, what, phase, time, state);
-    case StrideStatus::kOk: break;
+    case StrideStatus::kOk:
+    case StrideStatus::kInvalidParameter:
+    case StrideStatus::kCancelled: break;
   }
   throw StrideError(status, what, phase, time, state);
 }

@@ -31,6 +31,24 @@ OdeSolver& Workspace::solver(IntegratorKind kind, int n, int nroots) {
   return *it->second;
 }
 
+void Workspace::set_interrupter(Interrupter* interrupter, double interval_s) {
+  if (!(interval_s >= 0.0) || !std::isfinite(interval_s))
+    throw InvalidArgument("interval_s", "must be finite and >= 0");
+  interrupter_ = interrupter;
+  poll_count_ = 0;
+  poll_interval_ = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(interval_s));
+  last_poll_ = std::chrono::steady_clock::now();
+}
+
+void Workspace::poll_clock() {
+  poll_count_ = 0;
+  const auto now = std::chrono::steady_clock::now();
+  if (now - last_poll_ < poll_interval_) return;
+  last_poll_ = now;
+  if (interrupter_->interrupted()) throw Interrupted();
+}
+
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -43,8 +61,10 @@ bool all_finite(const Vec& v) { return v.allFinite(); }
 class PhaseOde final : public OdeProblem {
  public:
   PhaseOde(const HybridSystem& sys, const Phase& phase, const Vec& p, const Mat* Sp,
-           const std::vector<char>& masked, const std::vector<double>& sign, int nroots, double tol)
-      : sys_(sys),
+           const std::vector<char>& masked, const std::vector<double>& sign, int nroots, double tol,
+           Workspace& ws)
+      : ws_(ws),
+        sys_(sys),
         phase_(phase),
         p_(p),
         Sp_(Sp),
@@ -61,6 +81,7 @@ class PhaseOde final : public OdeProblem {
   }
 
   void rhs(double, const double* y, double* ydot) override {
+    ws_.poll();
     Eigen::Map<const Vec> x(y, nx_);
     Eigen::Map<Vec> xd(ydot, nx_);
     phase_.vector_field(x, p_, xd);
@@ -94,6 +115,7 @@ class PhaseOde final : public OdeProblem {
   }
 
  private:
+  Workspace& ws_;
   const HybridSystem& sys_;
   const Phase& phase_;
   const Vec& p_;
@@ -151,6 +173,7 @@ class Run {
     int immediate = enter_phase();
     int nevents = 0;
     for (;;) {
+      ws_.poll();
       const int fired = immediate >= 0 ? immediate : advance();
       immediate = -1;
       if (fired < 0) return finish(false, Vec());  // t_final reached
@@ -362,7 +385,7 @@ class Run {
     OdeSolver& solver = ws_.solver(opt_.integrator, ny, nroots);
     Mat Sp;
     if (sens_) Sp = S_.middleRows(nx_, np_);
-    PhaseOde ode(sys_, ph, p_, sens_ ? &Sp : nullptr, masked_, sign_, nroots, opt_.guard_tol);
+    PhaseOde ode(sys_, ph, p_, sens_ ? &Sp : nullptr, masked_, sign_, nroots, opt_.guard_tol, ws_);
     Vec y(ny);
     std::vector<int> dirs(static_cast<std::size_t>(nroots), 0), found(static_cast<std::size_t>(nroots), 0);
     const double t_limit = t_ + opt_.max_phase_time;

@@ -17,11 +17,19 @@ struct BatchResult {
   std::vector<std::string> message;  ///< failure message per sample ("" when ok)
 };
 
+/// The number of worker threads batch_evaluate() uses for @p requested threads
+/// (0: all hardware threads) and @p rows samples: at most the hardware's threads
+/// and at most the rows, at least 1. Throws InvalidArgument for requested < 0.
+int batch_threads(int requested, Eigen::Index rows);
+
 /// Evaluates the map for every row of @p z (N x nz), with parameter rows from
-/// @p alphas (N x nalpha) when non-null, on @p threads threads (0: hardware
-/// concurrency), each with its own Workspace. A failed stride gives a status
-/// code instead of an exception. @p cancel, when set, stops the workers after
-/// their current stride (remaining samples get kIntegratorFailure, "cancelled").
+/// @p alphas (N x nalpha) when non-null, on batch_threads(threads, N) threads,
+/// each with its own Workspace. A failed stride gives a status code instead of
+/// an exception: its StrideStatus, kInvalidParameter for an alpha row that the
+/// model rejects, kInvalidState for a non-finite z row. @p cancel, when set,
+/// stops the workers within their current stride; every sample not completed
+/// gets kCancelled. Throws std::runtime_error if a worker thread cannot be
+/// started (the started ones are stopped and joined first).
 BatchResult batch_evaluate(const ReturnMap& map, const Mat& z, const Mat* alphas, bool jacobian,
                            int threads, const std::atomic<bool>* cancel = nullptr);
 

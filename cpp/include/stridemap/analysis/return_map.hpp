@@ -55,6 +55,10 @@ class ReturnMap {
   /// input, a StrideError subclass if the stride fails.
   StrideEvaluation evaluate(const Vec& z, const Vec& alpha, Derivatives derivatives,
                             Workspace& workspace, Trajectory* trajectory = nullptr) const;
+  /// As evaluate(), into @p out, reusing its storage: once @p out and @p workspace
+  /// have seen a stride of the same shape, a stride allocates no memory.
+  void evaluate_into(const Vec& z, const Vec& alpha, Derivatives derivatives, Workspace& workspace,
+                     StrideEvaluation& out, Trajectory* trajectory = nullptr) const;
   /// Evaluates with the default alpha.
   StrideEvaluation evaluate(const Vec& z, Derivatives derivatives, Workspace& workspace,
                             Trajectory* trajectory = nullptr) const {

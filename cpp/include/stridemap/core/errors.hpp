@@ -23,7 +23,12 @@ enum class StrideStatus : int {
   kInvalidState = 5,       ///< non-finite input or a state outside the section's domain
   kSectionNotReached = 6,  ///< too many events before the section was reached
   kConstraintViolated = 7, ///< a model constraint (e.g. no double stance) was violated
+  kInvalidParameter = 8,   ///< batch only: the sample's parameters (alpha row) are invalid
+  kCancelled = 9,          ///< batch only: the sample was not (fully) evaluated, the batch was cancelled
 };
+
+/// Number of status codes (the codes are 0 ... kNumStatus - 1).
+constexpr int kNumStatus = 10;
 
 /// Human-readable name of a status code.
 const char* status_name(StrideStatus s);

@@ -25,11 +25,13 @@
 /// phase's guard order); any other guard that starts at or beyond zero is masked
 /// until it has become positive again (a toe below the ground at liftoff must
 /// first clear it). Failure guards always take precedence.
+#include <chrono>
 #include <map>
 #include <memory>
 #include <vector>
 
 #include "stridemap/control/stride_policy.hpp"
+#include "stridemap/core/interrupt.hpp"
 #include "stridemap/hybrid/hybrid_system.hpp"
 #include "stridemap/hybrid/ode_solver.hpp"
 #include "stridemap/hybrid/section.hpp"
@@ -101,8 +103,25 @@ class Workspace {
   Workspace& operator=(const Workspace&) = delete;
   OdeSolver& solver(IntegratorKind kind, int n, int nroots);
 
+  /// Installs @p interrupter (may be null: never interrupted), asked at most once
+  /// every @p interval_s seconds of wall time by poll(). The caller keeps it alive
+  /// while it is installed.
+  void set_interrupter(Interrupter* interrupter, double interval_s = 0.02);
+  Interrupter* interrupter() const { return interrupter_; }
+  /// Called by the simulator from its inner loops: throws Interrupted when the
+  /// installed Interrupter says stop. Costs a counter increment on most calls.
+  void poll() {
+    if (interrupter_ != nullptr && ++poll_count_ >= kPollEvery) poll_clock();
+  }
+
  private:
+  static constexpr int kPollEvery = 64;
+  void poll_clock();
   std::map<std::tuple<int, int, int>, std::unique_ptr<OdeSolver>> solvers_;
+  Interrupter* interrupter_ = nullptr;
+  int poll_count_ = 0;
+  std::chrono::steady_clock::duration poll_interval_{};
+  std::chrono::steady_clock::time_point last_poll_{};
 };
 
 /// Simulates @p system under @p policy (may be null) from phase @p phase0 and
