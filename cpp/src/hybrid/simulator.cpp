@@ -20,8 +20,11 @@ void SimulationOptions::validate() const {
   if (max_events < 1) throw InvalidArgument("max_events", "must be >= 1");
   if (!(max_step >= 0.0) || !std::isfinite(max_step))
     throw InvalidArgument("max_step", "must be finite and >= 0");
-  if (!(dense_dt >= 0.0) || !std::isfinite(dense_dt))
-    throw InvalidArgument("dense_dt", "must be finite and >= 0");
+  if (!(dense_dt == 0.0 || dense_dt >= kMinDenseDt) || !std::isfinite(dense_dt))
+    throw InvalidArgument("dense_dt", "must be 0 (integrator steps only) or finite and >= " +
+                                          std::to_string(kMinDenseDt) + " s, got " +
+                                          std::to_string(dense_dt));
+  if (max_samples < 1) throw InvalidArgument("max_samples", "must be >= 1");
 }
 
 OdeSolver& Workspace::solver(IntegratorKind kind, int n, int nroots) {
@@ -448,16 +451,30 @@ class Run {
     }
   }
 
+  /// Appends a trajectory sample; throws once max_samples would be exceeded.
+  void push_sample(double t, const Vec& x) {
+    if (static_cast<long>(traj_->t.size()) >= opt_.max_samples)
+      throw InvalidArgument("dense_dt", "the trajectory would exceed max_samples = " +
+                                            std::to_string(opt_.max_samples) +
+                                            " samples; use a larger dense_dt (now " +
+                                            std::to_string(opt_.dense_dt) + " s)");
+    traj_->push(t, x, phase_);
+  }
+
   void record_dense(OdeSolver& solver, double t0, double t1, const Vec& y) {
     if (opt_.dense_dt > 0.0) {
       Vec yi(y.size());
-      double tk = (std::floor(t0 / opt_.dense_dt) + 1.0) * opt_.dense_dt;
-      for (; tk < t1; tk += opt_.dense_dt) {
+      // Sample times k dense_dt with an integer k: no accumulated rounding, and
+      // every iteration advances.
+      for (double k = std::floor(t0 / opt_.dense_dt) + 1.0;; k += 1.0) {
+        const double tk = k * opt_.dense_dt;
+        if (!(tk < t1)) break;
+        if (tk <= t0) continue;
         solver.interpolate(tk, yi.data());
-        traj_->push(tk, yi.head(nx_), phase_);
+        push_sample(tk, yi.head(nx_));
       }
     }
-    traj_->push(t1, y.head(nx_), phase_);
+    push_sample(t1, y.head(nx_));
   }
 
   int advance_closed_form() {
@@ -516,9 +533,11 @@ class Run {
     const double t_end = std::isfinite(t_first) ? t_first : span;
     if (traj_) {
       const double dt = opt_.dense_dt > 0.0 ? opt_.dense_dt : std::max(span, 1e-3) / 50.0;
-      for (double tk = dt; tk < t_end; tk += dt) {
+      for (double k = 1.0;; k += 1.0) {
+        const double tk = k * dt;
+        if (!(tk < t_end)) break;
         ph.flow(tk, x0, p_, xt);
-        traj_->push(t0 + tk, xt, phase_);
+        push_sample(t0 + tk, xt);
       }
     }
     ph.flow(t_end, x0, p_, xt);

@@ -38,6 +38,10 @@
 
 namespace stridemap {
 
+/// Smallest nonzero SimulationOptions::dense_dt, s: finer sampling than this
+/// resolves nothing the integrator's dense output can show.
+constexpr double kMinDenseDt = 1e-6;
+
 /// Options of a simulation.
 struct SimulationOptions {
   IntegratorKind integrator = IntegratorKind::kCvodes;
@@ -48,7 +52,8 @@ struct SimulationOptions {
   double max_step = 0.0;        ///< maximum step size of the ODE backend, s (0: unbounded)
   int max_events = 40;          ///< maximum events per stride before giving up
   double guard_tol = 1e-10;     ///< |h| below which a guard counts as at zero
-  double dense_dt = 0.0;        ///< spacing of recorded trajectory samples (0: steps only)
+  double dense_dt = 0.0;        ///< spacing of recorded trajectory samples, s (0: steps only; else >= kMinDenseDt)
+  long max_samples = 1000000;   ///< most trajectory samples one simulate() call records
   /// Whether the variational (sensitivity) components enter the integrator's
   /// error test. With false the steps are chosen by the state alone.
   bool sensitivity_error_control = true;
