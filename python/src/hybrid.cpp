@@ -8,7 +8,8 @@ namespace stridemap::bindings {
 void init_hybrid(py::module_& m) {
   py::enum_<IntegratorKind>(m, "IntegratorKind")
       .value("cvodes", IntegratorKind::kCvodes)
-      .value("arkode", IntegratorKind::kArkode);
+      .value("arkode", IntegratorKind::kArkode)
+      .value("dop853", IntegratorKind::kDop853);
 
   py::class_<SimulationOptions>(m, "SimulationOptions", "Options of a hybrid simulation.")
       .def(py::init<>())

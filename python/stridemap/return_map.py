@@ -73,8 +73,8 @@ class ReturnMap:
         if not isinstance(section, str):
             raise TypeError("section: expected a section name")
         opt = _core.SimulationOptions()
-        if integrator not in ("cvodes", "arkode"):
-            raise ValueError(f"integrator: must be 'cvodes' or 'arkode', got {integrator!r}")
+        if integrator not in ("dop853", "cvodes", "arkode"):
+            raise ValueError(f"integrator: must be 'dop853', 'cvodes' or 'arkode', got {integrator!r}")
         opt.integrator = getattr(_core.IntegratorKind, integrator)
         for name, v in (("rtol", rtol), ("atol", atol), ("max_phase_time", max_phase_time),
                         ("max_step", max_step)):

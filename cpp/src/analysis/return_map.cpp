@@ -1,6 +1,9 @@
 #include "stridemap/analysis/return_map.hpp"
 
 #include <algorithm>
+#include <memory>
+#include <utility>
+#include <vector>
 
 namespace stridemap {
 
@@ -34,8 +37,30 @@ int ReturnMap::alpha_index(const std::string& name) const {
   return static_cast<int>(it - alpha_names_.begin());
 }
 
-StrideEvaluation ReturnMap::evaluate(const Vec& z, const Vec& alpha, Derivatives derivatives,
-                                     Workspace& workspace, Trajectory* trajectory) const {
+namespace {
+
+/// Working memory of one evaluation (lift, projection and their Jacobians).
+struct MapMemory {
+  Vec p, x0, p0, q0;
+  Mat S0, xz, xp, pz, pp, zx, zp, dz;
+};
+
+/// One MapMemory per number of derivative columns.
+struct MapMemoryPool {
+  std::vector<std::pair<int, std::unique_ptr<MapMemory>>> by_columns;
+  MapMemory& get(int columns) {
+    for (auto& e : by_columns)
+      if (e.first == columns) return *e.second;
+    by_columns.emplace_back(columns, std::make_unique<MapMemory>());
+    return *by_columns.back().second;
+  }
+};
+
+}  // namespace
+
+void ReturnMap::evaluate_into(const Vec& z, const Vec& alpha, Derivatives derivatives,
+                              Workspace& workspace, StrideEvaluation& out,
+                              Trajectory* trajectory) const {
   const HybridSystem& sys = *system_;
   const int nz = dim(), nx = sys.num_states(), np = sys.num_p(), nphys = sys.num_parameters();
   const int nth = policy_ ? policy_->num_parameters() : 0, na = num_alpha();
@@ -48,53 +73,69 @@ StrideEvaluation ReturnMap::evaluate(const Vec& z, const Vec& alpha, Derivatives
       throw InvalidArgument(alpha_names_[static_cast<std::size_t>(i)], "must be finite");
   if (&alpha != &alpha_ && alpha.head(nphys) != sys.parameters()) sys.check_parameters(alpha.head(nphys));
 
-  Vec p = sys.initial_p();
-  p.head(nphys) = alpha.head(nphys);
-  Vec x0(nx), p0(np);
-  section_->lift(z, p, x0, p0);
-  Vec q0(np + nth);
-  q0 << p0, alpha.tail(nth);
-
   const int ncols = derivatives == Derivatives::kNone ? 0
                     : derivatives == Derivatives::kState ? nz
                                                          : nz + na;
-  Mat S0;
+  MapMemory& m = workspace.scratch<MapMemoryPool>().get(ncols);
+  m.p.resize(np);
+  m.p.head(nphys) = alpha.head(nphys);
+  m.p.tail(np - nphys) = sys.internal_defaults();
+  m.x0.resize(nx);
+  m.p0.resize(np);
+  section_->lift(z, m.p, m.x0, m.p0);
+  m.q0.resize(np + nth);
+  m.q0.head(np) = m.p0;
+  m.q0.tail(nth) = alpha.tail(nth);
+
   if (ncols > 0) {
-    Mat xz(nx, nz), xp(nx, np), pz(np, nz), pp(np, np);
-    section_->lift_jacobian(z, p, xz, xp, pz, pp);
-    S0 = Mat::Zero(nx + np + nth, ncols);
-    S0.block(0, 0, nx, nz) = xz;
-    S0.block(nx, 0, np, nz) = pz;
+    m.xz.resize(nx, nz);
+    m.xp.resize(nx, np);
+    m.pz.resize(np, nz);
+    m.pp.resize(np, np);
+    section_->lift_jacobian(z, m.p, m.xz, m.xp, m.pz, m.pp);
+    m.S0.resize(nx + np + nth, ncols);
+    m.S0.setZero();
+    m.S0.block(0, 0, nx, nz) = m.xz;
+    m.S0.block(nx, 0, np, nz) = m.pz;
     if (ncols > nz) {
-      S0.block(0, nz, nx, nphys) = xp.leftCols(nphys);
-      S0.block(nx, nz, np, nphys) = pp.leftCols(nphys);
-      if (nth > 0) S0.block(nx + np, nz + nphys, nth, nth).setIdentity();
+      m.S0.block(0, nz, nx, nphys) = m.xp.leftCols(nphys);
+      m.S0.block(nx, nz, np, nphys) = m.pp.leftCols(nphys);
+      if (nth > 0) m.S0.block(nx + np, nz + nphys, nth, nth).setIdentity();
     }
   }
-  StrideEvaluation ev;
-  ev.simulation = simulate(sys, policy_.get(), section_.get(), section_->start_phase(), x0, q0,
-                           ncols > 0 ? &S0 : nullptr, std::numeric_limits<double>::infinity(),
-                           options_, workspace, trajectory);
-  const SimulationResult& sim = ev.simulation;
-  const Vec p_end = sim.q.head(np);
-  ev.z.resize(nz);
-  section_->project(sim.x, p_end, ev.z);
-  ev.period = sim.t;
+  simulate_into(sys, policy_.get(), section_.get(), section_->start_phase(), m.x0, m.q0,
+                ncols > 0 ? &m.S0 : nullptr, std::numeric_limits<double>::infinity(), options_,
+                workspace, out.simulation, trajectory);
+  const SimulationResult& sim = out.simulation;
+  const auto p_end = sim.q.head(np);
+  out.z.resize(nz);
+  section_->project(sim.x, p_end, out.z);
+  out.period = sim.t;
   if (ncols > 0) {
-    Mat zx(nz, nx), zp(nz, np);
-    section_->project_jacobian(sim.x, p_end, zx, zp);
-    Mat dz = zx * sim.S.topRows(nx) + zp * sim.S.middleRows(nx, np);
-    ev.jacobian = dz.leftCols(nz);
-    if (ncols > nz) ev.parameter_jacobian = dz.rightCols(na);
-    ev.period_gradient = sim.dt;
+    m.zx.resize(nz, nx);
+    m.zp.resize(nz, np);
+    section_->project_jacobian(sim.x, p_end, m.zx, m.zp);
+    m.dz.resize(nz, ncols);
+    m.dz.noalias() = m.zx * sim.S.topRows(nx);
+    m.dz.noalias() += m.zp * sim.S.middleRows(nx, np);
+    out.jacobian = m.dz.leftCols(nz);
+    if (ncols > nz)
+      out.parameter_jacobian = m.dz.rightCols(na);
+    else
+      out.parameter_jacobian.resize(0, 0);
+    out.period_gradient = sim.dt;
+  } else {
+    out.jacobian.resize(0, 0);
+    out.parameter_jacobian.resize(0, 0);
+    out.period_gradient.resize(0);
   }
-  return ev;
 }
 
-void ReturnMap::evaluate_into(const Vec& z, const Vec& alpha, Derivatives derivatives,
-                              Workspace& workspace, StrideEvaluation& out,
-                              Trajectory* trajectory) const {
-  out = evaluate(z, alpha, derivatives, workspace, trajectory);
+StrideEvaluation ReturnMap::evaluate(const Vec& z, const Vec& alpha, Derivatives derivatives,
+                                     Workspace& workspace, Trajectory* trajectory) const {
+  StrideEvaluation ev;
+  evaluate_into(z, alpha, derivatives, workspace, ev, trajectory);
+  return ev;
 }
 
 }  // namespace stridemap

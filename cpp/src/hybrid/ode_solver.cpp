@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "stridemap/core/errors.hpp"
+#include "stridemap/hybrid/dop853.hpp"
 #include "stridemap/hybrid/sundials_check.hpp"
 
 namespace stridemap {
@@ -135,7 +136,7 @@ class CvodesSolver final : public SundialsBase {
 
   void start(OdeProblem& problem, double t0, const double* y0, const int* directions,
              double t_stop, double rtol, double atol, long max_steps, double max_step,
-             int n_controlled) override {
+             int n_controlled, double first_step) override {
     begin(problem, y0, directions);
     int flag;
     if (!initialized_) {
@@ -174,6 +175,8 @@ class CvodesSolver final : public SundialsBase {
     check(flag, "CVodeSetMaxStep", CVodeGetReturnFlagName);
     flag = CVodeSetStopTime(mem_, t_stop);
     check(flag, "CVodeSetStopTime", CVodeGetReturnFlagName);
+    flag = CVodeSetInitStep(mem_, first_step);
+    check(flag, "CVodeSetInitStep", CVodeGetReturnFlagName);
     if (nroots_ > 0) {
       flag = CVodeSetRootDirection(mem_, directions_.data());
       check(flag, "CVodeSetRootDirection", CVodeGetReturnFlagName);
@@ -211,6 +214,12 @@ class CvodesSolver final : public SundialsBase {
     return nst;
   }
 
+  double last_step() const override {
+    double h = 0.0;
+    CVodeGetLastStep(mem_, &h);
+    return h;
+  }
+
  private:
   void* mem_ = nullptr;
   SUNNonlinearSolver nls_ = nullptr;
@@ -228,7 +237,7 @@ class ArkodeSolver final : public SundialsBase {
 
   void start(OdeProblem& problem, double t0, const double* y0, const int* directions,
              double t_stop, double rtol, double atol, long max_steps, double max_step,
-             int n_controlled) override {
+             int n_controlled, double first_step) override {
     begin(problem, y0, directions);
     int flag;
     if (!initialized_) {
@@ -266,6 +275,8 @@ class ArkodeSolver final : public SundialsBase {
     check(flag, "ERKStepSetMaxStep", ERKStepGetReturnFlagName);
     flag = ERKStepSetStopTime(mem_, t_stop);
     check(flag, "ERKStepSetStopTime", ERKStepGetReturnFlagName);
+    flag = ERKStepSetInitStep(mem_, first_step);
+    check(flag, "ERKStepSetInitStep", ERKStepGetReturnFlagName);
     if (nroots_ > 0) {
       flag = ERKStepSetRootDirection(mem_, directions_.data());
       check(flag, "ERKStepSetRootDirection", ERKStepGetReturnFlagName);
@@ -301,6 +312,12 @@ class ArkodeSolver final : public SundialsBase {
     return nst;
   }
 
+  double last_step() const override {
+    double h = 0.0;
+    ERKStepGetLastStep(mem_, &h);
+    return h;
+  }
+
  private:
   void* mem_ = nullptr;
   double t_stop_ = 0.0;
@@ -309,7 +326,11 @@ class ArkodeSolver final : public SundialsBase {
 }  // namespace
 
 std::unique_ptr<OdeSolver> make_ode_solver(IntegratorKind kind, int n, int nroots) {
-  if (kind == IntegratorKind::kArkode) return std::make_unique<ArkodeSolver>(n, nroots);
+  switch (kind) {
+    case IntegratorKind::kArkode: return std::make_unique<ArkodeSolver>(n, nroots);
+    case IntegratorKind::kDop853: return std::make_unique<Dop853Solver>(n, nroots);
+    case IntegratorKind::kCvodes: break;
+  }
   return std::make_unique<CvodesSolver>(n, nroots);
 }
 

@@ -1,8 +1,11 @@
 #include "stridemap/hybrid/simulator.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
+#include <memory>
+#include <utility>
 
 #include "stridemap/hybrid/scalar_root.hpp"
 
@@ -52,36 +55,59 @@ void Workspace::poll_clock() {
   if (interrupter_->interrupted()) throw Interrupted();
 }
 
+std::size_t Workspace::next_scratch_id() {
+  static std::atomic<std::size_t> next{0};
+  return next.fetch_add(1);
+}
+
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
+/// Resizes a vector or matrix only when its shape changes (Eigen's resize keeps
+/// the storage when the size is unchanged): no allocation once warm.
+inline void shape(Vec& v, Eigen::Index n) { v.resize(n); }
+inline void shape(Mat& m, Eigen::Index r, Eigen::Index c) { m.resize(r, c); }
 
-bool all_finite(const Vec& v) { return v.allFinite(); }
+/// Working memory of one simulation, kept in the Workspace between calls.
+struct RunMemory {
+  Vec x, p, theta;
+  Mat S;
+  // events, resets and policies
+  Vec f, f_plus, hx, hp, tau, xp, pp;
+  Mat D, DS, px, ppp, pth, Sp_new;
+  // ODE phases
+  Mat Sp, fx, fp;
+  Vec y, hx_rate, hp_rate;
+  std::vector<int> dirs, found, active;
+  // closed-form phases
+  Vec x0, xt, ft, hxt, hpt;
+  Mat Dx, Dp, Sx;
+  std::vector<double> t_cross, t_unmask;
+  // guard bookkeeping of the current phase
+  std::vector<char> masked, reported;
+  std::vector<double> sign;
+  Vec dense;
+  bool busy = false;
+};
 
 /// The ODE of one phase: the state and, optionally, its variational system
-/// y = [x; vec(S_x)] with S_x of size nx x ncols (column-major).
+/// y = [x; vec(S_x)] with S_x of size nx x ncols (column-major),
+///   d/dt S_x = f_x S_x + f_p S_p,
+/// where S_p (constant in the phase) has its nonzero rows listed in `active`.
 class PhaseOde final : public OdeProblem {
  public:
-  PhaseOde(const HybridSystem& sys, const Phase& phase, const Vec& p, const Mat* Sp,
-           const std::vector<char>& masked, const std::vector<double>& sign, int nroots, double tol,
-           Workspace& ws)
+  PhaseOde(const HybridSystem& sys, const Phase& phase, const Vec& p, int nc, RunMemory& m,
+           int nroots, double tol, Workspace& ws)
       : ws_(ws),
         sys_(sys),
         phase_(phase),
         p_(p),
-        Sp_(Sp),
-        masked_(masked),
-        sign_(sign),
+        m_(m),
         nx_(sys.num_states()),
-        nc_(Sp ? static_cast<int>(Sp->cols()) : 0),
+        nc_(nc),
         nroots_(nroots),
-        tol_(tol) {
-    if (nc_ > 0) {
-      fx_.resize(nx_, nx_);
-      fp_.resize(nx_, sys.num_p());
-    }
-  }
+        tol_(tol) {}
 
   void rhs(double, const double* y, double* ydot) override {
     ws_.poll();
@@ -92,11 +118,11 @@ class PhaseOde final : public OdeProblem {
       StrideError::raise(StrideStatus::kIntegratorFailure,
                          "non-finite vector field in phase " + phase_.name(), "", 0.0, Vec(x));
     if (nc_ > 0) {
-      phase_.jacobians(x, p_, fx_, fp_);
+      phase_.jacobians(x, p_, m_.fx, m_.fp);
       Eigen::Map<const Mat> Sx(y + nx_, nx_, nc_);
       Eigen::Map<Mat> dSx(ydot + nx_, nx_, nc_);
-      dSx.noalias() = fx_ * Sx;
-      dSx.noalias() += fp_ * (*Sp_);
+      dSx.noalias() = m_.fx.lazyProduct(Sx);
+      for (int j : m_.active) dSx.noalias() += m_.fp.col(j) * m_.Sp.row(j);
     }
   }
 
@@ -107,49 +133,72 @@ class PhaseOde final : public OdeProblem {
       if (i < static_cast<int>(guards.size())) {
         const auto si = static_cast<std::size_t>(i);
         const double h = sys_.guard(guards[si]).value(x, p_);
+        const double s = m_.sign[si];
         // Root functions are the signed guard values s h, which fire decreasing
         // through zero; a masked guard watches s h (|h| while the side of an
         // "either" guard is unknown) rising through +tol instead.
-        g[i] = masked_[si] ? (sign_[si] == 0.0 ? std::abs(h) : sign_[si] * h) - tol_ : sign_[si] * h;
+        g[i] = m_.masked[si] ? (s == 0.0 ? std::abs(h) : s * h) - tol_ : s * h;
       } else {
         g[i] = 1.0;
       }
     }
   }
 
+  bool root_rates(double, const double* y, const double* ydot, double* gdot) override {
+    Eigen::Map<const Vec> x(y, nx_);
+    Eigen::Map<const Vec> f(ydot, nx_);
+    const auto& guards = phase_.guards();
+    for (int i = 0; i < nroots_; ++i) {
+      if (i < static_cast<int>(guards.size())) {
+        const auto si = static_cast<std::size_t>(i);
+        const Guard& g = sys_.guard(guards[si]);
+        g.gradient(x, p_, m_.hx_rate, m_.hp_rate);
+        double s = m_.sign[si];
+        if (s == 0.0 && m_.masked[si]) s = g.value(x, p_) >= 0.0 ? 1.0 : -1.0;  // d|h|/dt
+        gdot[i] = s * m_.hx_rate.dot(f);
+      } else {
+        gdot[i] = 0.0;
+      }
+    }
+    return true;
+  }
+
+  int root_dependence() const override { return nx_; }
+
  private:
   Workspace& ws_;
   const HybridSystem& sys_;
   const Phase& phase_;
   const Vec& p_;
-  const Mat* Sp_;
-  const std::vector<char>& masked_;
-  const std::vector<double>& sign_;
+  RunMemory& m_;
   int nx_, nc_, nroots_;
   double tol_;
-  Mat fx_, fp_;
 };
 
-/// The running simulation: state, sensitivities and the event loop.
+/// The running simulation: state, sensitivities and the event loop. All
+/// working memory is in RunMemory; the result is written into `out`.
 class Run {
  public:
   Run(const HybridSystem& sys, const StridePolicy* policy, const Section* section,
-      const SimulationOptions& opt, Workspace& ws, Trajectory* traj)
+      const SimulationOptions& opt, Workspace& ws, Trajectory* traj, RunMemory& mem,
+      SimulationResult& out)
       : sys_(sys),
         policy_(policy),
         section_(section),
         opt_(opt),
         ws_(ws),
         traj_(traj),
+        m_(mem),
+        out_(out),
         nx_(sys.num_states()),
         np_(sys.num_p()),
         nth_(policy ? policy->num_parameters() : 0) {}
 
   int phase() const { return phase_; }
   double time() const { return t_; }
-  const Vec& state() const { return x_; }
+  const Vec& state() const { return m_.x; }
 
-  SimulationResult go(int phase0, const Vec& x0, const Vec& q0, const Mat* S0, double t_final) {
+  void go(int phase0, const Vec& x0, const Vec& q0, const Mat* S0, double t_final) {
     if (phase0 < 0 || phase0 >= sys_.num_phases()) throw InvalidArgument("phase", "out of range");
     if (x0.size() != nx_) throw InvalidArgument("x0", "expected size " + std::to_string(nx_));
     if (q0.size() != np_ + nth_)
@@ -158,19 +207,22 @@ class Run {
       throw InvalidArgument("S0", "expected " + std::to_string(nx_ + np_ + nth_) + " rows");
     if (!(t_final > 0.0)) throw InvalidArgument("t_final", "must be > 0");
     phase_ = phase0;
-    if (!all_finite(x0) || !all_finite(q0))
+    if (!x0.allFinite() || !q0.allFinite())
       StrideError::raise(StrideStatus::kInvalidState, "non-finite initial state or parameters",
                          sys_.phase(phase_).name(), 0.0, x0);
-    x_ = x0;
-    p_ = q0.head(np_);
-    theta_ = q0.tail(nth_);
     sens_ = S0 != nullptr;
-    if (sens_) S_ = *S0;
-    nc_ = sens_ ? static_cast<int>(S_.cols()) : 0;
+    nc_ = sens_ ? static_cast<int>(S0->cols()) : 0;
+    allocate();
+    m_.x = x0;
+    m_.p = q0.head(np_);
+    m_.theta = q0.tail(nth_);
+    if (sens_) m_.S = *S0;
     t_ = 0.0;
     t_final_ = t_final;
-    res_.phases.push_back(phase_);
-    if (traj_) traj_->push(t_, x_, phase_);
+    out_.phases.clear();
+    out_.phases.push_back(phase_);
+    nrec_ = 0;
+    if (traj_) traj_->push(t_, m_.x, phase_);
 
     if (policy_ && policy_->acts_on(kStrideStart)) apply_policy(kStrideStart, phase_);
     int immediate = enter_phase();
@@ -179,126 +231,185 @@ class Run {
       ws_.poll();
       const int fired = immediate >= 0 ? immediate : advance();
       immediate = -1;
-      if (fired < 0) return finish(false, Vec());  // t_final reached
+      if (fired < 0) return finish(false);  // t_final reached
       const Guard& g = sys_.guard(fired);
       if (g.is_failure())
         StrideError::raise(g.failure(), "guard '" + g.name() + "' fired",
-                           sys_.phase(phase_).name(), t_, x_);
-      Vec tau = event_time_sensitivity(g);
-      EventRecord rec;
+                           sys_.phase(phase_).name(), t_, m_.x);
+      event_time_sensitivity(g);
+      EventRecord& rec = record();
       rec.guard = fired;
       rec.from_phase = phase_;
+      rec.to_phase = -1;
       rec.t = t_;
-      rec.x = x_;
-      rec.p = p_;
+      rec.x = m_.x;
+      rec.p = m_.p;
       if (sens_) {
-        rec.S = S_;
-        rec.dt = tau;
+        rec.S = m_.S;
+        rec.dt = m_.tau;
+      } else {
+        rec.S.resize(0, 0);
+        rec.dt.resize(0);
       }
-      if (ends_stride(fired)) {
-        res_.events.push_back(std::move(rec));
-        return finish(true, tau);
-      }
+      if (ends_stride(fired)) return finish(true);
       const int target = g.target_phase(phase_);
       if (target < 0 || target >= sys_.num_phases())
         throw std::logic_error("guard " + g.name() + " has no target phase from " +
                                sys_.phase(phase_).name());
       apply_reset(g);
       if (policy_ && policy_->acts_on(fired)) apply_policy(fired, target);
-      if (!all_finite(x_) || !all_finite(p_))
+      if (!m_.x.allFinite() || !m_.p.allFinite())
         StrideError::raise(StrideStatus::kInvalidState,
                            "non-finite state after the reset of guard '" + g.name() + "'",
-                           sys_.phase(phase_).name(), t_, x_);
+                           sys_.phase(phase_).name(), t_, m_.x);
       if (sens_) {
-        Vec f_plus(nx_);
-        sys_.phase(target).vector_field(x_, p_, f_plus);
-        S_.topRows(nx_).noalias() -= f_plus * tau.transpose();
+        sys_.phase(target).vector_field(m_.x, m_.p, m_.f_plus);
+        m_.S.topRows(nx_).noalias() -= m_.f_plus * m_.tau.transpose();
       }
       rec.to_phase = target;
-      res_.events.push_back(std::move(rec));
       if (++nevents > opt_.max_events)
         StrideError::raise(StrideStatus::kSectionNotReached,
                            "more than max_events = " + std::to_string(opt_.max_events) +
                                " events without reaching the section",
-                           sys_.phase(phase_).name(), t_, x_);
+                           sys_.phase(phase_).name(), t_, m_.x);
       if (target != phase_) {
         phase_ = target;
-        res_.phases.push_back(phase_);
+        out_.phases.push_back(phase_);
         immediate = enter_phase();
       } else {
         // A no-op event (e.g. an apex that is not the section yet): mask the
         // guard until it has become positive again.
         const auto& gl = sys_.phase(phase_).guards();
-        masked_[static_cast<std::size_t>(std::find(gl.begin(), gl.end(), fired) - gl.begin())] = 1;
+        m_.masked[static_cast<std::size_t>(std::find(gl.begin(), gl.end(), fired) - gl.begin())] = 1;
       }
-      if (traj_) traj_->push(t_, x_, phase_);
+      if (traj_) traj_->push(t_, m_.x, phase_);
     }
   }
 
  private:
+  /// Shapes every buffer for this system, policy and number of sensitivity
+  /// columns (a no-op when the shapes are those of the previous run).
+  void allocate() {
+    const int nq = np_ + nth_;
+    shape(m_.x, nx_);
+    shape(m_.p, np_);
+    shape(m_.theta, nth_);
+    shape(m_.S, sens_ ? nx_ + nq : 0, nc_);
+    shape(m_.f, nx_);
+    shape(m_.f_plus, nx_);
+    shape(m_.hx, nx_);
+    shape(m_.hp, np_);
+    shape(m_.tau, nc_);
+    shape(m_.xp, nx_);
+    shape(m_.pp, np_);
+    shape(m_.x0, nx_);
+    shape(m_.xt, nx_);
+    shape(m_.ft, nx_);
+    shape(m_.hxt, nx_);
+    shape(m_.hpt, np_);
+    shape(m_.hx_rate, nx_);
+    shape(m_.hp_rate, np_);
+    if (sens_) {
+      shape(m_.D, nx_ + np_, nx_ + np_);
+      shape(m_.DS, nx_ + np_, nc_);
+      shape(m_.px, np_, nx_);
+      shape(m_.ppp, np_, np_);
+      shape(m_.pth, np_, nth_);
+      shape(m_.Sp_new, np_, nc_);
+      shape(m_.Sp, np_, nc_);
+      shape(m_.fx, nx_, nx_);
+      shape(m_.fp, nx_, np_);
+      shape(m_.Dx, nx_, nx_);
+      shape(m_.Dp, nx_, np_);
+      shape(m_.Sx, nx_, nc_);
+    }
+    shape(m_.y, nx_ * (1 + nc_));
+    const auto nr = static_cast<std::size_t>(sys_.max_guards_per_phase());
+    m_.dirs.resize(nr);
+    m_.found.resize(nr);
+    m_.reported.resize(nr);
+    m_.masked.resize(nr);
+    m_.sign.resize(nr);
+    m_.t_cross.resize(nr);
+    m_.t_unmask.resize(nr);
+    if (m_.active.capacity() < static_cast<std::size_t>(np_)) m_.active.reserve(static_cast<std::size_t>(np_));
+  }
+
+  /// The next event record of the result, reusing an existing one.
+  EventRecord& record() {
+    if (nrec_ < out_.events.size()) return out_.events[nrec_++];
+    out_.events.emplace_back();
+    ++nrec_;
+    return out_.events.back();
+  }
+
   bool ends_stride(int guard) const {
     if (!section_ || guard != section_->end_guard()) return false;
     const auto& ep = section_->end_phases();
     if (std::find(ep.begin(), ep.end(), phase_) == ep.end()) return false;
-    return section_->accepts(x_, p_);
+    return section_->accepts(m_.x, m_.p);
   }
 
-  SimulationResult finish(bool reached, const Vec& tau) {
-    res_.reached_section = reached;
-    res_.t = t_;
-    res_.phase = phase_;
-    res_.x = x_;
-    res_.q.resize(np_ + nth_);
-    res_.q << p_, theta_;
+  void finish(bool reached) {
+    out_.events.resize(nrec_);
+    out_.reached_section = reached;
+    out_.t = t_;
+    out_.phase = phase_;
+    out_.x = m_.x;
+    out_.q.resize(np_ + nth_);
+    out_.q.head(np_) = m_.p;
+    out_.q.tail(nth_) = m_.theta;
     if (sens_) {
-      res_.S = S_;
-      res_.dt = tau;
+      out_.S = m_.S;
+      if (reached)
+        out_.dt = m_.tau;
+      else
+        out_.dt.resize(0);
+    } else {
+      out_.S.resize(0, 0);
+      out_.dt.resize(0);
     }
-    if (traj_ && (traj_->t.empty() || traj_->t.back() != t_)) traj_->push(t_, x_, phase_);
-    return std::move(res_);
+    if (traj_ && (traj_->t.empty() || traj_->t.back() != t_)) traj_->push(t_, m_.x, phase_);
   }
 
-  /// dt*/dw for guard g at the current event; also turns S_x into the
-  /// variation of the event point, S_x + f^- dt*/dw.
-  Vec event_time_sensitivity(const Guard& g) {
-    if (!sens_) return Vec();
-    Vec f(nx_), hx(nx_), hp(np_);
-    sys_.phase(phase_).vector_field(x_, p_, f);
-    g.gradient(x_, p_, hx, hp);
-    const double hdot = hx.dot(f);
-    if (!(std::abs(hdot) > 1e-12 * (hx.norm() * f.norm() + 1e-300)))
+  /// dt*/dw for guard g at the current event, into m_.tau; also turns S_x into
+  /// the variation of the event point, S_x + f^- dt*/dw.
+  void event_time_sensitivity(const Guard& g) {
+    if (!sens_) return;
+    sys_.phase(phase_).vector_field(m_.x, m_.p, m_.f);
+    g.gradient(m_.x, m_.p, m_.hx, m_.hp);
+    const double hdot = m_.hx.dot(m_.f);
+    if (!(std::abs(hdot) > 1e-12 * (m_.hx.norm() * m_.f.norm() + 1e-300)))
       StrideError::raise(StrideStatus::kIntegratorFailure,
                          "grazing event: guard '" + g.name() + "' is tangent to the flow",
-                         sys_.phase(phase_).name(), t_, x_);
-    Vec tau = -(S_.topRows(nx_).transpose() * hx + S_.middleRows(nx_, np_).transpose() * hp) / hdot;
-    S_.topRows(nx_).noalias() += f * tau.transpose();
-    return tau;
+                         sys_.phase(phase_).name(), t_, m_.x);
+    m_.tau.noalias() = m_.S.topRows(nx_).transpose() * m_.hx;
+    m_.tau.noalias() += m_.S.middleRows(nx_, np_).transpose() * m_.hp;
+    m_.tau /= -hdot;
+    m_.S.topRows(nx_).noalias() += m_.f * m_.tau.transpose();
   }
 
   void apply_reset(const Guard& g) {
-    Vec xp(nx_), pp(np_);
     if (sens_) {
-      Mat D(nx_ + np_, nx_ + np_);
-      g.reset_jacobian(x_, p_, D);
-      Mat top = D * S_.topRows(nx_ + np_);
-      S_.topRows(nx_ + np_) = top;
+      g.reset_jacobian(m_.x, m_.p, m_.D);
+      m_.DS.noalias() = m_.D * m_.S.topRows(nx_ + np_);
+      m_.S.topRows(nx_ + np_) = m_.DS;
     }
-    g.reset(x_, p_, xp, pp);
-    x_ = xp;
-    p_ = pp;
+    g.reset(m_.x, m_.p, m_.xp, m_.pp);
+    m_.x = m_.xp;
+    m_.p = m_.pp;
   }
 
   void apply_policy(int event, int phase) {
-    Vec pp(np_);
     if (sens_) {
-      Mat px(np_, nx_), ppp(np_, np_), pth(np_, nth_);
-      policy_->apply_jacobian(event, phase, x_, p_, theta_, px, ppp, pth);
-      Mat Sp = px * S_.topRows(nx_) + ppp * S_.middleRows(nx_, np_);
-      if (nth_ > 0) Sp += pth * S_.bottomRows(nth_);
-      S_.middleRows(nx_, np_) = Sp;
+      policy_->apply_jacobian(event, phase, m_.x, m_.p, m_.theta, m_.px, m_.ppp, m_.pth);
+      m_.Sp_new.noalias() = m_.px * m_.S.topRows(nx_);
+      m_.Sp_new.noalias() += m_.ppp * m_.S.middleRows(nx_, np_);
+      if (nth_ > 0) m_.Sp_new.noalias() += m_.pth * m_.S.bottomRows(nth_);
+      m_.S.middleRows(nx_, np_) = m_.Sp_new;
     }
-    policy_->apply(event, phase, x_, p_, theta_, pp);
-    p_ = pp;
+    policy_->apply(event, phase, m_.x, m_.p, m_.theta, m_.pp);
+    m_.p = m_.pp;
   }
 
   /// Computes the guard masks on entering phase_ and returns a guard that fires
@@ -306,54 +417,53 @@ class Run {
   int enter_phase() {
     const Phase& ph = sys_.phase(phase_);
     const auto& gl = ph.guards();
-    masked_.assign(gl.size(), 0);
-    sign_.assign(gl.size(), 1.0);
-    Vec f(nx_), hx(nx_), hp(np_);
-    ph.vector_field(x_, p_, f);
+    std::fill(m_.masked.begin(), m_.masked.end(), 0);
+    std::fill(m_.sign.begin(), m_.sign.end(), 1.0);
+    ph.vector_field(m_.x, m_.p, m_.f);
     const double tol = opt_.guard_tol;
     int failure = -1, transition = -1;
     for (std::size_t i = 0; i < gl.size(); ++i) {
       const Guard& g = sys_.guard(gl[i]);
-      const double h = g.value(x_, p_);
+      const double h = g.value(m_.x, m_.p);
       if (!std::isfinite(h))
         StrideError::raise(StrideStatus::kInvalidState, "guard '" + g.name() + "' is not finite",
-                           ph.name(), t_, x_);
+                           ph.name(), t_, m_.x);
       // Signed value s h: the guard fires when s h decreases through zero.
       const int dir = static_cast<int>(g.direction());
       double s = dir < 0 ? 1.0 : -1.0;
       if (dir == 0) s = h > tol ? 1.0 : (h < -tol ? -1.0 : 0.0);
-      sign_[i] = s;
+      m_.sign[i] = s;
       const double v = s == 0.0 ? 0.0 : s * h;
       if (g.is_failure()) {
         if (v <= 0.0 && failure < 0) failure = gl[i];
         continue;
       }
       if (v > tol) continue;
-      g.gradient(x_, p_, hx, hp);
-      const double hdot = hx.dot(f);
+      g.gradient(m_.x, m_.p, m_.hx, m_.hp);
+      const double hdot = m_.hx.dot(m_.f);
       const bool moving = s == 0.0 ? hdot != 0.0 : s * hdot < 0.0;
       if (std::abs(v) <= tol && moving) {
         if (transition < 0) transition = gl[i];
       } else {
-        masked_[i] = 1;
+        m_.masked[i] = 1;
       }
     }
     return failure >= 0 ? failure : transition;
   }
 
   /// Among the guards of the current phase that are at zero now, the one to
-  /// fire: failures first, then in the phase's guard order; @p reported marks
+  /// fire: failures first, then in the phase's guard order; m_.reported marks
   /// the slots the root finder reported.
-  int select_fired(const std::vector<char>& reported) const {
+  int select_fired() const {
     const auto& gl = sys_.phase(phase_).guards();
     int failure = -1, transition = -1;
     for (std::size_t i = 0; i < gl.size(); ++i) {
-      if (masked_[i]) continue;
+      if (m_.masked[i]) continue;
       const Guard& g = sys_.guard(gl[i]);
-      bool at_zero = reported[i] != 0;
+      bool at_zero = m_.reported[i] != 0;
       if (!at_zero) {
-        const double h = g.value(x_, p_);
-        at_zero = sign_[i] == 0.0 ? std::abs(h) <= opt_.guard_tol : sign_[i] * h <= opt_.guard_tol;
+        const double h = g.value(m_.x, m_.p);
+        at_zero = m_.sign[i] == 0.0 ? std::abs(h) <= opt_.guard_tol : m_.sign[i] * h <= opt_.guard_tol;
       }
       if (!at_zero) continue;
       if (g.is_failure()) {
@@ -370,12 +480,12 @@ class Run {
     StrideError::raise(ph.timeout_status(),
                        "phase '" + ph.name() + "' exceeded max_phase_time = " +
                            std::to_string(opt_.max_phase_time) + " s without an event",
-                       ph.name(), t_, x_);
+                       ph.name(), t_, m_.x);
   }
 
   int advance() {
     // An event exactly at t_final leaves nothing to integrate (and a stop time equal to
-    // the start time is an error for CVODES/ARKODE): t_final is reached.
+    // the start time is an error for the ODE backends): t_final is reached.
     if (t_ >= t_final_) return -1;
     return sys_.phase(phase_).has_closed_form() ? advance_closed_form() : advance_ode();
   }
@@ -386,21 +496,27 @@ class Run {
     const int nroots = sys_.max_guards_per_phase();
     const int ny = nx_ * (1 + nc_);
     OdeSolver& solver = ws_.solver(opt_.integrator, ny, nroots);
-    Mat Sp;
-    if (sens_) Sp = S_.middleRows(nx_, np_);
-    PhaseOde ode(sys_, ph, p_, sens_ ? &Sp : nullptr, masked_, sign_, nroots, opt_.guard_tol, ws_);
-    Vec y(ny);
-    std::vector<int> dirs(static_cast<std::size_t>(nroots), 0), found(static_cast<std::size_t>(nroots), 0);
+    if (sens_) {
+      // S_p is constant in the phase; only its nonzero rows enter f_p S_p.
+      m_.Sp = m_.S.middleRows(nx_, np_);
+      m_.active.clear();
+      for (int j = 0; j < np_; ++j)
+        if (!m_.Sp.row(j).isZero(0.0)) m_.active.push_back(j);
+    }
+    PhaseOde ode(sys_, ph, m_.p, nc_, m_, nroots, opt_.guard_tol, ws_);
+    Vec& y = m_.y;
     const double t_limit = t_ + opt_.max_phase_time;
     const double t_stop = std::min(t_limit, t_final_);
+    double first_step = 0.0;  // the backend's estimate on entering the phase
     for (;;) {
-      y.head(nx_) = x_;
-      if (sens_) Eigen::Map<Mat>(y.data() + nx_, nx_, nc_) = S_.topRows(nx_);
-      for (std::size_t i = 0; i < gl.size(); ++i)
-        dirs[i] = masked_[i] ? 1 : -1;
+      y.head(nx_) = m_.x;
+      if (sens_) Eigen::Map<Mat>(y.data() + nx_, nx_, nc_) = m_.S.topRows(nx_);
+      std::fill(m_.dirs.begin(), m_.dirs.end(), 0);
+      for (std::size_t i = 0; i < gl.size(); ++i) m_.dirs[i] = m_.masked[i] ? 1 : -1;
       try {
-        solver.start(ode, t_, y.data(), dirs.data(), t_stop, opt_.rtol, opt_.atol, opt_.max_steps,
-                     opt_.max_step, opt_.sensitivity_error_control ? ny : nx_);
+        solver.start(ode, t_, y.data(), m_.dirs.data(), t_stop, opt_.rtol, opt_.atol,
+                     opt_.max_steps, opt_.max_step, opt_.sensitivity_error_control ? ny : nx_,
+                     first_step);
         OdeStop stop;
         double t_prev = t_;
         for (;;) {
@@ -419,35 +535,38 @@ class Run {
           t_ = tr;
           if (stop != OdeStop::kStep) break;
         }
-        x_ = y.head(nx_);
-        if (sens_) S_.topRows(nx_) = Eigen::Map<const Mat>(y.data() + nx_, nx_, nc_);
+        m_.x = y.head(nx_);
+        if (sens_) m_.S.topRows(nx_) = Eigen::Map<const Mat>(y.data() + nx_, nx_, nc_);
         if (stop == OdeStop::kStopTime) {
           if (t_stop < t_limit) return -1;
           timeout();
         }
-        solver.root_info(found.data());
+        solver.root_info(m_.found.data());
       } catch (const StrideError& e) {
-        if (e.phase().empty())
-          StrideError::raise(e.status(), e.what(), ph.name(), t_, x_);
+        if (e.phase().empty()) StrideError::raise(e.status(), e.what(), ph.name(), t_, m_.x);
         throw;
       }
-      std::vector<char> reported(gl.size(), 0);
       bool any = false;
       for (std::size_t i = 0; i < gl.size(); ++i) {
-        if (!found[i]) continue;
-        if (masked_[i]) {
-          masked_[i] = 0;
-          if (sign_[i] == 0.0) sign_[i] = sys_.guard(gl[i]).value(x_, p_) > 0.0 ? 1.0 : -1.0;
+        m_.reported[i] = 0;
+        if (!m_.found[i]) continue;
+        if (m_.masked[i]) {
+          m_.masked[i] = 0;
+          if (m_.sign[i] == 0.0)
+            m_.sign[i] = sys_.guard(gl[i]).value(m_.x, m_.p) > 0.0 ? 1.0 : -1.0;
         } else {
-          reported[i] = 1;
+          m_.reported[i] = 1;
           any = true;
         }
       }
       if (any) {
-        const int g = select_fired(reported);
+        const int g = select_fired();
         if (g >= 0) return g;
       }
-      // Only masks changed: restart the integration with the updated masks.
+      // Only masks changed: restart the integration with the updated masks. The
+      // native backend goes on with the step size it had reached; the SUNDIALS
+      // backends, the reference, start afresh with their own estimate.
+      if (opt_.integrator == IntegratorKind::kDop853) first_step = solver.last_step();
     }
   }
 
@@ -463,72 +582,89 @@ class Run {
 
   void record_dense(OdeSolver& solver, double t0, double t1, const Vec& y) {
     if (opt_.dense_dt > 0.0) {
-      Vec yi(y.size());
+      shape(m_.dense, y.size());
       // Sample times k dense_dt with an integer k: no accumulated rounding, and
       // every iteration advances.
       for (double k = std::floor(t0 / opt_.dense_dt) + 1.0;; k += 1.0) {
         const double tk = k * opt_.dense_dt;
         if (!(tk < t1)) break;
         if (tk <= t0) continue;
-        solver.interpolate(tk, yi.data());
-        push_sample(tk, yi.head(nx_));
+        solver.interpolate(tk, m_.dense.data());
+        push_sample(tk, m_.dense.head(nx_));
       }
     }
     push_sample(t1, y.head(nx_));
   }
 
+  /// The first time in [0, t_b] (from the phase start) at which guard slot i of
+  /// a closed-form phase fires, +inf if none; also records when a masked guard
+  /// unmasks (t_unmask).
+  double closed_form_crossing(std::size_t i, double t_b) {
+    const Phase& ph = sys_.phase(phase_);
+    const Guard& g = sys_.guard(ph.guards()[i]);
+    const double M = ph.guard_curvature_bound(g, m_.x0, m_.p, t_b);
+    // The guard fires when s h decreases through zero (sign from enter_phase).
+    double s = m_.sign[i];
+    auto F = [&](double tau, double& v, double& dv) {
+      ph.flow(tau, m_.x0, m_.p, m_.xt);
+      ph.vector_field(m_.xt, m_.p, m_.ft);
+      g.gradient(m_.xt, m_.p, m_.hxt, m_.hpt);
+      v = s * g.value(m_.xt, m_.p);
+      dv = s * m_.hxt.dot(m_.ft);
+    };
+    double start = 0.0;
+    if (m_.masked[i]) {
+      // Wait until s h (|h| for an "either" guard at zero) has risen above guard_tol.
+      const double s_mask = s;
+      auto G = [&](double tau, double& v, double& dv) {
+        ph.flow(tau, m_.x0, m_.p, m_.xt);
+        ph.vector_field(m_.xt, m_.p, m_.ft);
+        g.gradient(m_.xt, m_.p, m_.hxt, m_.hpt);
+        const double h = g.value(m_.xt, m_.p);
+        const double sg = s_mask == 0.0 ? (h >= 0.0 ? 1.0 : -1.0) : s_mask;
+        v = opt_.guard_tol - sg * h;
+        dv = -sg * m_.hxt.dot(m_.ft);
+      };
+      double v, dv;
+      G(0.0, v, dv);
+      if (v > 0.0) start = first_zero(G, 0.0, t_b, M);
+      m_.t_unmask[i] = start;
+      if (!std::isfinite(start)) return kInf;
+      if (s == 0.0) {
+        ph.flow(start, m_.x0, m_.p, m_.xt);
+        s = g.value(m_.xt, m_.p) >= 0.0 ? 1.0 : -1.0;
+        m_.sign[i] = s;
+      }
+    }
+    double v, dv;
+    F(start, v, dv);
+    return v > 0.0 ? first_zero(F, start, t_b, M) : start;
+  }
+
   int advance_closed_form() {
     const Phase& ph = sys_.phase(phase_);
     const auto& gl = ph.guards();
-    const Vec x0 = x_;
+    m_.x0 = m_.x;
     const double t0 = t_;
     const double t_limit = t0 + opt_.max_phase_time;
     const double span = std::min(t_limit, t_final_) - t0;
-    Vec xt(nx_), f(nx_), hx(nx_), hp(np_);
+    std::fill(m_.t_cross.begin(), m_.t_cross.end(), kInf);
+    std::fill(m_.t_unmask.begin(), m_.t_unmask.end(), 0.0);
+    // Transition guards first, over the whole span; the failure guards then only
+    // up to the first transition (a failure at that same instant still counts):
+    // the tighter horizon gives them tighter curvature bounds, so most are ruled
+    // out by the first lower-bound parabola.
     double t_first = kInf;
-    std::vector<double> t_cross(gl.size(), kInf), t_unmask(gl.size(), 0.0);
     for (std::size_t i = 0; i < gl.size(); ++i) {
-      const Guard& g = sys_.guard(gl[i]);
-      const double M = ph.guard_curvature_bound(g, x0, p_, span);
-      // The guard fires when s h decreases through zero (sign_ from enter_phase).
-      double s = sign_[i];
-      auto F = [&](double tau, double& v, double& dv) {
-        ph.flow(tau, x0, p_, xt);
-        ph.vector_field(xt, p_, f);
-        g.gradient(xt, p_, hx, hp);
-        v = s * g.value(xt, p_);
-        dv = s * hx.dot(f);
-      };
-      double start = 0.0;
-      if (masked_[i]) {
-        // Wait until s*h has risen above guard_tol.
-        // Wait until s h (|h| for an "either" guard at zero) has risen above guard_tol.
-        const double s_mask = s;
-        auto G = [&](double tau, double& v, double& dv) {
-          ph.flow(tau, x0, p_, xt);
-          ph.vector_field(xt, p_, f);
-          g.gradient(xt, p_, hx, hp);
-          const double h = g.value(xt, p_);
-          const double sg = s_mask == 0.0 ? (h >= 0.0 ? 1.0 : -1.0) : s_mask;
-          v = opt_.guard_tol - sg * h;
-          dv = -sg * hx.dot(f);
-        };
-        double v, dv;
-        G(0.0, v, dv);
-        if (v > 0.0) start = first_zero(G, 0.0, span, M);
-        t_unmask[i] = start;
-        if (!std::isfinite(start)) continue;
-        if (s == 0.0) {
-          ph.flow(start, x0, p_, xt);
-          s = g.value(xt, p_) >= 0.0 ? 1.0 : -1.0;
-          sign_[i] = s;
-        }
-      }
-      double v, dv;
-      F(start, v, dv);
-      const double tc = v > 0.0 ? first_zero(F, start, span, M) : start;
-      t_cross[i] = tc;
-      t_first = std::min(t_first, tc);
+      if (sys_.guard(gl[i]).is_failure()) continue;
+      m_.t_cross[i] = closed_form_crossing(i, span);
+      t_first = std::min(t_first, m_.t_cross[i]);
+    }
+    const double horizon = std::min(span, t_first);
+    for (std::size_t i = 0; i < gl.size(); ++i) {
+      if (!sys_.guard(gl[i]).is_failure()) continue;
+      m_.t_cross[i] = closed_form_crossing(i, horizon);
+      t_first = std::min(t_first, m_.t_cross[i]);
     }
     const double t_end = std::isfinite(t_first) ? t_first : span;
     if (traj_) {
@@ -536,30 +672,28 @@ class Run {
       for (double k = 1.0;; k += 1.0) {
         const double tk = k * dt;
         if (!(tk < t_end)) break;
-        ph.flow(tk, x0, p_, xt);
-        push_sample(t0 + tk, xt);
+        ph.flow(tk, m_.x0, m_.p, m_.xt);
+        push_sample(t0 + tk, m_.xt);
       }
     }
-    ph.flow(t_end, x0, p_, xt);
+    ph.flow(t_end, m_.x0, m_.p, m_.xt);
     if (sens_) {
-      Mat Dx(nx_, nx_), Dp(nx_, np_);
-      ph.flow_jacobians(t_end, x0, p_, Dx, Dp);
-      Mat Sx = Dx * S_.topRows(nx_) + Dp * S_.middleRows(nx_, np_);
-      S_.topRows(nx_) = Sx;
+      ph.flow_jacobians(t_end, m_.x0, m_.p, m_.Dx, m_.Dp);
+      m_.Sx.noalias() = m_.Dx * m_.S.topRows(nx_);
+      m_.Sx.noalias() += m_.Dp * m_.S.middleRows(nx_, np_);
+      m_.S.topRows(nx_) = m_.Sx;
     }
-    x_ = xt;
+    m_.x = m_.xt;
     t_ = t0 + t_end;
-    if (traj_) traj_->push(t_, x_, phase_);
+    if (traj_) traj_->push(t_, m_.x, phase_);
     if (!std::isfinite(t_first)) {
       if (t0 + span < t_limit) return -1;
       timeout();
     }
-    std::vector<char> reported(gl.size(), 0);
+    for (std::size_t i = 0; i < gl.size(); ++i) m_.reported[i] = m_.t_cross[i] <= t_first + 1e-13;
     for (std::size_t i = 0; i < gl.size(); ++i)
-      if (t_cross[i] <= t_first + 1e-13) reported[i] = 1;
-    for (std::size_t i = 0; i < gl.size(); ++i)
-      if (reported[i] || t_unmask[i] <= t_end) masked_[i] = 0;
-    return select_fired(reported);
+      if (m_.reported[i] || m_.t_unmask[i] <= t_end) m_.masked[i] = 0;
+    return select_fired();
   }
 
   const HybridSystem& sys_;
@@ -568,27 +702,54 @@ class Run {
   const SimulationOptions& opt_;
   Workspace& ws_;
   Trajectory* traj_;
+  RunMemory& m_;
+  SimulationResult& out_;
   int nx_, np_, nth_, nc_ = 0;
   bool sens_ = false;
   int phase_ = 0;
   double t_ = 0.0, t_final_ = kInf;
-  Vec x_, p_, theta_;
-  Mat S_;
-  std::vector<char> masked_;
-  std::vector<double> sign_;  ///< per watched guard: it fires when sign * h decreases through 0
-  SimulationResult res_;
+  std::size_t nrec_ = 0;
+};
+
+/// One RunMemory per number of sensitivity columns, so that alternating calls
+/// with and without derivatives keep their buffers.
+struct RunMemoryPool {
+  std::vector<std::pair<int, std::unique_ptr<RunMemory>>> by_columns;
+  RunMemory& get(int columns) {
+    for (auto& e : by_columns)
+      if (e.first == columns) return *e.second;
+    by_columns.emplace_back(columns, std::make_unique<RunMemory>());
+    return *by_columns.back().second;
+  }
+};
+
+/// Marks the workspace's run memory as in use for the duration of a call.
+class Busy {
+ public:
+  explicit Busy(RunMemory& m) : m_(m) {
+    if (m_.busy) throw std::logic_error("simulate: the Workspace is already in use (re-entrant call)");
+    m_.busy = true;
+  }
+  ~Busy() { m_.busy = false; }
+  Busy(const Busy&) = delete;
+  Busy& operator=(const Busy&) = delete;
+
+ private:
+  RunMemory& m_;
 };
 
 }  // namespace
 
-SimulationResult simulate(const HybridSystem& system, const StridePolicy* policy,
-                          const Section* section, int phase0, const Vec& x0, const Vec& q0,
-                          const Mat* S0, double t_final, const SimulationOptions& options,
-                          Workspace& workspace, Trajectory* trajectory) {
+void simulate_into(const HybridSystem& system, const StridePolicy* policy, const Section* section,
+                   int phase0, const Vec& x0, const Vec& q0, const Mat* S0, double t_final,
+                   const SimulationOptions& options, Workspace& workspace, SimulationResult& result,
+                   Trajectory* trajectory) {
   options.validate();
-  Run run(system, policy, section, options, workspace, trajectory);
+  RunMemory& mem = workspace.scratch<RunMemoryPool>().get(S0 ? static_cast<int>(S0->cols()) : -1);
+  Busy busy(mem);
+  Run run(system, policy, section, options, workspace, trajectory, mem, result);
   try {
-    return run.go(phase0, x0, q0, S0, t_final);
+    run.go(phase0, x0, q0, S0, t_final);
   } catch (const StrideError& e) {
     // Failures raised below the event loop (e.g. in a model's vector field)
     // get the phase, time and state here.
@@ -597,6 +758,16 @@ SimulationResult simulate(const HybridSystem& system, const StridePolicy* policy
                          run.state());
     throw;
   }
+}
+
+SimulationResult simulate(const HybridSystem& system, const StridePolicy* policy,
+                          const Section* section, int phase0, const Vec& x0, const Vec& q0,
+                          const Mat* S0, double t_final, const SimulationOptions& options,
+                          Workspace& workspace, Trajectory* trajectory) {
+  SimulationResult result;
+  simulate_into(system, policy, section, phase0, x0, q0, S0, t_final, options, workspace, result,
+                trajectory);
+  return result;
 }
 
 Mat saltation_matrix(const HybridSystem& system, int guard, int phase, const Vec& x, const Vec& p) {

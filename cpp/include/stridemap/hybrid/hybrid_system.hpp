@@ -41,6 +41,8 @@ class HybridSystem {
   const Vec& parameters() const { return parameters_; }
   /// The full parameter vector with the internal slots at their defaults.
   Vec initial_p() const;
+  /// The default values of the internal slots.
+  const Vec& internal_defaults() const { return internal_defaults_; }
 
   int num_phases() const { return static_cast<int>(phases_.size()); }
   const Phase& phase(int i) const { return *phases_.at(static_cast<std::size_t>(i)); }

@@ -1,8 +1,11 @@
 #pragma once
 /// @file
-/// The ODE backends used inside a phase: SUNDIALS CVODES (Adams) and ARKODE
-/// (explicit Fehlberg 7(8) Runge-Kutta), both with rootfinding. The simulator
-/// integrates the state together with its variational system as one vector.
+/// The ODE backends used inside a phase, all with event location (rootfinding):
+/// the native explicit Runge-Kutta method DOP853 (dop853.hpp, the default for
+/// the small non-stiff phases of the built-in models), and SUNDIALS CVODES
+/// (Adams) and ARKODE (explicit Fehlberg 7(8)), the reference backends. The
+/// simulator integrates the state together with its variational system as one
+/// vector.
 #include <exception>
 #include <memory>
 #include <string>
@@ -10,8 +13,8 @@
 
 namespace stridemap {
 
-/// Which SUNDIALS integrator integrates the phases that have no closed form.
-enum class IntegratorKind { kCvodes, kArkode };
+/// Which integrator integrates the phases that have no closed form.
+enum class IntegratorKind { kCvodes, kArkode, kDop853 };
 
 /// Right-hand side and root functions of one ODE. Implementations may throw;
 /// the backends catch, store and rethrow after the SUNDIALS call returns, so no
@@ -21,13 +24,24 @@ class OdeProblem {
   virtual ~OdeProblem() = default;
   virtual void rhs(double t, const double* y, double* ydot) = 0;
   virtual void roots(double t, const double* y, double* g) = 0;
+  /// The time derivatives of the root functions, dg/dt = grad g . ydot, at (t, y)
+  /// with ydot = rhs(t, y). Returns false when the problem does not provide them
+  /// (the default); a backend may use them to detect a root function that dips
+  /// through zero and back within one step.
+  virtual bool root_rates(double t, const double* y, const double* ydot, double* gdot) {
+    (void)t, (void)y, (void)ydot, (void)gdot;
+    return false;
+  }
+  /// The number of leading components of y that the root functions depend on
+  /// (-1: all). A backend may interpolate only these while it locates a root.
+  virtual int root_dependence() const { return -1; }
 };
 
 /// Why advance() returned.
 enum class OdeStop { kRoot, kStopTime, kStep };
 
-/// A reusable SUNDIALS integrator of fixed dimension and number of roots.
-/// Non-copyable; owns its SUNDIALS context and memory.
+/// A reusable integrator of fixed dimension and number of roots.
+/// Non-copyable; owns its memory (for SUNDIALS, its context).
 class OdeSolver {
  public:
   virtual ~OdeSolver() = default;
@@ -41,10 +55,11 @@ class OdeSolver {
   /// (-1, 0, +1 per root), stop time, tolerances and maximum number of steps.
   /// @p max_step bounds the step size (0: unbounded). Only the first
   /// @p n_controlled components enter the local error test (the others, e.g.
-  /// sensitivities, get zero error weight).
+  /// sensitivities, get zero error weight). @p first_step is the size of the
+  /// first step to try (0: the backend's own estimate).
   virtual void start(OdeProblem& problem, double t0, const double* y0, const int* directions,
                      double t_stop, double rtol, double atol, long max_steps, double max_step,
-                     int n_controlled) = 0;
+                     int n_controlled, double first_step) = 0;
   /// Advances to the next root or to the stop time (or by one internal step if
   /// @p one_step); writes the time and state reached.
   virtual OdeStop advance(bool one_step, double& t, double* y) = 0;
@@ -54,6 +69,8 @@ class OdeSolver {
   virtual void interpolate(double t, double* y) = 0;
   /// Internal steps taken since start().
   virtual long steps() const = 0;
+  /// Size of the last step taken (0 before the first one).
+  virtual double last_step() const = 0;
 };
 
 /// Creates a backend of the given kind for an ODE of @p n states and @p nroots roots.

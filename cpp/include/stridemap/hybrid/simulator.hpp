@@ -26,8 +26,10 @@
 /// until it has become positive again (a toe below the ground at liftoff must
 /// first clear it). Failure guards always take precedence.
 #include <chrono>
+#include <cstddef>
 #include <map>
 #include <memory>
+#include <tuple>
 #include <vector>
 
 #include "stridemap/control/stride_policy.hpp"
@@ -98,15 +100,30 @@ struct SimulationResult {
   std::vector<EventRecord> events;
 };
 
-/// Per-thread working memory: the SUNDIALS integrators (one per backend, size
-/// and number of roots, created on first use) and scratch space. A Workspace
-/// must not be shared between threads; models, policies and sections may.
+/// Per-thread working memory: the ODE integrators (one per backend, size and
+/// number of roots, created on first use), the scratch memory of the simulator
+/// and of the analysis routines (created on first use, kept between calls, so
+/// that a warm Workspace makes a stride allocate nothing), and the Interrupter
+/// of the running computation. A Workspace must not be shared between threads;
+/// models, policies and sections may.
 class Workspace {
  public:
   Workspace() = default;
   Workspace(const Workspace&) = delete;
   Workspace& operator=(const Workspace&) = delete;
   OdeSolver& solver(IntegratorKind kind, int n, int nroots);
+
+  /// The workspace's instance of scratch type @p T (default-constructed on first
+  /// use). Each routine that keeps working memory between calls defines its own
+  /// type, private to its source file.
+  template <class T>
+  T& scratch() {
+    const std::size_t id = scratch_id<T>();
+    if (id >= scratch_.size()) scratch_.resize(id + 1);
+    auto& slot = scratch_[id];
+    if (!slot) slot = std::make_unique<Holder<T>>();
+    return static_cast<Holder<T>&>(*slot).value;
+  }
 
   /// Installs @p interrupter (may be null: never interrupted), asked at most once
   /// every @p interval_s seconds of wall time by poll(). The caller keeps it alive
@@ -120,9 +137,23 @@ class Workspace {
   }
 
  private:
+  struct HolderBase {
+    virtual ~HolderBase() = default;
+  };
+  template <class T>
+  struct Holder final : HolderBase {
+    T value;
+  };
+  static std::size_t next_scratch_id();
+  template <class T>
+  static std::size_t scratch_id() {
+    static const std::size_t id = next_scratch_id();
+    return id;
+  }
   static constexpr int kPollEvery = 64;
   void poll_clock();
   std::map<std::tuple<int, int, int>, std::unique_ptr<OdeSolver>> solvers_;
+  std::vector<std::unique_ptr<HolderBase>> scratch_;
   Interrupter* interrupter_ = nullptr;
   int poll_count_ = 0;
   std::chrono::steady_clock::duration poll_interval_{};
@@ -134,6 +165,16 @@ class Workspace {
 /// With @p S0 non-null (rows nx + nq), sensitivities are propagated. Throws a
 /// StrideError subclass on failure. If @p trajectory is non-null, dense states
 /// are recorded into it.
+///
+/// The result is written into @p result, reusing its storage; with a warm
+/// @p workspace and a @p result that held a simulation with as many events and
+/// the same shapes, the call allocates no memory (without a trajectory).
+void simulate_into(const HybridSystem& system, const StridePolicy* policy, const Section* section,
+                   int phase0, const Vec& x0, const Vec& q0, const Mat* S0, double t_final,
+                   const SimulationOptions& options, Workspace& workspace, SimulationResult& result,
+                   Trajectory* trajectory = nullptr);
+
+/// As simulate_into(), returning a new result.
 SimulationResult simulate(const HybridSystem& system, const StridePolicy* policy,
                           const Section* section, int phase0, const Vec& x0, const Vec& q0,
                           const Mat* S0, double t_final, const SimulationOptions& options,
