@@ -70,6 +70,32 @@ inline double dot_column(const Row& r, const double* K, int n, int k) {
   return s;
 }
 
+/// Whether the cubic Hermite interpolant of G on s in [0, 1] with G(0) = G0 > 0,
+/// G(1) = G1 > 0, G'(0) = D0 < 0, G'(1) = D1 > 0 (derivatives in s) comes
+/// within half of min(G0, G1) of zero at its interior minimum. The cubic
+/// reproduces a smooth root function to O(h^4) over an accepted step, so an
+/// extremum that it puts above that margin cannot reach zero; the others are
+/// searched on the dense output.
+bool hermite_reaches_zero(double G0, double G1, double D0, double D1) {
+  // p(s) = G0 + D0 s + c2 s^2 + c3 s^3.
+  const double c2 = 3.0 * (G1 - G0) - 2.0 * D0 - D1;
+  const double c3 = 2.0 * (G0 - G1) + D0 + D1;
+  // p'(s) = D0 + 2 c2 s + 3 c3 s^2 = 0: the root in (0, 1) where p' turns positive.
+  double s;
+  if (std::abs(c3) < 1e-300) {
+    s = c2 > 0.0 ? -D0 / (2.0 * c2) : 0.5;
+  } else {
+    const double disc = std::max(0.0, c2 * c2 - 3.0 * c3 * D0);
+    const double q = -(c2 + std::copysign(std::sqrt(disc), c2));
+    const double r1 = q / (3.0 * c3), r2 = q != 0.0 ? D0 / q : 0.5;
+    s = (r1 > 0.0 && r1 < 1.0) ? r1 : r2;
+    if (r1 > 0.0 && r1 < 1.0 && r2 > 0.0 && r2 < 1.0) s = std::min(r1, r2);
+  }
+  s = std::min(1.0, std::max(0.0, s));
+  const double pmin = G0 + s * (D0 + s * (c2 + s * c3));
+  return pmin <= 0.5 * std::min(G0, G1);
+}
+
 }  // namespace
 
 Dop853Solver::Dop853Solver(int n, int nroots, Dop853Controller controller)
@@ -289,8 +315,7 @@ void Dop853Solver::dense_at(double t, double* y, double* dy, int m) {
 
 double Dop853Solver::signed_root(int i, double t) {
   dense_at(t, scratch_.data(), nullptr, dep_);
-  problem_->roots(t, scratch_.data(), groot_.data());
-  return sigma_[static_cast<std::size_t>(i)] * groot_[static_cast<std::size_t>(i)];
+  return sigma_[static_cast<std::size_t>(i)] * problem_->root(i, t, scratch_.data(), groot_.data());
 }
 
 double Dop853Solver::signed_rate(int i, double t) {
@@ -343,9 +368,11 @@ bool Dop853Solver::check_roots() {
     if ((d <= 0 && gp > 0.0 && gn <= 0.0) || (d >= 0 && gp < 0.0 && gn >= 0.0)) {
       ev = 1;  // a crossing at the step's end
     } else if (rates) {
-      if ((d <= 0 && gp > 0.0 && gn > 0.0 && gd_prev_[ui] < 0.0 && gd_[ui] > 0.0) ||
-          (d >= 0 && gp < 0.0 && gn < 0.0 && gd_prev_[ui] > 0.0 && gd_[ui] < 0.0))
-        ev = 2;  // an extremum inside the step: maybe a dip through zero and back
+      if (((d <= 0 && gp > 0.0 && gn > 0.0 && gd_prev_[ui] < 0.0 && gd_[ui] > 0.0) ||
+           (d >= 0 && gp < 0.0 && gn < 0.0 && gd_prev_[ui] > 0.0 && gd_[ui] < 0.0)) &&
+          hermite_reaches_zero(std::abs(gp), std::abs(gn), -std::abs(gd_prev_[ui]) * (t_ - t_prev_),
+                               std::abs(gd_[ui]) * (t_ - t_prev_)))
+        ev = 2;  // an extremum inside the step that may dip through zero and back
     } else if ((d <= 0 && gp > 0.0) || (d >= 0 && gp < 0.0)) {
       ev = 3;  // no rates: look at interior points of the interpolant
     }

@@ -84,6 +84,7 @@ struct RunMemory {
   Vec x0, xt, ft, hxt, hpt;
   Mat Dx, Dp, Sx;
   std::vector<double> t_cross, t_unmask;
+  std::vector<std::pair<double, int>> order;
   // guard bookkeeping of the current phase
   std::vector<char> masked, reported;
   std::vector<double> sign;
@@ -127,21 +128,12 @@ class PhaseOde final : public OdeProblem {
   }
 
   void roots(double, const double* y, double* g) override {
-    Eigen::Map<const Vec> x(y, nx_);
-    const auto& guards = phase_.guards();
-    for (int i = 0; i < nroots_; ++i) {
-      if (i < static_cast<int>(guards.size())) {
-        const auto si = static_cast<std::size_t>(i);
-        const double h = sys_.guard(guards[si]).value(x, p_);
-        const double s = m_.sign[si];
-        // Root functions are the signed guard values s h, which fire decreasing
-        // through zero; a masked guard watches s h (|h| while the side of an
-        // "either" guard is unknown) rising through +tol instead.
-        g[i] = m_.masked[si] ? (s == 0.0 ? std::abs(h) : s * h) - tol_ : s * h;
-      } else {
-        g[i] = 1.0;
-      }
-    }
+    const CRef x(Eigen::Map<const Vec>(y, nx_));
+    for (int i = 0; i < nroots_; ++i) g[i] = root_value(i, x);
+  }
+
+  double root(int i, double, const double* y, double*) override {
+    return root_value(i, CRef(Eigen::Map<const Vec>(y, nx_)));
   }
 
   bool root_rates(double, const double* y, const double* ydot, double* gdot) override {
@@ -152,10 +144,11 @@ class PhaseOde final : public OdeProblem {
       if (i < static_cast<int>(guards.size())) {
         const auto si = static_cast<std::size_t>(i);
         const Guard& g = sys_.guard(guards[si]);
-        g.gradient(x, p_, m_.hx_rate, m_.hp_rate);
+        double h, hdot;
+        g.value_and_rate(x, p_, f, h, hdot, m_.hx_rate, m_.hp_rate);
         double s = m_.sign[si];
-        if (s == 0.0 && m_.masked[si]) s = g.value(x, p_) >= 0.0 ? 1.0 : -1.0;  // d|h|/dt
-        gdot[i] = s * m_.hx_rate.dot(f);
+        if (s == 0.0 && m_.masked[si]) s = h >= 0.0 ? 1.0 : -1.0;  // d|h|/dt
+        gdot[i] = s * hdot;
       } else {
         gdot[i] = 0.0;
       }
@@ -166,6 +159,19 @@ class PhaseOde final : public OdeProblem {
   int root_dependence() const override { return nx_; }
 
  private:
+  /// Root functions are the signed guard values s h, which fire decreasing
+  /// through zero; a masked guard watches s h (|h| while the side of an
+  /// "either" guard is unknown) rising through +tol instead. Slots beyond the
+  /// phase's guards are constant.
+  double root_value(int i, const CRef& x) const {
+    const auto& guards = phase_.guards();
+    if (i >= static_cast<int>(guards.size())) return 1.0;
+    const auto si = static_cast<std::size_t>(i);
+    const double h = sys_.guard(guards[si]).value(x, p_);
+    const double s = m_.sign[si];
+    return m_.masked[si] ? (s == 0.0 ? std::abs(h) : s * h) - tol_ : s * h;
+  }
+
   Workspace& ws_;
   const HybridSystem& sys_;
   const Phase& phase_;
@@ -332,6 +338,7 @@ class Run {
     m_.sign.resize(nr);
     m_.t_cross.resize(nr);
     m_.t_unmask.resize(nr);
+    if (m_.order.capacity() < nr) m_.order.reserve(nr);
     if (m_.active.capacity() < static_cast<std::size_t>(np_)) m_.active.reserve(static_cast<std::size_t>(np_));
   }
 
@@ -608,9 +615,10 @@ class Run {
     auto F = [&](double tau, double& v, double& dv) {
       ph.flow(tau, m_.x0, m_.p, m_.xt);
       ph.vector_field(m_.xt, m_.p, m_.ft);
-      g.gradient(m_.xt, m_.p, m_.hxt, m_.hpt);
-      v = s * g.value(m_.xt, m_.p);
-      dv = s * m_.hxt.dot(m_.ft);
+      double h, hdot;
+      g.value_and_rate(m_.xt, m_.p, m_.ft, h, hdot, m_.hxt, m_.hpt);
+      v = s * h;
+      dv = s * hdot;
     };
     double start = 0.0;
     if (m_.masked[i]) {
@@ -619,11 +627,11 @@ class Run {
       auto G = [&](double tau, double& v, double& dv) {
         ph.flow(tau, m_.x0, m_.p, m_.xt);
         ph.vector_field(m_.xt, m_.p, m_.ft);
-        g.gradient(m_.xt, m_.p, m_.hxt, m_.hpt);
-        const double h = g.value(m_.xt, m_.p);
+        double h, hdot;
+        g.value_and_rate(m_.xt, m_.p, m_.ft, h, hdot, m_.hxt, m_.hpt);
         const double sg = s_mask == 0.0 ? (h >= 0.0 ? 1.0 : -1.0) : s_mask;
         v = opt_.guard_tol - sg * h;
-        dv = -sg * m_.hxt.dot(m_.ft);
+        dv = -sg * hdot;
       };
       double v, dv;
       G(0.0, v, dv);
@@ -650,20 +658,24 @@ class Run {
     const double span = std::min(t_limit, t_final_) - t0;
     std::fill(m_.t_cross.begin(), m_.t_cross.end(), kInf);
     std::fill(m_.t_unmask.begin(), m_.t_unmask.end(), 0.0);
-    // Transition guards first, over the whole span; the failure guards then only
-    // up to the first transition (a failure at that same instant still counts):
-    // the tighter horizon gives them tighter curvature bounds, so most are ruled
-    // out by the first lower-bound parabola.
-    double t_first = kInf;
+    // Only the first crossing matters, so each guard is searched up to the
+    // earliest crossing found so far (a crossing at that very instant still
+    // counts). The transition guards go first, those of least curvature first:
+    // they are the cheapest to locate (a linear guard in one Newton step) and
+    // bound the horizon of the rest, which a lower-bound parabola then mostly
+    // rules out at once; the failure guards follow (failure guards at the same
+    // instant still take precedence in select_fired).
+    m_.order.clear();
     for (std::size_t i = 0; i < gl.size(); ++i) {
-      if (sys_.guard(gl[i]).is_failure()) continue;
-      m_.t_cross[i] = closed_form_crossing(i, span);
-      t_first = std::min(t_first, m_.t_cross[i]);
+      const Guard& g = sys_.guard(gl[i]);
+      m_.order.emplace_back(g.is_failure() ? kInf : ph.guard_curvature_bound(g, m_.x0, m_.p, span),
+                            static_cast<int>(i));
     }
-    const double horizon = std::min(span, t_first);
-    for (std::size_t i = 0; i < gl.size(); ++i) {
-      if (!sys_.guard(gl[i]).is_failure()) continue;
-      m_.t_cross[i] = closed_form_crossing(i, horizon);
+    std::sort(m_.order.begin(), m_.order.end());
+    double t_first = kInf;
+    for (const auto& o : m_.order) {
+      const auto i = static_cast<std::size_t>(o.second);
+      m_.t_cross[i] = closed_form_crossing(i, std::min(span, t_first));
       t_first = std::min(t_first, m_.t_cross[i]);
     }
     const double t_end = std::isfinite(t_first) ? t_first : span;

@@ -157,6 +157,12 @@ class Touchdown final : public Guard {
     hp[B::kLegLength] = -std::cos(p[sl_.gamma]);
     hp[sl_.gamma] = p[B::kLegLength] * std::sin(p[sl_.gamma]);
   }
+  void value_and_rate(const CRef& x, const CRef& p, const CRef& f, double& h, double& hdot, VRef,
+                      VRef) const override {
+    const double sL = sl_.s * p[B::kHipToCom], c = std::cos(x[2]), sn = std::sin(x[2]);
+    h = x[1] + sL * sn - p[B::kLegLength] * std::cos(p[sl_.gamma]);
+    hdot = f[1] + sL * c * f[2];
+  }
   int target_phase(int from) const override {
     const bool a = B::in_stance(B::kAnterior, from) || leg_ == B::kAnterior;
     const bool q = B::in_stance(B::kPosterior, from) || leg_ == B::kPosterior;
@@ -213,6 +219,15 @@ class Liftoff final : public Guard {
     hp[B::kLegLength] = 1.0;
     hp[sl_.toe] = u.x();
   }
+  void value_and_rate(const CRef& x, const CRef& p, const CRef& f, double& h, double& hdot, VRef,
+                      VRef) const override {
+    const double sL = sl_.s * p[B::kHipToCom], c = std::cos(x[2]), sn = std::sin(x[2]);
+    const double dx = x[0] + sL * c - p[sl_.toe], dy = x[1] + sL * sn;
+    const double l = std::hypot(dx, dy);
+    h = p[B::kLegLength] - l;
+    // d|d|/dt = u . d(d)/dt with d(d)/dt = (f_x - s L sin(theta) f_theta, f_y + s L cos(theta) f_theta).
+    hdot = -(dx * (f[0] - sL * sn * f[2]) + dy * (f[1] + sL * c * f[2])) / l;
+  }
   int target_phase(int from) const override {
     const bool a = B::in_stance(B::kAnterior, from) && leg_ != B::kAnterior;
     const bool q = B::in_stance(B::kPosterior, from) && leg_ != B::kPosterior;
@@ -234,6 +249,11 @@ class Apex final : public Guard {
     hp.setZero();
     hx[4] = 1.0;
   }
+  void value_and_rate(const CRef& x, const CRef&, const CRef& f, double& h, double& hdot, VRef,
+                      VRef) const override {
+    h = x[4];
+    hdot = f[4];
+  }
   int target_phase(int from) const override { return from; }
 };
 
@@ -251,6 +271,12 @@ class Ground final : public Guard {
     hx[1] = 1.0;
     hx[2] = s_ * p[B::kHipToCom] * std::cos(x[2]);
     hp[B::kHipToCom] = s_ * std::sin(x[2]);
+  }
+  void value_and_rate(const CRef& x, const CRef& p, const CRef& f, double& h, double& hdot, VRef,
+                      VRef) const override {
+    const double sL = s_ * p[B::kHipToCom], c = std::cos(x[2]), sn = std::sin(x[2]);
+    h = x[1] + sL * sn;
+    hdot = f[1] + sL * c * f[2];
   }
   int target_phase(int) const override { return -1; }
 

@@ -36,6 +36,17 @@ class Guard {
   virtual double value(const CRef& x, const CRef& p) const = 0;
   /// Gradients dh/dx (size nx) and dh/dp (size np).
   virtual void gradient(const CRef& x, const CRef& p, VRef hx, VRef hp) const = 0;
+  /// The value h(x, p) and the rate dh/dt = dh/dx . f along the vector field
+  /// value @p f (size nx), which the event searches evaluate at every step. The
+  /// default uses value() and gradient() with the caller's scratch vectors
+  /// @p hx (nx) and @p hp (np); a model overrides it where the shared terms
+  /// (e.g. the trigonometry of a pitch angle) serve both.
+  virtual void value_and_rate(const CRef& x, const CRef& p, const CRef& f, double& h,
+                              double& hdot, VRef hx, VRef hp) const {
+    h = value(x, p);
+    gradient(x, p, hx, hp);
+    hdot = hx.dot(f);
+  }
   /// Phase entered when this guard fires while in phase @p from (-1 for failures).
   virtual int target_phase(int from) const = 0;
   /// Reset map (x+, p+) = Delta(x, p). The default is the identity.

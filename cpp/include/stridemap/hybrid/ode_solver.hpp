@@ -24,6 +24,12 @@ class OdeProblem {
   virtual ~OdeProblem() = default;
   virtual void rhs(double t, const double* y, double* ydot) = 0;
   virtual void roots(double t, const double* y, double* g) = 0;
+  /// Root function @p i alone at (t, y); @p scratch has room for every root.
+  /// The default evaluates them all.
+  virtual double root(int i, double t, const double* y, double* scratch) {
+    roots(t, y, scratch);
+    return scratch[i];
+  }
   /// The time derivatives of the root functions, dg/dt = grad g . ydot, at (t, y)
   /// with ydot = rhs(t, y). Returns false when the problem does not provide them
   /// (the default); a backend may use them to detect a root function that dips
