@@ -25,20 +25,24 @@ using stridemap::Workspace;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 /// The three ways a free-fall phase is advanced.
-enum class Flow { kClosedForm, kCvodes, kArkode };
-const Flow kAllFlows[] = {Flow::kClosedForm, Flow::kCvodes, Flow::kArkode};
-const IntegratorKind kIntegrators[] = {IntegratorKind::kCvodes, IntegratorKind::kArkode};
+enum class Flow { kClosedForm, kCvodes, kArkode, kDop853 };
+const Flow kAllFlows[] = {Flow::kClosedForm, Flow::kCvodes, Flow::kArkode, Flow::kDop853};
+const IntegratorKind kIntegrators[] = {IntegratorKind::kCvodes, IntegratorKind::kArkode,
+                                       IntegratorKind::kDop853};
+using stridemap::integrator_name;
 
 const char* flow_name(Flow f) {
-  return f == Flow::kClosedForm ? "closed form" : f == Flow::kCvodes ? "CVODES" : "ARKODE";
-}
-const char* integrator_name(IntegratorKind k) {
-  return k == IntegratorKind::kCvodes ? "CVODES" : "ARKODE";
+  return f == Flow::kClosedForm ? "closed form"
+         : f == Flow::kCvodes   ? "cvodes"
+         : f == Flow::kArkode   ? "arkode"
+                                : "dop853";
 }
 
 SimulationOptions tight(Flow f) {
   SimulationOptions o;
-  o.integrator = f == Flow::kArkode ? IntegratorKind::kArkode : IntegratorKind::kCvodes;
+  o.integrator = f == Flow::kArkode   ? IntegratorKind::kArkode
+                 : f == Flow::kDop853 ? IntegratorKind::kDop853
+                                      : IntegratorKind::kCvodes;
   o.rtol = 1e-12;
   o.atol = 1e-12;
   o.max_phase_time = 20.0;

@@ -1028,10 +1028,11 @@ std::vector<std::string> map_names() {
 INSTANTIATE_TEST_SUITE_P(
     AllMaps, ReturnMapDerivatives,
     ::testing::Combine(::testing::ValuesIn(map_names()),
-                       ::testing::Values(IntegratorKind::kCvodes, IntegratorKind::kArkode)),
+                       ::testing::Values(IntegratorKind::kCvodes, IntegratorKind::kArkode,
+                                         IntegratorKind::kDop853)),
     [](const ::testing::TestParamInfo<MapParam>& i) {
       return std::get<0>(i.param) +
-             (std::get<1>(i.param) == IntegratorKind::kCvodes ? "_Cvodes" : "_Arkode");
+             "_" + stridemap::integrator_name(std::get<1>(i.param));
     });
 
 TEST(SensitivityErrorControl, ExcludingSensitivitiesKeepsTheJacobians) {
@@ -1039,8 +1040,8 @@ TEST(SensitivityErrorControl, ExcludingSensitivitiesKeepsTheJacobians) {
   // state alone; the variational equation is then integrated with the state's
   // steps, accurate to ~the same order for these smooth phases, so dP/dz still
   // matches the error-controlled Jacobian to ~1e-6 relative.
-  for (IntegratorKind kind : {IntegratorKind::kCvodes, IntegratorKind::kArkode}) {
-    SCOPED_TRACE(kind == IntegratorKind::kCvodes ? "CVODES" : "ARKODE");
+  for (IntegratorKind kind : {IntegratorKind::kCvodes, IntegratorKind::kArkode, IntegratorKind::kDop853}) {
+    SCOPED_TRACE(stridemap::integrator_name(kind));
     auto b = std::make_shared<Bounding>();
     SimulationOptions o = map_options(kind);
     const ReturnMap controlled(b, bounding_fixed_controls(*b), b->anterior_touchdown_section(), o);

@@ -113,9 +113,10 @@ TEST_P(PronkingMap, ControlledStrideJacobiansMatchFiniteDifferences) {
 
 INSTANTIATE_TEST_SUITE_P(BothIntegrators, PronkingMap,
                          ::testing::Values(stridemap::IntegratorKind::kCvodes,
-                                           stridemap::IntegratorKind::kArkode),
+                                           stridemap::IntegratorKind::kArkode,
+                                           stridemap::IntegratorKind::kDop853),
                          [](const ::testing::TestParamInfo<stridemap::IntegratorKind>& i) {
-                           return std::string(i.param == stridemap::IntegratorKind::kCvodes ? "Cvodes" : "Arkode");
+                           return std::string(stridemap::integrator_name(i.param));
                          });
 
 TEST(PronkingReturnMap, SimultaneousTouchdownTakesTheDoubleStanceBranch) {
@@ -124,7 +125,9 @@ TEST(PronkingReturnMap, SimultaneousTouchdownTakesTheDoubleStanceBranch) {
   // guard is then at zero and fires at once, so double stance follows at the
   // same time, deterministically, for both integrators.
   auto s = std::make_shared<Pronking>();
-  for (auto kind : {stridemap::IntegratorKind::kCvodes, stridemap::IntegratorKind::kArkode}) {
+  for (auto kind : {stridemap::IntegratorKind::kCvodes, stridemap::IntegratorKind::kArkode,
+                    stridemap::IntegratorKind::kDop853}) {
+    SCOPED_TRACE(stridemap::integrator_name(kind));
     SimulationOptions o;
     o.integrator = kind;
     const ReturnMap map(s, nullptr, s->apex_section(), o);

@@ -24,10 +24,8 @@ namespace {
 
 using namespace stridemap;
 
-const IntegratorKind kIntegrators[] = {IntegratorKind::kCvodes, IntegratorKind::kArkode};
-const char* integrator_name(IntegratorKind k) {
-  return k == IntegratorKind::kCvodes ? "CVODES" : "ARKODE";
-}
+const IntegratorKind kIntegrators[] = {IntegratorKind::kCvodes, IntegratorKind::kArkode,
+                                       IntegratorKind::kDop853};
 
 struct BoundingMap {
   std::shared_ptr<Bounding> model = std::make_shared<Bounding>();

@@ -3,8 +3,10 @@
 namespace stridemap {
 
 void BallisticFlight::vector_field(const CRef& x, const CRef& p, VRef f) const {
-  f.head(nq_) = x.tail(nq_);
-  f.tail(nq_).setZero();
+  for (int i = 0; i < nq_; ++i) {
+    f[i] = x[nq_ + i];
+    f[nq_ + i] = 0.0;
+  }
   f[nq_ + 1] = -p[ig_];
 }
 
@@ -17,8 +19,10 @@ void BallisticFlight::jacobians(const CRef&, const CRef&, MRef fx, MRef fp) cons
 
 void BallisticFlight::flow(double t, const CRef& x0, const CRef& p, VRef x) const {
   const double g = p[ig_];
-  x.head(nq_) = x0.head(nq_) + t * x0.tail(nq_);
-  x.tail(nq_) = x0.tail(nq_);
+  for (int i = 0; i < nq_; ++i) {
+    x[i] = x0[i] + t * x0[nq_ + i];
+    x[nq_ + i] = x0[nq_ + i];
+  }
   x[1] -= 0.5 * g * t * t;
   x[nq_ + 1] -= g * t;
 }

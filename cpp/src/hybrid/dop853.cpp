@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <utility>
 
 #include "stridemap/core/errors.hpp"
 #include "stridemap/hybrid/dop853_tableau.hpp"
@@ -15,60 +16,76 @@ namespace {
 constexpr double kEps = std::numeric_limits<double>::epsilon();
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-/// The nonzero coefficients of one row of a tableau.
-struct Row {
-  int count = 0;
-  int j[16] = {};
-  double a[16] = {};
-  void add(int col, double v) {
-    if (v == 0.0) return;
-    j[count] = col;
-    a[count] = v;
-    ++count;
-  }
-};
+/// Compile-time unrolled linear combinations of the stages with the constant
+/// coefficients of dop853_tableau.hpp: zero coefficients generate no code, and
+/// the loop over the components carries all the terms of one row.
+enum Table { kStageRow, kWeights, kError5, kError3, kDenseRow };
 
-/// The DOP853 tableau as sparse rows: stage s (1..15) is kA[s], then the
-/// order-8 weights, the two error estimators and the dense-output rows.
-struct Tableau {
-  Row stage[16];
-  Row b, e5, e3, d[4];
-  Tableau() {
-    for (int s = 1; s < 16; ++s)
-      for (int j = 0; j < s; ++j) stage[s].add(j, dop853::kA[s][j]);
-    for (int j = 0; j < 12; ++j) {
-      b.add(j, dop853::kB[j]);
-      e5.add(j, dop853::kE5[j]);
-      e3.add(j, dop853::kE3[j]);
-    }
-    for (int m = 0; m < 4; ++m)
-      for (int j = 0; j < 16; ++j) d[m].add(j, dop853::kD[m][j]);
-  }
-};
-
-const Tableau& tableau() {
-  static const Tableau t;
-  return t;
+/// Coefficient J of row R of a table of dop853_tableau.hpp, as a constant.
+template <int T, std::size_t R, std::size_t J>
+constexpr double coefficient() {
+  if constexpr (T == kStageRow) return dop853::kA[R][J];
+  else if constexpr (T == kWeights) return dop853::kB[J];
+  else if constexpr (T == kError5) return dop853::kE5[J];
+  else if constexpr (T == kError3) return dop853::kE3[J];
+  else return dop853::kD[R][J];
 }
 
-/// out[k] = base[k] + h sum_j a_j K_j[k] for k < m (K_j = K + j n).
-inline void combine(double* out, const double* base, double h, const Row& r, const double* K,
-                    int n, int m) {
-  for (int k = 0; k < m; ++k) out[k] = base[k];
-  for (int q = 0; q < r.count; ++q) {
-    const double c = h * r.a[q];
-    const double* Kj = K + static_cast<std::size_t>(r.j[q]) * static_cast<std::size_t>(n);
-    for (int k = 0; k < m; ++k) out[k] += c * Kj[k];
-  }
+template <int T, std::size_t R, std::size_t J>
+inline void add_term(double& acc, const double* K, std::size_t n, std::size_t k) {
+  constexpr double c = coefficient<T, R, J>();
+  if constexpr (c != 0.0) acc += c * K[J * n + k];
 }
 
-/// sum_j a_j K_j[k] for one component k.
-inline double dot_column(const Row& r, const double* K, int n, int k) {
-  double s = 0.0;
-  for (int q = 0; q < r.count; ++q)
-    s += r.a[q] * K[static_cast<std::size_t>(r.j[q]) * static_cast<std::size_t>(n) + static_cast<std::size_t>(k)];
-  return s;
+/// sum_j c_j K_j[k] over the coefficients j < sizeof...(J) of row R of table T.
+template <int T, std::size_t R, std::size_t... J>
+inline double row_sum(const double* K, std::size_t n, std::size_t k, std::index_sequence<J...>) {
+  double acc = 0.0;
+  (add_term<T, R, J>(acc, K, n, k), ...);
+  return acc;
 }
+
+/// out = base + h sum_{j < S} kA[S][j] K_j, the state of stage S.
+template <std::size_t S>
+inline void stage_state(double* out, const double* base, double h, const double* K, std::size_t n) {
+  for (std::size_t k = 0; k < n; ++k)
+    out[k] = base[k] + h * row_sum<kStageRow, S>(K, n, k, std::make_index_sequence<S>{});
+}
+
+/// The stages 1 .. 11 of a step, each evaluated as soon as its state is formed.
+template <class Eval, std::size_t... S>
+inline void all_stages(Eval&& eval, double* ytmp, const double* y, double h, double* K,
+                       std::size_t n, std::index_sequence<S...>) {
+  ((stage_state<S + 1>(ytmp, y, h, K, n), eval(S + 1, ytmp)), ...);
+}
+
+/// The dense-output stages 13 .. 15.
+template <class Eval, std::size_t... S>
+inline void dense_stages(Eval&& eval, double* ytmp, const double* y, double h, double* K,
+                         std::size_t n, std::index_sequence<S...>) {
+  ((stage_state<S + 13>(ytmp, y, h, K, n), eval(S + 13, ytmp)), ...);
+}
+
+[[noreturn]] void raise_too_many_steps(long max_steps, double t) {
+  StrideError::raise(StrideStatus::kIntegratorFailure,
+                     "more than max_steps = " + std::to_string(max_steps) + " steps in one phase",
+                     "", t, Vec());
+}
+
+[[noreturn]] void raise_step_too_small(double h, double t) {
+  StrideError::raise(StrideStatus::kIntegratorFailure,
+                     "step size " + std::to_string(h) + " s too small at t = " + std::to_string(t) +
+                         " s",
+                     "", t, Vec());
+}
+
+}  // namespace
+
+double root_time_tolerance(double t, double h) {
+  return std::min(kRootTimeTolerance, 100.0 * kEps * std::max(std::abs(t), std::abs(h)));
+}
+
+namespace {
 
 /// Whether the cubic Hermite interpolant of G on s in [0, 1] with G(0) = G0 > 0,
 /// G(1) = G1 > 0, G'(0) = D0 < 0, G'(1) = D1 > 0 (derivatives in s) comes
@@ -123,7 +140,6 @@ Dop853Solver::Dop853Solver(int n, int nroots, Dop853Controller controller)
   event_.assign(ur, 0);
   t_event_.assign(ur, kInf);
   sigma_.assign(ur, 1.0);
-  tableau();  // build the sparse rows before any thread races for them
 }
 
 void Dop853Solver::eval(double t, const double* y, double* ydot) {
@@ -156,11 +172,7 @@ void Dop853Solver::start(OdeProblem& problem, double t0, const double* y0, const
   err_old_ = 1e-4;
   rejected_last_ = dense_ready_ = root_pending_ = fsal_pending_ = false;
   eval(t0, y_.data(), stage(0));
-  use_rates_ = false;
-  if (nroots_ > 0) {
-    problem.roots(t0, y_.data(), g_.data());
-    use_rates_ = problem.root_rates(t0, y_.data(), stage(0), gd_.data());
-  }
+  use_rates_ = nroots_ > 0 && problem.roots_and_rates(t0, y_.data(), stage(0), g_.data(), gd_.data());
   h_ = first_step > 0.0 ? first_step : initial_step();
 }
 
@@ -193,8 +205,8 @@ double Dop853Solver::initial_step() {
 }
 
 void Dop853Solver::take_step() {
-  const Tableau& T = tableau();
   double* K = K_.data();
+  const auto n = static_cast<std::size_t>(n_);
   if (fsal_pending_) {
     std::copy(stage(12), stage(12) + n_, stage(0));
     fsal_pending_ = false;
@@ -202,35 +214,28 @@ void Dop853Solver::take_step() {
   const double expo = 1.0 / 8.0 - 0.2 * ctl_.beta;
   double h = h_;
   for (;;) {
-    if (steps_ >= max_steps_)
-      StrideError::raise(StrideStatus::kIntegratorFailure,
-                         "more than max_steps = " + std::to_string(max_steps_) +
-                             " steps in one phase",
-                         "", t_, Vec());
+    if (steps_ >= max_steps_) raise_too_many_steps(max_steps_, t_);
     if (max_step_ > 0.0) h = std::min(h, max_step_);
     bool last = false;
     if (t_ + 1.01 * h >= t_stop_) {
       h = t_stop_ - t_;
       last = true;
     }
-    if (!(h > 16.0 * kEps * std::max(1.0, std::abs(t_))))
-      StrideError::raise(StrideStatus::kIntegratorFailure,
-                         "step size " + std::to_string(h) + " s too small at t = " +
-                             std::to_string(t_) + " s",
-                         "", t_, Vec());
-    for (int s = 1; s < 12; ++s) {
-      combine(ytmp_.data(), y_.data(), h, T.stage[s], K, n_, n_);
-      eval(t_ + dop853::kC[s] * h, ytmp_.data(), stage(s));
-    }
-    combine(ynew_.data(), y_.data(), h, T.b, K, n_, n_);
+    if (!(h > 16.0 * kEps * std::max(1.0, std::abs(t_)))) raise_step_too_small(h, t_);
+    const double t0 = t_;
+    all_stages([&](std::size_t s, const double* ys) { eval(t0 + dop853::kC[s] * h, ys, stage(static_cast<int>(s))); },
+               ytmp_.data(), y_.data(), h, K, n, std::make_index_sequence<11>{});
+    const std::size_t nc = static_cast<std::size_t>(nc_);
     double err5 = 0.0, err3 = 0.0;
-    for (int k = 0; k < nc_; ++k) {
-      const auto uk = static_cast<std::size_t>(k);
-      const double sk = atol_ + rtol_ * std::max(std::abs(y_[uk]), std::abs(ynew_[uk]));
-      const double e5 = dot_column(T.e5, K, n_, k) / sk;
-      const double e3 = dot_column(T.e3, K, n_, k) / sk;
-      err5 += e5 * e5;
-      err3 += e3 * e3;
+    for (std::size_t k = 0; k < n; ++k) {
+      ynew_[k] = y_[k] + h * row_sum<kWeights, 0>(K, n, k, std::make_index_sequence<12>{});
+      if (k < nc) {
+        const double sk = atol_ + rtol_ * std::max(std::abs(y_[k]), std::abs(ynew_[k]));
+        const double e5 = row_sum<kError5, 0>(K, n, k, std::make_index_sequence<12>{}) / sk;
+        const double e3 = row_sum<kError3, 0>(K, n, k, std::make_index_sequence<12>{}) / sk;
+        err5 += e5 * e5;
+        err3 += e3 * e3;
+      }
     }
     double deno = err5 + 0.01 * err3;
     if (!(deno > 0.0)) deno = 1.0;
@@ -270,25 +275,24 @@ void Dop853Solver::take_step() {
 
 void Dop853Solver::build_dense() {
   if (dense_ready_) return;
-  const Tableau& T = tableau();
-  const double h = t_ - t_prev_;
+  const double h = t_ - t_prev_, t0 = t_prev_;
   double* K = K_.data();
-  for (int s = 13; s < 16; ++s) {
-    combine(ytmp_.data(), y_prev_.data(), h, T.stage[s], K, n_, n_);
-    eval(t_prev_ + dop853::kC[s] * h, ytmp_.data(), stage(s));
-  }
-  const auto un = static_cast<std::size_t>(n_);
+  const auto n = static_cast<std::size_t>(n_);
+  dense_stages([&](std::size_t s, const double* ys) { eval(t0 + dop853::kC[s] * h, ys, stage(static_cast<int>(s))); },
+               ytmp_.data(), y_prev_.data(), h, K, n, std::make_index_sequence<3>{});
   double* r = dense_.data();
   const double* K0 = stage(0);
   const double* K12 = stage(12);
-  for (int k = 0; k < n_; ++k) {
-    const auto uk = static_cast<std::size_t>(k);
-    const double dy = y_[uk] - y_prev_[uk];
+  for (std::size_t k = 0; k < n; ++k) {
+    const double dy = y_[k] - y_prev_[k];
     const double r1 = h * K0[k] - dy;
-    r[uk] = dy;
-    r[un + uk] = r1;
-    r[2 * un + uk] = dy - h * K12[k] - r1;
-    for (int m = 0; m < 4; ++m) r[(3 + static_cast<std::size_t>(m)) * un + uk] = h * dot_column(T.d[m], K, n_, k);
+    r[k] = dy;
+    r[n + k] = r1;
+    r[2 * n + k] = dy - h * K12[k] - r1;
+    r[3 * n + k] = h * row_sum<kDenseRow, 0>(K, n, k, std::make_index_sequence<16>{});
+    r[4 * n + k] = h * row_sum<kDenseRow, 1>(K, n, k, std::make_index_sequence<16>{});
+    r[5 * n + k] = h * row_sum<kDenseRow, 2>(K, n, k, std::make_index_sequence<16>{});
+    r[6 * n + k] = h * row_sum<kDenseRow, 3>(K, n, k, std::make_index_sequence<16>{});
   }
   dense_ready_ = true;
 }
@@ -320,35 +324,82 @@ double Dop853Solver::signed_root(int i, double t) {
 
 double Dop853Solver::signed_rate(int i, double t) {
   dense_at(t, scratch_.data(), dscratch_.data(), dep_);
-  problem_->root_rates(t, scratch_.data(), dscratch_.data(), gdroot_.data());
+  problem_->roots_and_rates(t, scratch_.data(), dscratch_.data(), groot_.data(), gdroot_.data());
   return sigma_[static_cast<std::size_t>(i)] * gdroot_[static_cast<std::size_t>(i)];
 }
 
-double Dop853Solver::locate(int i, double a, double Ga, double b, double Gb) {
-  // Illinois (modified regula falsi) on G(t) = sigma g_i(y(t)) along the dense
-  // output, G(a) > 0 >= G(b); a bisection step whenever the bracket has not
-  // halved in two steps. Returns the end b of the final bracket (G(b) <= 0).
+namespace {
+
+/// The zero in (0, 1) of the cubic Hermite interpolant with p(0) = G0 > 0 >=
+/// p(1) = G1 and slopes D0, D1 (in s), by Newton's method from the secant
+/// root; the secant root when Newton leaves the interval.
+double hermite_root(double G0, double G1, double D0, double D1) {
+  const double c2 = 3.0 * (G1 - G0) - 2.0 * D0 - D1;
+  const double c3 = 2.0 * (G0 - G1) + D0 + D1;
+  const double secant = G0 / (G0 - G1);
+  double s = secant;
+  for (int it = 0; it < 6; ++it) {
+    const double p = G0 + s * (D0 + s * (c2 + s * c3));
+    const double dp = D0 + s * (2.0 * c2 + 3.0 * s * c3);
+    if (!(dp < 0.0)) return secant;
+    const double sn = s - p / dp;
+    if (!(sn > 0.0 && sn < 1.0)) return secant;
+    s = sn;
+  }
+  return s;
+}
+
+}  // namespace
+
+double Dop853Solver::locate(int i, double a, double Ga, double b, double Gb, double guess) {
+  // G(t) = sigma g_i(y(t)) along the dense output, G(a) > 0 >= G(b). From the
+  // first guess, secant steps on the last two iterates, each pushed half a
+  // tolerance past the root it predicts (so that the next point lands on the
+  // other side and the bracket closes around the root); a regula falsi point of
+  // the bracket, with the Anderson-Bjorck weight on a stagnant end, when the
+  // secant leaves the bracket. Returns the end b of the final bracket (G(b) <= 0).
+  double tp = a, Gp = Ga;          // the iterate before the last
+  double tq = b, Gq = Gb;          // the last iterate
   int side = 0;
-  double w_prev2 = b - a, w_prev = b - a;
   for (int it = 0; it < 200; ++it) {
-    const double tol = std::max(kRootTimeTolerance, 4.0 * kEps * std::abs(b));
+    const double tol = root_time_tolerance(b, t_ - t_prev_);
     if (b - a <= tol) break;
-    double t = (b - a) > 0.5 * w_prev2 && it >= 2 ? 0.5 * (a + b) : b - Gb * (b - a) / (Gb - Ga);
-    if (!(t > a && t < b)) t = 0.5 * (a + b);
+    double t;
+    if (it == 0 && guess > a && guess < b) {
+      t = guess;
+    } else {
+      t = Gq != Gp ? tq - Gq * (tq - tp) / (Gq - Gp) : kInf;
+      if (t > a && t < b) {
+        t += (t >= tq ? 0.5 : -0.5) * tol;
+      } else {
+        t = b - Gb * (b - a) / (Gb - Ga);
+      }
+      if (std::isnan(t) || it >= 60) t = 0.5 * (a + b);  // a safeguard; not reached in practice
+    }
+    t = std::min(std::max(t, a + 0.25 * tol), b - 0.25 * tol);
+    if (!(t > a && t < b)) break;  // the bracket is down to rounding
     const double Gt = signed_root(i, t);
-    w_prev2 = w_prev;
+    tp = tq;
+    Gp = Gq;
+    tq = t;
+    Gq = Gt;
     if (Gt > 0.0) {
+      if (side == 1) {
+        const double m = 1.0 - Gt / Ga;
+        Gb *= m > 0.0 ? m : 0.5;
+      }
       a = t;
       Ga = Gt;
-      if (side == 1) Gb *= 0.5;
       side = 1;
     } else {
+      if (side == -1) {
+        const double m = 1.0 - Gt / Gb;
+        Ga *= m > 0.0 ? m : 0.5;
+      }
       b = t;
       Gb = Gt;
-      if (side == -1) Ga *= 0.5;
       side = -1;
     }
-    w_prev = b - a;
   }
   return b;
 }
@@ -357,8 +408,9 @@ bool Dop853Solver::check_roots() {
   if (nroots_ == 0) return false;
   g_prev_.swap(g_);
   gd_prev_.swap(gd_);
-  problem_->roots(t_, y_.data(), g_.data());
-  const bool rates = use_rates_ && problem_->root_rates(t_, y_.data(), stage(12), gd_.data());
+  const bool rates = problem_->roots_and_rates(t_, y_.data(), stage(12), g_.data(), gd_.data()) &&
+                     use_rates_;
+  const double h = t_ - t_prev_;
   bool any = false;
   for (int i = 0; i < nroots_; ++i) {
     const auto ui = static_cast<std::size_t>(i);
@@ -370,8 +422,8 @@ bool Dop853Solver::check_roots() {
     } else if (rates) {
       if (((d <= 0 && gp > 0.0 && gn > 0.0 && gd_prev_[ui] < 0.0 && gd_[ui] > 0.0) ||
            (d >= 0 && gp < 0.0 && gn < 0.0 && gd_prev_[ui] > 0.0 && gd_[ui] < 0.0)) &&
-          hermite_reaches_zero(std::abs(gp), std::abs(gn), -std::abs(gd_prev_[ui]) * (t_ - t_prev_),
-                               std::abs(gd_[ui]) * (t_ - t_prev_)))
+          hermite_reaches_zero(std::abs(gp), std::abs(gn), -std::abs(gd_prev_[ui]) * h,
+                               std::abs(gd_[ui]) * h))
         ev = 2;  // an extremum inside the step that may dip through zero and back
     } else if ((d <= 0 && gp > 0.0) || (d >= 0 && gp < 0.0)) {
       ev = 3;  // no rates: look at interior points of the interpolant
@@ -385,47 +437,79 @@ bool Dop853Solver::check_roots() {
   if (!any) return false;
   build_dense();
   const double a0 = t_prev_, b0 = t_;
+  // Masks first: a mask that crosses is armed where it crosses (the problem
+  // switches root i to the root function it guards, watched decreasing), and
+  // the armed function is checked over the rest of the step.
+  for (int i = 0; i < nroots_; ++i) {
+    const auto ui = static_cast<std::size_t>(i);
+    if (event_[ui] != 1 || !problem_->is_mask(i)) continue;
+    const double sg = sigma_[ui], Ga = sg * g_prev_[ui], Gb = sg * g_[ui];
+    const double tu = locate(i, a0, Ga, b0, Gb,
+                             rates ? a0 + h * hermite_root(Ga, Gb, sg * gd_prev_[ui] * h, sg * gd_[ui] * h)
+                                   : a0 + h * Ga / (Ga - Gb));
+    dense_at(tu, scratch_.data(), nullptr, n_);
+    if (!problem_->unmask(i, tu, scratch_.data())) continue;  // reported as a root instead
+    dir_[ui] = -1;
+    sigma_[ui] = 1.0;
+    g_[ui] = problem_->root(i, t_, y_.data(), groot_.data());
+    const double Gu = problem_->root(i, tu, scratch_.data(), groot_.data());
+    event_[ui] = Gu > 0.0 && g_[ui] <= 0.0 ? 4 : 0;  // 4: a crossing of the armed function in [tu, t1]
+    t_event_[ui] = tu;  // the start of the armed interval, for case 4
+  }
   double t_first = kInf;
   for (int i = 0; i < nroots_; ++i) {
     const auto ui = static_cast<std::size_t>(i);
     if (!event_[ui]) continue;
     const double sg = sigma_[ui];
-    const double Ga = sg * g_prev_[ui];
+    const double Ga = sg * g_prev_[ui], Gb = sg * g_[ui];
     // Values within this band of zero are rounding noise of the root function.
     const double noise = 1e-14 * std::max(1.0, std::abs(Ga));
     double ti = kInf;
     if (event_[ui] == 1) {
-      ti = locate(i, a0, Ga, b0, sg * g_[ui]);
+      const double guess = rates ? a0 + h * hermite_root(Ga, Gb, sg * gd_prev_[ui] * h, sg * gd_[ui] * h)
+                                 : a0 + h * Ga / (Ga - Gb);
+      ti = locate(i, a0, Ga, b0, Gb, guess);
+    } else if (event_[ui] == 4) {
+      const double tu = t_event_[ui];
+      const double Gu = signed_root(i, tu);
+      ti = locate(i, tu, Gu, b0, Gb, tu + (b0 - tu) * Gu / (Gu - Gb));
     } else if (event_[ui] == 2) {
       // The extremum: the zero of the signed rate R (R(a0) < 0 < R(b0)) along the
-      // interpolant, by the same Illinois iteration on R.
+      // interpolant, by Anderson-Bjorck regula falsi on R.
       double a = a0, b = b0, Ra = sg * gd_prev_[ui], Rb = sg * gd_[ui];
       int side = 0;
-      for (int it = 0; it < 100 && b - a > std::max(kRootTimeTolerance, 4.0 * kEps * std::abs(b)); ++it) {
+      for (int it = 0; it < 100 && b - a > 1e-9 * h; ++it) {
         double t = b - Rb * (b - a) / (Rb - Ra);
         if (!(t > a && t < b)) t = 0.5 * (a + b);
         const double Rt = signed_rate(i, t);
         if (Rt < 0.0) {
+          if (side == 1) {
+            const double m = 1.0 - Rt / Ra;
+            Rb *= m > 0.0 ? m : 0.5;
+          }
           a = t;
           Ra = Rt;
-          if (side == 1) Rb *= 0.5;
           side = 1;
         } else {
+          if (side == -1) {
+            const double m = 1.0 - Rt / Rb;
+            Ra *= m > 0.0 ? m : 0.5;
+          }
           b = t;
           Rb = Rt;
-          if (side == -1) Ra *= 0.5;
           side = -1;
         }
+        if (Rt == 0.0) break;
       }
       const double tm = 0.5 * (a + b);
       const double Gm = signed_root(i, tm);
-      if (Gm < -noise) ti = locate(i, a0, Ga, tm, Gm);
+      if (Gm < -noise) ti = locate(i, a0, Ga, tm, Gm, a0 + (tm - a0) * Ga / (Ga - Gm));
     } else {
       for (double frac : {0.25, 0.5, 0.75}) {
-        const double tm = a0 + frac * (b0 - a0);
+        const double tm = a0 + frac * h;
         const double Gm = signed_root(i, tm);
         if (Gm < -noise) {
-          ti = locate(i, a0, Ga, tm, Gm);
+          ti = locate(i, a0, Ga, tm, Gm, a0 + (tm - a0) * Ga / (Ga - Gm));
           break;
         }
       }
@@ -439,9 +523,9 @@ bool Dop853Solver::check_roots() {
   problem_->roots(t_root_, yroot_.data(), groot_.data());
   for (int i = 0; i < nroots_; ++i) {
     const auto ui = static_cast<std::size_t>(i);
-    if (!std::isfinite(t_event_[ui])) continue;
+    if (!event_[ui] || !std::isfinite(t_event_[ui])) continue;
     const bool at_root =
-        sigma_[ui] * groot_[ui] <= 0.0 || t_event_[ui] - t_first <= kRootTimeTolerance;
+        sigma_[ui] * groot_[ui] <= 0.0 || t_event_[ui] - t_first <= 2.0 * root_time_tolerance(t_first, t_ - t_prev_);
     if (at_root) found_[ui] = sigma_[ui] > 0.0 ? -1 : 1;
   }
   root_pending_ = true;
@@ -458,10 +542,7 @@ OdeStop Dop853Solver::advance(bool one_step, double& t, double* y) {
     fsal_pending_ = false;
     dense_ready_ = false;
     std::fill(found_.begin(), found_.end(), 0);
-    if (nroots_ > 0) {
-      problem_->roots(t_, y_.data(), g_.data());
-      if (use_rates_) problem_->root_rates(t_, y_.data(), stage(0), gd_.data());
-    }
+    if (nroots_ > 0) problem_->roots_and_rates(t_, y_.data(), stage(0), g_.data(), gd_.data());
   }
   for (;;) {
     if (!(t_ < t_stop_)) {

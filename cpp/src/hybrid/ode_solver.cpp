@@ -325,6 +325,15 @@ class ArkodeSolver final : public SundialsBase {
 
 }  // namespace
 
+const char* integrator_name(IntegratorKind kind) {
+  switch (kind) {
+    case IntegratorKind::kCvodes: return "cvodes";
+    case IntegratorKind::kArkode: return "arkode";
+    case IntegratorKind::kDop853: return "dop853";
+  }
+  return "?";
+}
+
 std::unique_ptr<OdeSolver> make_ode_solver(IntegratorKind kind, int n, int nroots) {
   switch (kind) {
     case IntegratorKind::kArkode: return std::make_unique<ArkodeSolver>(n, nroots);

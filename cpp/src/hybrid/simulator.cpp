@@ -105,6 +105,10 @@ class PhaseOde final : public OdeProblem {
         phase_(phase),
         p_(p),
         m_(m),
+        fx_(m.fx),
+        fp_(m.fp),
+        hx_(m.hx_rate),
+        hp_(m.hp_rate),
         nx_(sys.num_states()),
         nc_(nc),
         nroots_(nroots),
@@ -112,14 +116,14 @@ class PhaseOde final : public OdeProblem {
 
   void rhs(double, const double* y, double* ydot) override {
     ws_.poll();
-    Eigen::Map<const Vec> x(y, nx_);
-    Eigen::Map<Vec> xd(ydot, nx_);
+    const CRef x(Eigen::Map<const Vec>(y, nx_));
+    VRef xd(Eigen::Map<Vec>(ydot, nx_));
     phase_.vector_field(x, p_, xd);
     if (!xd.allFinite())
       StrideError::raise(StrideStatus::kIntegratorFailure,
                          "non-finite vector field in phase " + phase_.name(), "", 0.0, Vec(x));
     if (nc_ > 0) {
-      phase_.jacobians(x, p_, m_.fx, m_.fp);
+      phase_.jacobians(x, p_, fx_, fp_);
       Eigen::Map<const Mat> Sx(y + nx_, nx_, nc_);
       Eigen::Map<Mat> dSx(ydot + nx_, nx_, nc_);
       dSx.noalias() = m_.fx.lazyProduct(Sx);
@@ -137,21 +141,61 @@ class PhaseOde final : public OdeProblem {
   }
 
   bool root_rates(double, const double* y, const double* ydot, double* gdot) override {
-    Eigen::Map<const Vec> x(y, nx_);
-    Eigen::Map<const Vec> f(ydot, nx_);
+    const CRef x(Eigen::Map<const Vec>(y, nx_));
+    const CRef f(Eigen::Map<const Vec>(ydot, nx_));
     const auto& guards = phase_.guards();
     for (int i = 0; i < nroots_; ++i) {
       if (i < static_cast<int>(guards.size())) {
         const auto si = static_cast<std::size_t>(i);
         const Guard& g = sys_.guard(guards[si]);
         double h, hdot;
-        g.value_and_rate(x, p_, f, h, hdot, m_.hx_rate, m_.hp_rate);
+        g.value_and_rate(x, p_, f, h, hdot, hx_, hp_);
         double s = m_.sign[si];
         if (s == 0.0 && m_.masked[si]) s = h >= 0.0 ? 1.0 : -1.0;  // d|h|/dt
         gdot[i] = s * hdot;
       } else {
         gdot[i] = 0.0;
       }
+    }
+    return true;
+  }
+
+  bool roots_and_rates(double, const double* y, const double* ydot, double* g,
+                       double* gdot) override {
+    const CRef x(Eigen::Map<const Vec>(y, nx_));
+    const CRef f(Eigen::Map<const Vec>(ydot, nx_));
+    const auto& guards = phase_.guards();
+    for (int i = 0; i < nroots_; ++i) {
+      if (i >= static_cast<int>(guards.size())) {
+        g[i] = 1.0;
+        gdot[i] = 0.0;
+        continue;
+      }
+      const auto si = static_cast<std::size_t>(i);
+      double h, hdot;
+      sys_.guard(guards[si]).value_and_rate(x, p_, f, h, hdot, hx_, hp_);
+      double s = m_.sign[si];
+      if (m_.masked[si]) {
+        if (s == 0.0) s = h >= 0.0 ? 1.0 : -1.0;  // |h| and d|h|/dt
+        g[i] = s * h - tol_;
+      } else {
+        g[i] = s * h;
+      }
+      gdot[i] = s * hdot;
+    }
+    return true;
+  }
+
+  bool is_mask(int i) const override {
+    return i < static_cast<int>(phase_.guards().size()) && m_.masked[static_cast<std::size_t>(i)];
+  }
+
+  bool unmask(int i, double, const double* y) override {
+    const auto si = static_cast<std::size_t>(i);
+    m_.masked[si] = 0;
+    if (m_.sign[si] == 0.0) {
+      const double h = sys_.guard(phase_.guards()[si]).value(CRef(Eigen::Map<const Vec>(y, nx_)), p_);
+      m_.sign[si] = h > 0.0 ? 1.0 : -1.0;
     }
     return true;
   }
@@ -175,8 +219,10 @@ class PhaseOde final : public OdeProblem {
   Workspace& ws_;
   const HybridSystem& sys_;
   const Phase& phase_;
-  const Vec& p_;
+  const CRef p_;  // views built once per phase: Eigen::Ref construction is not free
   RunMemory& m_;
+  MRef fx_, fp_;
+  VRef hx_, hp_;
   int nx_, nc_, nroots_;
   double tol_;
 };
@@ -609,14 +655,17 @@ class Run {
   double closed_form_crossing(std::size_t i, double t_b) {
     const Phase& ph = sys_.phase(phase_);
     const Guard& g = sys_.guard(ph.guards()[i]);
-    const double M = ph.guard_curvature_bound(g, m_.x0, m_.p, t_b);
+    // Views built once: Eigen::Ref construction is not free.
+    const CRef x0(m_.x0), p(m_.p), xt_in(m_.xt), ft_in(m_.ft);
+    VRef xt(m_.xt), ft(m_.ft), hxt(m_.hxt), hpt(m_.hpt);
+    const double M = ph.guard_curvature_bound(g, x0, p, t_b);
     // The guard fires when s h decreases through zero (sign from enter_phase).
     double s = m_.sign[i];
     auto F = [&](double tau, double& v, double& dv) {
-      ph.flow(tau, m_.x0, m_.p, m_.xt);
-      ph.vector_field(m_.xt, m_.p, m_.ft);
+      ph.flow(tau, x0, p, xt);
+      ph.vector_field(xt_in, p, ft);
       double h, hdot;
-      g.value_and_rate(m_.xt, m_.p, m_.ft, h, hdot, m_.hxt, m_.hpt);
+      g.value_and_rate(xt_in, p, ft_in, h, hdot, hxt, hpt);
       v = s * h;
       dv = s * hdot;
     };
@@ -625,10 +674,10 @@ class Run {
       // Wait until s h (|h| for an "either" guard at zero) has risen above guard_tol.
       const double s_mask = s;
       auto G = [&](double tau, double& v, double& dv) {
-        ph.flow(tau, m_.x0, m_.p, m_.xt);
-        ph.vector_field(m_.xt, m_.p, m_.ft);
+        ph.flow(tau, x0, p, xt);
+        ph.vector_field(xt_in, p, ft);
         double h, hdot;
-        g.value_and_rate(m_.xt, m_.p, m_.ft, h, hdot, m_.hxt, m_.hpt);
+        g.value_and_rate(xt_in, p, ft_in, h, hdot, hxt, hpt);
         const double sg = s_mask == 0.0 ? (h >= 0.0 ? 1.0 : -1.0) : s_mask;
         v = opt_.guard_tol - sg * h;
         dv = -sg * hdot;
@@ -639,8 +688,8 @@ class Run {
       m_.t_unmask[i] = start;
       if (!std::isfinite(start)) return kInf;
       if (s == 0.0) {
-        ph.flow(start, m_.x0, m_.p, m_.xt);
-        s = g.value(m_.xt, m_.p) >= 0.0 ? 1.0 : -1.0;
+        ph.flow(start, x0, p, xt);
+        s = g.value(xt_in, p) >= 0.0 ? 1.0 : -1.0;
         m_.sign[i] = s;
       }
     }

@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "stridemap/core/sincos.hpp"
 #include "stridemap/hybrid/ballistic_flight.hpp"
 
 namespace stridemap {
@@ -41,7 +42,9 @@ struct LegTerms {
 void leg_terms(B::Leg leg, const CRef& x, const CRef& p, bool derivatives, LegTerms& out) {
   const LegSlots sl = slots(leg);
   const double L = p[B::kHipToCom], l0 = p[B::kLegLength], k = p[B::kStiffness];
-  const double tau = p[sl.tau], c = std::cos(x[2]), sn = std::sin(x[2]);
+  const double tau = p[sl.tau];
+  double sn, c;
+  sincos(x[2], sn, c);
   const V2 r(sl.s * L * c, sl.s * L * sn);
   const V2 d(x[0] + r.x() - p[sl.toe], x[1] + r.y());
   const double l = d.norm();
@@ -145,8 +148,9 @@ class Touchdown final : public Guard {
         leg_(leg),
         sl_(slots(leg)) {}
   double value(const CRef& x, const CRef& p) const override {
-    return x[1] + sl_.s * p[B::kHipToCom] * std::sin(x[2]) -
-           p[B::kLegLength] * std::cos(p[sl_.gamma]);
+    double sn, c;
+    sincos(x[2], sn, c);
+    return x[1] + sl_.s * p[B::kHipToCom] * sn - p[B::kLegLength] * std::cos(p[sl_.gamma]);
   }
   void gradient(const CRef& x, const CRef& p, VRef hx, VRef hp) const override {
     hx.setZero();
@@ -159,7 +163,9 @@ class Touchdown final : public Guard {
   }
   void value_and_rate(const CRef& x, const CRef& p, const CRef& f, double& h, double& hdot, VRef,
                       VRef) const override {
-    const double sL = sl_.s * p[B::kHipToCom], c = std::cos(x[2]), sn = std::sin(x[2]);
+    const double sL = sl_.s * p[B::kHipToCom];
+    double sn, c;
+    sincos(x[2], sn, c);
     h = x[1] + sL * sn - p[B::kLegLength] * std::cos(p[sl_.gamma]);
     hdot = f[1] + sL * c * f[2];
   }
@@ -203,8 +209,10 @@ class Liftoff final : public Guard {
         sl_(slots(leg)) {}
   double value(const CRef& x, const CRef& p) const override {
     const double L = p[B::kHipToCom];
-    return p[B::kLegLength] - std::hypot(x[0] + sl_.s * L * std::cos(x[2]) - p[sl_.toe],
-                                         x[1] + sl_.s * L * std::sin(x[2]));
+    double sn, c;
+    sincos(x[2], sn, c);
+    const double dx = x[0] + sl_.s * L * c - p[sl_.toe], dy = x[1] + sl_.s * L * sn;
+    return p[B::kLegLength] - std::sqrt(dx * dx + dy * dy);
   }
   void gradient(const CRef& x, const CRef& p, VRef hx, VRef hp) const override {
     const double L = p[B::kHipToCom], c = std::cos(x[2]), sn = std::sin(x[2]);
@@ -221,9 +229,11 @@ class Liftoff final : public Guard {
   }
   void value_and_rate(const CRef& x, const CRef& p, const CRef& f, double& h, double& hdot, VRef,
                       VRef) const override {
-    const double sL = sl_.s * p[B::kHipToCom], c = std::cos(x[2]), sn = std::sin(x[2]);
+    const double sL = sl_.s * p[B::kHipToCom];
+    double sn, c;
+    sincos(x[2], sn, c);
     const double dx = x[0] + sL * c - p[sl_.toe], dy = x[1] + sL * sn;
-    const double l = std::hypot(dx, dy);
+    const double l = std::sqrt(dx * dx + dy * dy);
     h = p[B::kLegLength] - l;
     // d|d|/dt = u . d(d)/dt with d(d)/dt = (f_x - s L sin(theta) f_theta, f_y + s L cos(theta) f_theta).
     hdot = -(dx * (f[0] - sL * sn * f[2]) + dy * (f[1] + sL * c * f[2])) / l;
@@ -263,7 +273,9 @@ class Ground final : public Guard {
  public:
   Ground(std::string name, int s) : Guard(std::move(name), CrossingDirection::kDecreasing, StrideStatus::kFell), s_(s) {}
   double value(const CRef& x, const CRef& p) const override {
-    return x[1] + s_ * p[B::kHipToCom] * std::sin(x[2]);
+    double sn, c;
+    sincos(x[2], sn, c);
+    return x[1] + s_ * p[B::kHipToCom] * sn;
   }
   void gradient(const CRef& x, const CRef& p, VRef hx, VRef hp) const override {
     hx.setZero();
@@ -274,7 +286,9 @@ class Ground final : public Guard {
   }
   void value_and_rate(const CRef& x, const CRef& p, const CRef& f, double& h, double& hdot, VRef,
                       VRef) const override {
-    const double sL = s_ * p[B::kHipToCom], c = std::cos(x[2]), sn = std::sin(x[2]);
+    const double sL = s_ * p[B::kHipToCom];
+    double sn, c;
+    sincos(x[2], sn, c);
     h = x[1] + sL * sn;
     hdot = f[1] + sL * c * f[2];
   }

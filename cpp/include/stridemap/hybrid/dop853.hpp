@@ -28,8 +28,10 @@
 /// inside one step whose rates at the ends point the same way, which the
 /// max_step option rules out where it matters. A problem without rates gets the
 /// interpolant checked at three interior points of every step instead. Each
-/// crossing is located on the dense output by the Illinois method to a bracket
-/// of at most kRootTimeTolerance; the earliest fires, and every other root
+/// crossing is located on the dense output, from the root of the cubic Hermite
+/// interpolant of the root function (values and rates at the step ends), by
+/// Anderson-Bjorck regula falsi to a bracket of root_time_tolerance(t); the
+/// earliest fires, and every other root
 /// function that has also gone past zero at that instant is reported with it
 /// (the simulator then applies them in the phase's guard order).
 #include <array>
@@ -39,8 +41,15 @@
 
 namespace stridemap {
 
-/// Width of the final bracket of an event time, s.
+/// Largest width of the final bracket of an event time, s.
 constexpr double kRootTimeTolerance = 1e-13;
+
+/// Width of the final bracket of an event time t in a step of size h:
+/// 100 unit roundoffs of max(|t|, |h|) (as CVODES), at most kRootTimeTolerance.
+/// Tight, because a guard may be steep (a leg force in N changes by ~1e4 N/s)
+/// and the simulator takes a guard within guard_tol of zero as having fired
+/// with its partner.
+double root_time_tolerance(double t, double h);
 
 /// Step-size controller constants (dop853.f defaults, with the PI term beta of
 /// Hairer & Wanner IV.2).
@@ -84,7 +93,7 @@ class Dop853Solver final : public OdeSolver {
   double signed_root(int i, double t);
   double signed_rate(int i, double t);
   bool check_roots();
-  double locate(int i, double a, double Ga, double b, double Gb);
+  double locate(int i, double a, double Ga, double b, double Gb, double guess);
 
   int n_, nroots_;
   Dop853Controller ctl_;

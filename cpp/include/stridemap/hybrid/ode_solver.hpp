@@ -16,6 +16,9 @@ namespace stridemap {
 /// Which integrator integrates the phases that have no closed form.
 enum class IntegratorKind { kCvodes, kArkode, kDop853 };
 
+/// The name of a backend: "cvodes", "arkode" or "dop853".
+const char* integrator_name(IntegratorKind kind);
+
 /// Right-hand side and root functions of one ODE. Implementations may throw;
 /// the backends catch, store and rethrow after the SUNDIALS call returns, so no
 /// exception crosses the C library.
@@ -36,6 +39,29 @@ class OdeProblem {
   /// through zero and back within one step.
   virtual bool root_rates(double t, const double* y, const double* ydot, double* gdot) {
     (void)t, (void)y, (void)ydot, (void)gdot;
+    return false;
+  }
+  /// roots() and root_rates() in one call (a problem may share work between
+  /// them); returns whether the rates were given.
+  virtual bool roots_and_rates(double t, const double* y, const double* ydot, double* g,
+                               double* gdot) {
+    roots(t, y, g);
+    return root_rates(t, y, ydot, gdot);
+  }
+  /// Whether root @p i is a mask: a root function whose crossing (in its
+  /// direction) does not end the integration but arms the root function it
+  /// stands in for. Default: none.
+  virtual bool is_mask(int i) const {
+    (void)i;
+    return false;
+  }
+  /// Arms mask @p i at its crossing (t, y): from then on root i is the root
+  /// function it stood in for, watched for a decreasing crossing. Returns false
+  /// when the problem leaves the crossing to be reported as a root (the
+  /// default). A backend may call it; the SUNDIALS backends report masks as
+  /// roots and the caller restarts them.
+  virtual bool unmask(int i, double t, const double* y) {
+    (void)i, (void)t, (void)y;
     return false;
   }
   /// The number of leading components of y that the root functions depend on

@@ -103,7 +103,9 @@ double first_zero(Fn&& fn, double t_a, double t_b, double curvature, double t_to
   if (!std::isfinite(hi))
     throw IntegratorError(StrideStatus::kIntegratorFailure,
                           "closed-form root search did not converge (grazing guard?)", "", t, Vec());
-  // Polish in [lo, hi] with F(lo) > 0 >= F(hi).
+  // Polish in [lo, hi] with F(lo) > 0 >= F(hi); a hi with F(hi) at rounding
+  // level is the zero already (Newton from it would go nowhere).
+  if (Fhi > -f_noise) return hi;
   double x = hi, Fx = Fhi, dFx = dFhi;
   for (int it = 0; it < 100 && hi - lo > t_tol; ++it) {
     double xn = (dFx != 0.0) ? x - Fx / dFx : 0.5 * (lo + hi);
@@ -115,7 +117,7 @@ double first_zero(Fn&& fn, double t_a, double t_b, double curvature, double t_to
       lo = xn;
     else
       hi = xn;
-    if (Fx == 0.0 || step <= t_tol) break;
+    if ((Fx <= 0.0 && Fx > -f_noise) || step <= t_tol) break;
   }
   return hi;
 }
