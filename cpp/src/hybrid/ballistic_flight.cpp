@@ -11,9 +11,9 @@ void BallisticFlight::vector_field(const CRef& x, const CRef& p, VRef f) const {
 }
 
 void BallisticFlight::jacobians(const CRef&, const CRef&, MRef fx, MRef fp) const {
-  fx.setZero();
+  set_zero(fx);
   fx.topRightCorner(nq_, nq_).setIdentity();
-  fp.setZero();
+  set_zero(fp);
   fp(nq_ + 1, ig_) = -1.0;
 }
 

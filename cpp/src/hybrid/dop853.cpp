@@ -31,40 +31,71 @@ constexpr double coefficient() {
   else return dop853::kD[R][J];
 }
 
-template <int T, std::size_t R, std::size_t J>
-inline void add_term(double& acc, const double* K, std::size_t n, std::size_t k) {
+// The sizes below are `Size n`: either a std::size_t or, for the small state
+// sizes of the built-in models, a std::integral_constant, so that the loops over
+// the components have a compile-time trip count and are unrolled and vectorised.
+
+template <int T, std::size_t R, std::size_t J, class Size>
+inline void add_term(double& acc, const double* K, Size n, std::size_t k) {
   constexpr double c = coefficient<T, R, J>();
   if constexpr (c != 0.0) acc += c * K[J * n + k];
 }
 
 /// sum_j c_j K_j[k] over the coefficients j < sizeof...(J) of row R of table T.
-template <int T, std::size_t R, std::size_t... J>
-inline double row_sum(const double* K, std::size_t n, std::size_t k, std::index_sequence<J...>) {
+template <int T, std::size_t R, class Size, std::size_t... J>
+inline double row_sum(const double* K, Size n, std::size_t k, std::index_sequence<J...>) {
   double acc = 0.0;
   (add_term<T, R, J>(acc, K, n, k), ...);
   return acc;
 }
 
 /// out = base + h sum_{j < S} kA[S][j] K_j, the state of stage S.
-template <std::size_t S>
-inline void stage_state(double* out, const double* base, double h, const double* K, std::size_t n) {
+template <std::size_t S, class Size>
+inline void stage_state(double* __restrict out, const double* __restrict base, double h,
+                        const double* __restrict K, Size n) {
   for (std::size_t k = 0; k < n; ++k)
     out[k] = base[k] + h * row_sum<kStageRow, S>(K, n, k, std::make_index_sequence<S>{});
 }
 
 /// The stages 1 .. 11 of a step, each evaluated as soon as its state is formed.
-template <class Eval, std::size_t... S>
-inline void all_stages(Eval&& eval, double* ytmp, const double* y, double h, double* K,
-                       std::size_t n, std::index_sequence<S...>) {
+template <class Eval, class Size, std::size_t... S>
+inline void all_stages(Eval&& eval, double* ytmp, const double* y, double h, double* K, Size n,
+                       std::index_sequence<S...>) {
   ((stage_state<S + 1>(ytmp, y, h, K, n), eval(S + 1, ytmp)), ...);
 }
 
 /// The dense-output stages 13 .. 15.
-template <class Eval, std::size_t... S>
-inline void dense_stages(Eval&& eval, double* ytmp, const double* y, double h, double* K,
-                         std::size_t n, std::index_sequence<S...>) {
+template <class Eval, class Size, std::size_t... S>
+inline void dense_stages(Eval&& eval, double* ytmp, const double* y, double h, double* K, Size n,
+                         std::index_sequence<S...>) {
   ((stage_state<S + 13>(ytmp, y, h, K, n), eval(S + 13, ytmp)), ...);
 }
+
+/// The stages of one step of size h from (t0, y) (stage 0 given), the new
+/// solution ynew and the error norm of dop853.f over the first nc components.
+template <class Eval, class Size>
+inline double attempt(Eval&& eval, double t0, double h, const double* y, double* ynew,
+                      double* ytmp, double* K, Size n, std::size_t nc, double rtol, double atol) {
+  all_stages([&](std::size_t s, const double* ys) { eval(t0 + dop853::kC[s] * h, ys, K + s * n); },
+             ytmp, y, h, K, n, std::make_index_sequence<11>{});
+  double err5 = 0.0, err3 = 0.0;
+  for (std::size_t k = 0; k < n; ++k) {
+    ynew[k] = y[k] + h * row_sum<kWeights, 0>(K, n, k, std::make_index_sequence<12>{});
+    if (k < nc) {
+      const double sk = atol + rtol * std::max(std::abs(y[k]), std::abs(ynew[k]));
+      const double e5 = row_sum<kError5, 0>(K, n, k, std::make_index_sequence<12>{}) / sk;
+      const double e3 = row_sum<kError3, 0>(K, n, k, std::make_index_sequence<12>{}) / sk;
+      err5 += e5 * e5;
+      err3 += e3 * e3;
+    }
+  }
+  double deno = err5 + 0.01 * err3;
+  if (!(deno > 0.0)) deno = 1.0;
+  return std::abs(h) * err5 / std::sqrt(static_cast<double>(nc) * deno);
+}
+
+template <std::size_t N>
+using Fixed = std::integral_constant<std::size_t, N>;
 
 [[noreturn]] void raise_too_many_steps(long max_steps, double t) {
   StrideError::raise(StrideStatus::kIntegratorFailure,
@@ -223,23 +254,18 @@ void Dop853Solver::take_step() {
     }
     if (!(h > 16.0 * kEps * std::max(1.0, std::abs(t_)))) raise_step_too_small(h, t_);
     const double t0 = t_;
-    all_stages([&](std::size_t s, const double* ys) { eval(t0 + dop853::kC[s] * h, ys, stage(static_cast<int>(s))); },
-               ytmp_.data(), y_.data(), h, K, n, std::make_index_sequence<11>{});
-    const std::size_t nc = static_cast<std::size_t>(nc_);
-    double err5 = 0.0, err3 = 0.0;
-    for (std::size_t k = 0; k < n; ++k) {
-      ynew_[k] = y_[k] + h * row_sum<kWeights, 0>(K, n, k, std::make_index_sequence<12>{});
-      if (k < nc) {
-        const double sk = atol_ + rtol_ * std::max(std::abs(y_[k]), std::abs(ynew_[k]));
-        const double e5 = row_sum<kError5, 0>(K, n, k, std::make_index_sequence<12>{}) / sk;
-        const double e3 = row_sum<kError3, 0>(K, n, k, std::make_index_sequence<12>{}) / sk;
-        err5 += e5 * e5;
-        err3 += e3 * e3;
-      }
+    auto f = [this](double t, const double* yy, double* dy) { eval(t, yy, dy); };
+    const auto nc = static_cast<std::size_t>(nc_);
+    double* yn = ynew_.data();
+    double* yt = ytmp_.data();
+    const double* y0 = y_.data();
+    double err;
+    switch (n_) {
+      case 4: err = attempt(f, t0, h, y0, yn, yt, K, Fixed<4>{}, nc, rtol_, atol_); break;
+      case 6: err = attempt(f, t0, h, y0, yn, yt, K, Fixed<6>{}, nc, rtol_, atol_); break;
+      case 8: err = attempt(f, t0, h, y0, yn, yt, K, Fixed<8>{}, nc, rtol_, atol_); break;
+      default: err = attempt(f, t0, h, y0, yn, yt, K, n, nc, rtol_, atol_); break;
     }
-    double deno = err5 + 0.01 * err3;
-    if (!(deno > 0.0)) deno = 1.0;
-    const double err = std::abs(h) * err5 / std::sqrt(static_cast<double>(nc_) * deno);
     if (!std::isfinite(err)) {
       // A non-finite stage: retry with a much smaller step.
       h *= 0.1;

@@ -92,6 +92,47 @@ struct RunMemory {
   bool busy = false;
 };
 
+/// dS = f_x S + f_p S_p for S (N x nc, column-major), f_x (N x N), and the
+/// nonzero rows `active` of S_p (np x nc); N fixed at compile time, so that the
+/// small products are unrolled and vectorised (a general product's dispatch
+/// costs more than the arithmetic at these sizes).
+template <int N>
+void variational_rhs_n(int nc, const double* __restrict fx, const double* __restrict fp,
+                       const std::vector<int>& active, const Mat& Sp, const double* __restrict S,
+                       double* __restrict dS) {
+  for (int c = 0; c < nc; ++c) {
+    const double* s = S + c * N;
+    double d[N] = {};
+    for (int k = 0; k < N; ++k) {
+      const double a = s[k];
+      for (int r = 0; r < N; ++r) d[r] += fx[k * N + r] * a;
+    }
+    for (int j : active) {
+      const double a = Sp(j, c);
+      for (int r = 0; r < N; ++r) d[r] += fp[j * N + r] * a;
+    }
+    for (int r = 0; r < N; ++r) dS[c * N + r] = d[r];
+  }
+}
+
+void variational_rhs(int nx, int nc, const double* fx, const double* fp,
+                     const std::vector<int>& active, const Mat& Sp, const double* S, double* dS) {
+  switch (nx) {
+    case 2: return variational_rhs_n<2>(nc, fx, fp, active, Sp, S, dS);
+    case 4: return variational_rhs_n<4>(nc, fx, fp, active, Sp, S, dS);
+    case 6: return variational_rhs_n<6>(nc, fx, fp, active, Sp, S, dS);
+    case 8: return variational_rhs_n<8>(nc, fx, fp, active, Sp, S, dS);
+    case 10: return variational_rhs_n<10>(nc, fx, fp, active, Sp, S, dS);
+    case 12: return variational_rhs_n<12>(nc, fx, fp, active, Sp, S, dS);
+    default: break;
+  }
+  Eigen::Map<const Mat> Fx(fx, nx, nx), Sx(S, nx, nc);
+  Eigen::Map<Mat> D(dS, nx, nc);
+  D.noalias() = Fx.lazyProduct(Sx);
+  Eigen::Map<const Mat> Fp(fp, nx, Sp.rows());
+  for (int j : active) D.noalias() += Fp.col(j) * Sp.row(j);
+}
+
 /// The ODE of one phase: the state and, optionally, its variational system
 /// y = [x; vec(S_x)] with S_x of size nx x ncols (column-major),
 ///   d/dt S_x = f_x S_x + f_p S_p,
@@ -119,15 +160,12 @@ class PhaseOde final : public OdeProblem {
     const CRef x(Eigen::Map<const Vec>(y, nx_));
     VRef xd(Eigen::Map<Vec>(ydot, nx_));
     phase_.vector_field(x, p_, xd);
-    if (!xd.allFinite())
+    if (!std::isfinite(xd.sum()))  // any NaN or infinity makes the sum non-finite
       StrideError::raise(StrideStatus::kIntegratorFailure,
                          "non-finite vector field in phase " + phase_.name(), "", 0.0, Vec(x));
     if (nc_ > 0) {
       phase_.jacobians(x, p_, fx_, fp_);
-      Eigen::Map<const Mat> Sx(y + nx_, nx_, nc_);
-      Eigen::Map<Mat> dSx(ydot + nx_, nx_, nc_);
-      dSx.noalias() = m_.fx.lazyProduct(Sx);
-      for (int j : m_.active) dSx.noalias() += m_.fp.col(j) * m_.Sp.row(j);
+      variational_rhs(nx_, nc_, m_.fx.data(), m_.fp.data(), m_.active, m_.Sp, y + nx_, ydot + nx_);
     }
   }
 

@@ -38,22 +38,45 @@ struct LegTerms {
   Eigen::Matrix<double, 1, 5> Mp;
 };
 
-/// F = k (l0 - l) u + (tau / l) n, M = r x F - tau with r = H - C, d = H - T.
-void leg_terms(B::Leg leg, const CRef& x, const CRef& p, bool derivatives, LegTerms& out) {
+/// The force F = k (l0 - l) u + (tau / l) n and moment M = r x F - tau of one
+/// stance leg on the torso, with r = H - C (hip from CoM), d = H - T (hip from
+/// toe), l = |d|, u = d / l and n = (-u_y, u_x); (sn, c) = (sin, cos) theta.
+struct LegForce {
+  double rx, ry, l, ux, uy, Fx, Fy, M;
+};
+
+inline LegForce leg_force(const LegSlots& sl, const double* x, const double* p, double sn, double c) {
+  LegForce o;
+  const double L = p[B::kHipToCom], l0 = p[B::kLegLength], k = p[B::kStiffness], tau = p[sl.tau];
+  o.rx = sl.s * L * c;
+  o.ry = sl.s * L * sn;
+  const double dx = x[0] + o.rx - p[sl.toe], dy = x[1] + o.ry;
+  o.l = std::sqrt(dx * dx + dy * dy);
+  if (!(o.l > 1e-9 * l0))
+    StrideError::raise(StrideStatus::kFell, "leg length reached zero", "", 0.0,
+                       Vec(Eigen::Map<const Vec>(x, kNx)));
+  const double il = 1.0 / o.l;
+  o.ux = dx * il;
+  o.uy = dy * il;
+  const double a = k * (l0 - o.l), b = tau * il;
+  o.Fx = a * o.ux - b * o.uy;
+  o.Fy = a * o.uy + b * o.ux;
+  o.M = o.rx * o.Fy - o.ry * o.Fx - tau;
+  return o;
+}
+
+/// leg_force() and its derivatives (LegTerms) for one stance leg.
+void leg_terms(B::Leg leg, const CRef& x, const CRef& p, LegTerms& out) {
   const LegSlots sl = slots(leg);
   const double L = p[B::kHipToCom], l0 = p[B::kLegLength], k = p[B::kStiffness];
   const double tau = p[sl.tau];
   double sn, c;
   sincos(x[2], sn, c);
-  const V2 r(sl.s * L * c, sl.s * L * sn);
-  const V2 d(x[0] + r.x() - p[sl.toe], x[1] + r.y());
-  const double l = d.norm();
-  if (!(l > 1e-9 * l0))
-    StrideError::raise(StrideStatus::kFell, "leg length reached zero", "", 0.0, Vec(x));
-  const V2 u = d / l, n(-u.y(), u.x());
-  out.F = k * (l0 - l) * u + (tau / l) * n;
-  out.M = cross(r, out.F) - tau;
-  if (!derivatives) return;
+  const LegForce lf = leg_force(sl, x.data(), p.data(), sn, c);
+  const double l = lf.l;
+  const V2 r(lf.rx, lf.ry), u(lf.ux, lf.uy), n(-lf.uy, lf.ux);
+  out.F = V2(lf.Fx, lf.Fy);
+  out.M = lf.M;
   // dF/dd = -k u u^T + k (l0 - l)/l n n^T - tau/l^2 (n u^T + u n^T).
   const M2 A = -k * u * u.transpose() + (k * (l0 - l) / l) * n * n.transpose() -
                (tau / (l * l)) * (n * u.transpose() + u * n.transpose());
@@ -82,50 +105,63 @@ class Stance final : public Phase {
         on_{anterior, posterior} {}
 
   void vector_field(const CRef& x, const CRef& p, VRef f) const override {
-    const double m = p[B::kMass], J = p[B::kInertia], g = p[B::kGravity];
-    V2 F = V2::Zero();
-    double M = 0.0;
-    LegTerms t;
+    const double* X = x.data();
+    const double* P = p.data();
+    double sn, c;
+    sincos(X[2], sn, c);
+    double Fx = 0.0, Fy = 0.0, M = 0.0;
     for (int i = 0; i < 2; ++i) {
       if (!on_[i]) continue;
-      leg_terms(static_cast<B::Leg>(i), x, p, false, t);
-      F += t.F;
-      M += t.M;
+      const LegForce lf = leg_force(slots(static_cast<B::Leg>(i)), X, P, sn, c);
+      Fx += lf.Fx;
+      Fy += lf.Fy;
+      M += lf.M;
     }
-    f << x[3], x[4], x[5], F.x() / m, F.y() / m - g, M / J;
+    double* out = f.data();
+    out[0] = X[3];
+    out[1] = X[4];
+    out[2] = X[5];
+    out[3] = Fx / P[B::kMass];
+    out[4] = Fy / P[B::kMass] - P[B::kGravity];
+    out[5] = M / P[B::kInertia];
   }
 
   void jacobians(const CRef& x, const CRef& p, MRef fx, MRef fp) const override {
-    const double m = p[B::kMass], J = p[B::kInertia];
-    fx.setZero();
-    fp.setZero();
-    fx(0, 3) = fx(1, 4) = fx(2, 5) = 1.0;
+    const double m = p[B::kMass], J = p[B::kInertia], im = 1.0 / m, iJ = 1.0 / J;
+    set_zero(fx);
+    set_zero(fp);
+    // Raw column-major access: fx(r, c) = X[r + c * ldx].
+    double* X = fx.data();
+    double* P = fp.data();
+    const Eigen::Index ldx = fx.outerStride(), ldp = fp.outerStride();
+    X[0 + 3 * ldx] = X[1 + 4 * ldx] = X[2 + 5 * ldx] = 1.0;
     V2 F = V2::Zero();
     double M = 0.0;
     LegTerms t;
-    const int pcol_shared[3] = {B::kHipToCom, B::kLegLength, B::kStiffness};
     for (int i = 0; i < 2; ++i) {
       if (!on_[i]) continue;
       const LegSlots sl = slots(static_cast<B::Leg>(i));
-      leg_terms(static_cast<B::Leg>(i), x, p, true, t);
+      leg_terms(static_cast<B::Leg>(i), x, p, t);
       F += t.F;
       M += t.M;
       for (int j = 0; j < 3; ++j) {
-        fx(3, j) += t.Fq(0, j) / m;
-        fx(4, j) += t.Fq(1, j) / m;
-        fx(5, j) += t.Mq[j] / J;
+        double* c = X + j * ldx;
+        c[3] += t.Fq(0, j) * im;
+        c[4] += t.Fq(1, j) * im;
+        c[5] += t.Mq[j] * iJ;
       }
-      const int pcols[5] = {pcol_shared[0], pcol_shared[1], pcol_shared[2], sl.tau, sl.toe};
+      const int pcols[5] = {B::kHipToCom, B::kLegLength, B::kStiffness, sl.tau, sl.toe};
       for (int j = 0; j < 5; ++j) {
-        fp(3, pcols[j]) += t.Fp(0, j) / m;
-        fp(4, pcols[j]) += t.Fp(1, j) / m;
-        fp(5, pcols[j]) += t.Mp[j] / J;
+        double* c = P + pcols[j] * ldp;
+        c[3] += t.Fp(0, j) * im;
+        c[4] += t.Fp(1, j) * im;
+        c[5] += t.Mp[j] * iJ;
       }
     }
-    fp(3, B::kMass) = -F.x() / (m * m);
-    fp(4, B::kMass) = -F.y() / (m * m);
-    fp(5, B::kInertia) = -M / (J * J);
-    fp(4, B::kGravity) = -1.0;
+    P[3 + B::kMass * ldp] = -F.x() * im * im;
+    P[4 + B::kMass * ldp] = -F.y() * im * im;
+    P[5 + B::kInertia * ldp] = -M * iJ * iJ;
+    P[4 + B::kGravity * ldp] = -1.0;
   }
 
  private:

@@ -104,14 +104,14 @@ class Stance final : public Phase {
     // d c / d l = -k l0 / (m l^2); dl/d(dx, dy) = (dx, dy)/l.
     const double dcdl = -k * l0 / (m * l * l);
     const double cx = dcdl * dx / l, cy = dcdl * dy / l;
-    fx.setZero();
+    set_zero(fx);
     fx(0, 2) = 1.0;
     fx(1, 3) = 1.0;
     fx(2, 0) = c + cx * dx;
     fx(2, 1) = cy * dx;
     fx(3, 0) = cx * dy;
     fx(3, 1) = c + cy * dy;
-    fp.setZero();
+    set_zero(fp);
     fp(2, S::kToeX) = -fx(2, 0);
     fp(3, S::kToeX) = -fx(3, 0);
     fp(2, S::kMass) = -c * dx / m;

@@ -3,6 +3,8 @@
 /// Basic linear-algebra aliases used throughout the stridemap core.
 #include <Eigen/Dense>
 
+#include <algorithm>
+
 namespace stridemap {
 
 using Vec = Eigen::VectorXd;
@@ -15,5 +17,15 @@ using VRef = Eigen::Ref<Vec>;
 using MRef = Eigen::Ref<Mat>;
 /// Read-only view of a matrix.
 using CMRef = Eigen::Ref<const Mat>;
+
+/// Sets every entry of @p m to zero, in one fill when its columns are contiguous
+/// (Eigen's setZero() on a view with a run-time outer stride handles alignment
+/// column by column, which dominates at the small sizes of the models' Jacobians).
+inline void set_zero(MRef m) {
+  if (m.outerStride() == m.rows())
+    std::fill_n(m.data(), m.size(), 0.0);
+  else
+    m.setZero();
+}
 
 }  // namespace stridemap
