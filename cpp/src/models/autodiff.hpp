@@ -9,15 +9,27 @@
 
 namespace stridemap::ad {
 
-using AD = Eigen::AutoDiffScalar<Eigen::VectorXd>;
+/// Most independent variables (and entries of a vector) handled: the storage is
+/// fixed at this size on the stack, so that the models' value and derivative
+/// paths allocate nothing.
+constexpr int kMaxVariables = 40;
+using Deriv = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxVariables, 1>;
+using AD = Eigen::AutoDiffScalar<Deriv>;
 template <class T>
-using VecT = Eigen::Matrix<T, Eigen::Dynamic, 1>;
+using VecT = Eigen::Matrix<T, Eigen::Dynamic, 1, 0, kMaxVariables, 1>;
 template <class T>
 using V2 = Eigen::Matrix<T, 2, 1>;
+using RowT = Eigen::Matrix<double, 1, Eigen::Dynamic, Eigen::RowMajor, 1, kMaxVariables>;
+using MatT = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxVariables, kMaxVariables>;
+
+/// A double vector in the fixed storage (the argument of the templates' double
+/// instantiation).
+inline VecT<double> local(const CRef& v) { return VecT<double>(v); }
 
 /// Independent variables u (the derivative of u_i is the i-th unit vector of
 /// size @p n, offset by @p offset).
-inline VecT<AD> seed(const CRef& u, int n, int offset = 0) {
+template <class V>
+inline VecT<AD> seed(const V& u, int n, int offset = 0) {
   VecT<AD> a(u.size());
   for (Eigen::Index i = 0; i < u.size(); ++i)
     a[i] = AD(u[i], n, static_cast<Eigen::Index>(offset) + i);
@@ -25,19 +37,13 @@ inline VecT<AD> seed(const CRef& u, int n, int offset = 0) {
 }
 
 /// The derivative vector of @p a as a row of size n (zeros for a constant).
-inline Eigen::RowVectorXd grad(const AD& a, int n) {
-  if (a.derivatives().size() == 0) return Eigen::RowVectorXd::Zero(n);
+inline RowT grad(const AD& a, int n) {
+  if (a.derivatives().size() == 0) return RowT::Zero(n);
   return a.derivatives().transpose();
 }
 
-inline Vec values(const VecT<AD>& a) {
-  Vec v(a.size());
-  for (Eigen::Index i = 0; i < a.size(); ++i) v[i] = a[i].value();
-  return v;
-}
-
-inline Mat jacobian(const VecT<AD>& a, int n) {
-  Mat J(a.size(), n);
+inline MatT jacobian(const VecT<AD>& a, int n) {
+  MatT J(a.size(), n);
   for (Eigen::Index i = 0; i < a.size(); ++i) J.row(i) = grad(a[i], n);
   return J;
 }

@@ -192,11 +192,8 @@ struct Seeded {
   VecT<AD> x, p;
   int n;
   Seeded(const CRef& xv, const CRef& pv) : n(static_cast<int>(xv.size() + pv.size())) {
-    Vec u(n);
-    u << xv, pv;
-    VecT<AD> a = seed(u, n);
-    x = a.head(xv.size());
-    p = a.tail(pv.size());
+    x = seed(xv, n);
+    p = seed(pv, n, static_cast<int>(xv.size()));
   }
 };
 
@@ -206,12 +203,12 @@ class AdGuard : public Guard {
  public:
   using Guard::Guard;
   double value(const CRef& x, const CRef& p) const override {
-    return static_cast<const D&>(*this).template eval<double>(Vec(x), Vec(p));
+    return static_cast<const D&>(*this).template eval<double>(local(x), local(p));
   }
   void gradient(const CRef& x, const CRef& p, VRef hx, VRef hp) const override {
     Seeded s(x, p);
     const AD h = static_cast<const D&>(*this).template eval<AD>(s.x, s.p);
-    const Eigen::RowVectorXd g = grad(h, s.n);
+    const RowT g = grad(h, s.n);
     hx = g.head(x.size()).transpose();
     hp = g.tail(p.size()).transpose();
   }
@@ -239,7 +236,7 @@ class Touchdown final : public AdGuard<Touchdown> {
   void reset(const CRef& x, const CRef& p, VRef xp, VRef pp) const override {
     xp = x;
     pp = p;
-    const V2<double> t = toe<double>(Vec(x), Vec(p));
+    const V2<double> t = toe<double>(local(x), local(p));
     pp[sl_.tx] = t.x();
     pp[sl_.ty] = terrain_.at(t.x());
   }
@@ -339,11 +336,11 @@ class Stance final : public Phase {
         sl_(slots(leg)),
         thrust_(thrust) {}
   void vector_field(const CRef& x, const CRef& p, VRef f) const override {
-    f = stance_rhs_t<double>(sl_, thrust_, Vec(x), Vec(p));
+    f = stance_rhs_t<double>(sl_, thrust_, local(x), local(p));
   }
   void jacobians(const CRef& x, const CRef& p, MRef fx, MRef fp) const override {
     Seeded s(x, p);
-    const Mat J = jacobian(stance_rhs_t<AD>(sl_, thrust_, s.x, s.p), s.n);
+    const MatT J = jacobian(stance_rhs_t<AD>(sl_, thrust_, s.x, s.p), s.n);
     fx = J.leftCols(x.size());
     fp = J.rightCols(p.size());
   }
@@ -363,18 +360,18 @@ class PosteriorLiftoffSection final : public Section {
         terrain_(terrain) {}
   void lift(const CRef& z, const CRef& p, VRef x0, VRef p0) const override {
     const double tx = p[Mi::kStartX], ty = terrain_.at(tx);
-    x0 = lift_t<double>(leg_, Vec(z), tx, ty, p[Mi::kHipSpacing]);
+    x0 = lift_t<double>(leg_, local(z), tx, ty, p[Mi::kHipSpacing]);
     p0 = p;
     p0[Mi::kToePx] = tx;
     p0[Mi::kToePy] = ty;
   }
   void lift_jacobian(const CRef& z, const CRef& p, MRef xz, MRef xp, MRef pz,
                      MRef pp) const override {
-    Vec u(kNx + 2);
+    VecT<double> u(kNx + 2);
     u << z, p[Mi::kHipSpacing], p[Mi::kStartX];
     const VecT<AD> a = seed(u, kNx + 2);
     const double ty = terrain_.at(p[Mi::kStartX]);
-    const Mat J = jacobian(lift_t<AD>(leg_, VecT<AD>(a.head(kNx)), a[kNx + 1], AD(ty), a[kNx]),
+    const MatT J = jacobian(lift_t<AD>(leg_, VecT<AD>(a.head(kNx)), a[kNx + 1], AD(ty), a[kNx]),
                            kNx + 2);
     xz = J.leftCols(kNx);
     xp.setZero();
@@ -387,11 +384,11 @@ class PosteriorLiftoffSection final : public Section {
     pp.row(Mi::kToePy).setZero();
   }
   void project(const CRef& x, const CRef& p, VRef z) const override {
-    z = project_t<double>(leg_, Vec(x), p[Mi::kToePx], p[Mi::kToePy], p[Mi::kHipSpacing]);
+    z = project_t<double>(leg_, local(x), p[Mi::kToePx], p[Mi::kToePy], p[Mi::kHipSpacing]);
   }
   void project_jacobian(const CRef& x, const CRef& p, MRef zx, MRef zp) const override {
     Seeded s(x, p);
-    const Mat J = jacobian(
+    const MatT J = jacobian(
         project_t<AD>(leg_, s.x, s.p[Mi::kToePx], s.p[Mi::kToePy], s.p[Mi::kHipSpacing]), s.n);
     zx = J.leftCols(x.size());
     zp = J.rightCols(p.size());
@@ -476,12 +473,12 @@ void Minitaur::check_parameters(const CRef& v) const {
 }
 
 double Minitaur::energy(int phase, const CRef& x, const CRef& p) const {
-  return energy_t<double>(phase, Vec(x), Vec(p));
+  return energy_t<double>(phase, local(x), local(p));
 }
 
 void Minitaur::energy_gradient(int phase, const CRef& x, const CRef& p, VRef ex, VRef ep) const {
   Seeded s(x, p);
-  const Eigen::RowVectorXd g = grad(energy_t<AD>(phase, s.x, s.p), s.n);
+  const RowT g = grad(energy_t<AD>(phase, s.x, s.p), s.n);
   ex = g.head(x.size()).transpose();
   ep = g.tail(p.size()).transpose();
 }
@@ -493,7 +490,7 @@ double Minitaur::leg_angle(Leg leg, const CRef& x, const CRef& p, VRef gx, VRef 
   toe << s.p[sl.tx], s.p[sl.ty];
   const V2<AD> d = body_point<AD>(sl.s, s.x, s.p) - toe;
   const AD a = atan2(d.y(), d.x());
-  const Eigen::RowVectorXd g = grad(a, s.n);
+  const RowT g = grad(a, s.n);
   gx = g.head(x.size()).transpose();
   gp = g.tail(p.size()).transpose();
   return a.value();
@@ -501,24 +498,24 @@ double Minitaur::leg_angle(Leg leg, const CRef& x, const CRef& p, VRef gx, VRef 
 
 Vec Minitaur::torso_state(const Vec& z, const Eigen::Vector2d& toe, double hip_spacing) const {
   if (z.size() != kNx) throw InvalidArgument("z", "expected size 6");
-  return lift_t<double>(leg_, z, toe.x(), toe.y(), hip_spacing);
+  return lift_t<double>(leg_, local(z), toe.x(), toe.y(), hip_spacing);
 }
 
 Vec Minitaur::section_state(const Vec& x, const Eigen::Vector2d& toe, double hip_spacing) const {
   if (x.size() != kNx) throw InvalidArgument("x", "expected size 6");
-  return project_t<double>(leg_, x, toe.x(), toe.y(), hip_spacing);
+  return project_t<double>(leg_, local(x), toe.x(), toe.y(), hip_spacing);
 }
 
 void Minitaur::stance_force(Leg leg, const CRef& x, const CRef& p, Eigen::Vector2d& F, double& M,
                             bool thrust) const {
   V2<double> f;
-  stance_force_t<double>(slots(leg), Vec(x), Vec(p), thrust, f, M);
+  stance_force_t<double>(slots(leg), local(x), local(p), thrust, f, M);
   F = f;
 }
 
 LegLoad Minitaur::leg_load(Leg leg, const CRef& x, const CRef& p, bool thrust) const {
   const LegSlots sl = slots(leg);
-  const Vec xv(x), pv(p);
+  const VecT<double> xv(x), pv(p);
   LegLoad r;
   Eigen::Vector2d F;
   double M;

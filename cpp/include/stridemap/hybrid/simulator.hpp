@@ -46,7 +46,7 @@ constexpr double kMinDenseDt = 1e-6;
 
 /// Options of a simulation.
 struct SimulationOptions {
-  IntegratorKind integrator = IntegratorKind::kCvodes;
+  IntegratorKind integrator = IntegratorKind::kDop853;  ///< the ODE backend (dop853.hpp, ode_solver.hpp)
   double rtol = 1e-10;          ///< relative tolerance of the ODE backend
   double atol = 1e-10;          ///< absolute tolerance (states and sensitivities)
   double max_phase_time = 5.0;  ///< maximum duration of one phase, s
