@@ -74,6 +74,34 @@ void init_analysis(py::module_& m) {
           py::arg("z"), py::arg("alpha") = py::none(), py::arg("derivatives") = "none",
           "Evaluates one stride; derivatives in {'none', 'state', 'all'}.")
       .def(
+          "image",
+          [](const ReturnMap& P, const Eigen::Ref<const Vec>& z, std::optional<Vec> alpha) {
+            // One result object and input vector per thread, reused: a warm call
+            // allocates nothing below the returned array.
+            thread_local StrideEvaluation ev;
+            thread_local Vec zz;
+            zz = z;
+            {
+              py::gil_scoped_release release;
+              P.evaluate_into(zz, alpha ? *alpha : P.alpha(), Derivatives::kNone, thread_workspace(), ev);
+            }
+            return Vec(ev.z);
+          },
+          py::arg("z"), py::arg("alpha") = py::none(), "P(z, alpha) alone (the fast path of __call__).")
+      .def(
+          "image_and_jacobian",
+          [](const ReturnMap& P, const Eigen::Ref<const Vec>& z, std::optional<Vec> alpha) {
+            thread_local StrideEvaluation ev;
+            thread_local Vec zz;
+            zz = z;
+            {
+              py::gil_scoped_release release;
+              P.evaluate_into(zz, alpha ? *alpha : P.alpha(), Derivatives::kState, thread_workspace(), ev);
+            }
+            return py::make_tuple(Vec(ev.z), Mat(ev.jacobian));
+          },
+          py::arg("z"), py::arg("alpha") = py::none(), "(P(z, alpha), dP/dz) (the fast path of jacobian).")
+      .def(
           "trajectory",
           [](const ReturnMap& P, const Vec& z, std::optional<Vec> alpha, double dense_dt) {
             if (!(dense_dt >= 0.0)) throw InvalidArgument("dense_dt", "must be >= 0");

@@ -57,12 +57,15 @@ class ReturnMap:
     ``alpha`` (the map's parameters) are the model's physical parameters followed by
     the policy's; :attr:`alpha_names` lists them.
 
-    Options: ``integrator`` ("cvodes" or "arkode"), ``rtol``/``atol`` (1e-10),
+    Options: ``integrator`` ("dop853", the native explicit Runge-Kutta method of
+    order 8 with event location on its dense output, the default; or the SUNDIALS
+    backends "cvodes" and "arkode", the references, for stiff or large models),
+    ``rtol``/``atol`` (1e-10),
     ``max_phase_time`` (s), ``max_steps`` per phase, ``max_step`` (s, 0: unbounded),
     ``max_events`` per stride.
     """
 
-    def __init__(self, model, policy=None, section=None, *, integrator="cvodes", rtol=1e-10,
+    def __init__(self, model, policy=None, section=None, *, integrator="dop853", rtol=1e-10,
                  atol=1e-10, max_phase_time=5.0, max_steps=50000, max_step=0.0, max_events=40):
         if not isinstance(model, _core.HybridSystem):
             raise TypeError(f"model: expected a stridemap model, got {type(model).__name__}")
@@ -145,12 +148,15 @@ class ReturnMap:
 
     def __call__(self, z, alpha=None):
         """P(z, alpha) as an array of shape (dim,)."""
-        return np.array(self._map.evaluate(_as_vector("z", z, self.dim), self._alpha(alpha), "none").z)
+        if alpha is None and type(z) is np.ndarray and z.dtype == np.float64 and z.shape == (self.dim,):
+            return self._map.image(z, None)  # already validated by its type and shape
+        return self._map.image(_as_vector("z", z, self.dim), self._alpha(alpha))
 
     def jacobian(self, z, alpha=None):
         """(P(z), dP/dz) with the exact Jacobian (variational equations + saltation)."""
-        ev = self._map.evaluate(_as_vector("z", z, self.dim), self._alpha(alpha), "state")
-        return np.array(ev.z), np.array(ev.jacobian)
+        if alpha is None and type(z) is np.ndarray and z.dtype == np.float64 and z.shape == (self.dim,):
+            return self._map.image_and_jacobian(z, None)
+        return self._map.image_and_jacobian(_as_vector("z", z, self.dim), self._alpha(alpha))
 
     def parameter_jacobian(self, z, alpha=None):
         """(P(z), dP/dz, dP/dalpha); the columns of dP/dalpha follow :attr:`alpha_names`."""
