@@ -606,7 +606,7 @@ class Run {
       for (std::size_t i = 0; i < gl.size(); ++i) m_.dirs[i] = m_.masked[i] ? 1 : -1;
       try {
         solver.start(ode, t_, y.data(), m_.dirs.data(), t_stop, opt_.rtol, opt_.atol,
-                     opt_.max_steps, opt_.max_step, opt_.sensitivity_error_control ? ny : nx_,
+                     opt_.max_steps, opt_.max_step, opt_.sensitivities_in_error_test() ? ny : nx_,
                      first_step);
         OdeStop stop;
         double t_prev = t_;
@@ -722,7 +722,7 @@ class Run {
       };
       double v, dv;
       G(0.0, v, dv);
-      if (v > 0.0) start = first_zero(G, 0.0, t_b, M);
+      if (v > 0.0) start = first_zero(G, 0.0, t_b, M, 1e-14, 400, v, dv);
       m_.t_unmask[i] = start;
       if (!std::isfinite(start)) return kInf;
       if (s == 0.0) {
@@ -733,7 +733,7 @@ class Run {
     }
     double v, dv;
     F(start, v, dv);
-    return v > 0.0 ? first_zero(F, start, t_b, M) : start;
+    return v > 0.0 ? first_zero(F, start, t_b, M, 1e-14, 400, v, dv) : start;
   }
 
   int advance_closed_form() {

@@ -17,13 +17,15 @@ namespace stridemap {
 /// its first positive root s*; the search steps by s* (which never jumps over a
 /// zero, and near a transversal zero behaves like Newton's method from below) and
 /// polishes the bracket it finds by Newton's method safeguarded by bisection to
-/// @p t_tol. @p fn(t, F, dF) evaluates F and F'.
+/// @p t_tol. @p fn(t, F, dF) evaluates F and F'; @p F_a and @p dF_a, when given
+/// (not NaN), are F(t_a) and F'(t_a) already evaluated by the caller.
 template <class Fn>
 double first_zero(Fn&& fn, double t_a, double t_b, double curvature, double t_tol = 1e-14,
-                  int max_iter = 400) {
+                  int max_iter = 400, double F_a = std::numeric_limits<double>::quiet_NaN(),
+                  double dF_a = std::numeric_limits<double>::quiet_NaN()) {
   const double inf = std::numeric_limits<double>::infinity();
-  double t = t_a, F = 0.0, dF = 0.0;
-  fn(t, F, dF);
+  double t = t_a, F = F_a, dF = dF_a;
+  if (std::isnan(F) || std::isnan(dF)) fn(t, F, dF);
   // Values of F within f_noise of zero are rounding noise of its evaluation.
   const double f_noise = 1e-14 * std::max(1.0, std::abs(F));
   double lo = t, hi = inf, Fhi = 0.0, dFhi = 0.0;
