@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "stridemap/core/errors.hpp"
+#include "stridemap/core/multiversion.hpp"
 #include "stridemap/hybrid/dop853_tableau.hpp"
 
 namespace stridemap {
@@ -36,14 +37,14 @@ constexpr double coefficient() {
 // the components have a compile-time trip count and are unrolled and vectorised.
 
 template <int T, std::size_t R, std::size_t J, class Size>
-inline void add_term(double& acc, const double* K, Size n, std::size_t k) {
+__attribute__((always_inline)) inline void add_term(double& acc, const double* K, Size n, std::size_t k) {
   constexpr double c = coefficient<T, R, J>();
   if constexpr (c != 0.0) acc += c * K[J * n + k];
 }
 
 /// sum_j c_j K_j[k] over the coefficients j < sizeof...(J) of row R of table T.
 template <int T, std::size_t R, class Size, std::size_t... J>
-inline double row_sum(const double* K, Size n, std::size_t k, std::index_sequence<J...>) {
+__attribute__((always_inline)) inline double row_sum(const double* K, Size n, std::size_t k, std::index_sequence<J...>) {
   double acc = 0.0;
   (add_term<T, R, J>(acc, K, n, k), ...);
   return acc;
@@ -51,7 +52,7 @@ inline double row_sum(const double* K, Size n, std::size_t k, std::index_sequenc
 
 /// out = base + h sum_{j < S} kA[S][j] K_j, the state of stage S.
 template <std::size_t S, class Size>
-inline void stage_state(double* __restrict out, const double* __restrict base, double h,
+__attribute__((always_inline)) inline void stage_state(double* __restrict out, const double* __restrict base, double h,
                         const double* __restrict K, Size n) {
   for (std::size_t k = 0; k < n; ++k)
     out[k] = base[k] + h * row_sum<kStageRow, S>(K, n, k, std::make_index_sequence<S>{});
@@ -59,14 +60,14 @@ inline void stage_state(double* __restrict out, const double* __restrict base, d
 
 /// The stages 1 .. 11 of a step, each evaluated as soon as its state is formed.
 template <class Eval, class Size, std::size_t... S>
-inline void all_stages(Eval&& eval, double* ytmp, const double* y, double h, double* K, Size n,
+__attribute__((always_inline)) inline void all_stages(Eval&& eval, double* ytmp, const double* y, double h, double* K, Size n,
                        std::index_sequence<S...>) {
   ((stage_state<S + 1>(ytmp, y, h, K, n), eval(S + 1, ytmp)), ...);
 }
 
 /// The dense-output stages 13 .. 15.
 template <class Eval, class Size, std::size_t... S>
-inline void dense_stages(Eval&& eval, double* ytmp, const double* y, double h, double* K, Size n,
+__attribute__((always_inline)) inline void dense_stages(Eval&& eval, double* ytmp, const double* y, double h, double* K, Size n,
                          std::index_sequence<S...>) {
   ((stage_state<S + 13>(ytmp, y, h, K, n), eval(S + 13, ytmp)), ...);
 }
@@ -74,7 +75,7 @@ inline void dense_stages(Eval&& eval, double* ytmp, const double* y, double h, d
 /// The stages of one step of size h from (t0, y) (stage 0 given), the new
 /// solution ynew and the error norm of dop853.f over the first nc components.
 template <class Eval, class Size>
-inline double attempt(Eval&& eval, double t0, double h, const double* y, double* ynew,
+__attribute__((always_inline)) inline double attempt(Eval&& eval, double t0, double h, const double* y, double* ynew,
                       double* ytmp, double* K, Size n, std::size_t nc, double rtol, double atol) {
   all_stages([&](std::size_t s, const double* ys) { eval(t0 + dop853::kC[s] * h, ys, K + s * n); },
              ytmp, y, h, K, n, std::make_index_sequence<11>{});
@@ -235,7 +236,7 @@ double Dop853Solver::initial_step() {
   return std::min({100.0 * h, h1, hmax});
 }
 
-void Dop853Solver::take_step() {
+STRIDEMAP_MULTIVERSION void Dop853Solver::take_step() {
   double* K = K_.data();
   const auto n = static_cast<std::size_t>(n_);
   if (fsal_pending_) {
@@ -299,7 +300,7 @@ void Dop853Solver::take_step() {
   }
 }
 
-void Dop853Solver::build_dense() {
+STRIDEMAP_MULTIVERSION void Dop853Solver::build_dense() {
   if (dense_ready_) return;
   const double h = t_ - t_prev_, t0 = t_prev_;
   double* K = K_.data();

@@ -7,6 +7,7 @@
 #include <memory>
 #include <utility>
 
+#include "stridemap/core/multiversion.hpp"
 #include "stridemap/hybrid/scalar_root.hpp"
 
 namespace stridemap {
@@ -97,7 +98,7 @@ struct RunMemory {
 /// small products are unrolled and vectorised (a general product's dispatch
 /// costs more than the arithmetic at these sizes).
 template <int N>
-void variational_rhs_n(int nc, const double* __restrict fx, const double* __restrict fp,
+__attribute__((always_inline)) inline void variational_rhs_n(int nc, const double* __restrict fx, const double* __restrict fp,
                        const std::vector<int>& active, const Mat& Sp, const double* __restrict S,
                        double* __restrict dS) {
   for (int c = 0; c < nc; ++c) {
@@ -115,7 +116,7 @@ void variational_rhs_n(int nc, const double* __restrict fx, const double* __rest
   }
 }
 
-void variational_rhs(int nx, int nc, const double* fx, const double* fp,
+STRIDEMAP_MULTIVERSION void variational_rhs(int nx, int nc, const double* fx, const double* fp,
                      const std::vector<int>& active, const Mat& Sp, const double* S, double* dS) {
   switch (nx) {
     case 2: return variational_rhs_n<2>(nc, fx, fp, active, Sp, S, dS);

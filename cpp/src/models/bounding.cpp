@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "stridemap/core/multiversion.hpp"
 #include "stridemap/core/sincos.hpp"
 #include "stridemap/hybrid/ballistic_flight.hpp"
 
@@ -45,7 +46,7 @@ struct LegForce {
   double rx, ry, l, ux, uy, Fx, Fy, M;
 };
 
-inline LegForce leg_force(const LegSlots& sl, const double* x, const double* p, double sn, double c) {
+__attribute__((always_inline)) inline LegForce leg_force(const LegSlots& sl, const double* x, const double* p, double sn, double c) {
   LegForce o;
   const double L = p[B::kHipToCom], l0 = p[B::kLegLength], k = p[B::kStiffness], tau = p[sl.tau];
   o.rx = sl.s * L * c;
@@ -66,7 +67,7 @@ inline LegForce leg_force(const LegSlots& sl, const double* x, const double* p, 
 }
 
 /// leg_force() and its derivatives (LegTerms) for one stance leg.
-void leg_terms(B::Leg leg, const CRef& x, const CRef& p, LegTerms& out) {
+__attribute__((always_inline)) inline void leg_terms(B::Leg leg, const CRef& x, const CRef& p, LegTerms& out) {
   const LegSlots sl = slots(leg);
   const double L = p[B::kHipToCom], l0 = p[B::kLegLength], k = p[B::kStiffness];
   const double tau = p[sl.tau];
@@ -97,6 +98,68 @@ void leg_terms(B::Leg leg, const CRef& x, const CRef& p, LegTerms& out) {
   out.Mp[3] -= 1.0;
 }
 
+/// The stance vector field (legs on_[0] anterior, on_[1] posterior): one sincos of the pitch serves both legs.
+STRIDEMAP_MULTIVERSION void stance_vector_field(const bool on_[2], const CRef& x, const CRef& p, VRef f) {
+  const double* X = x.data();
+  const double* P = p.data();
+  double sn, c;
+  sincos(X[2], sn, c);
+  double Fx = 0.0, Fy = 0.0, M = 0.0;
+  for (int i = 0; i < 2; ++i) {
+    if (!on_[i]) continue;
+    const LegForce lf = leg_force(slots(static_cast<B::Leg>(i)), X, P, sn, c);
+    Fx += lf.Fx;
+    Fy += lf.Fy;
+    M += lf.M;
+  }
+  double* out = f.data();
+  out[0] = X[3];
+  out[1] = X[4];
+  out[2] = X[5];
+  out[3] = Fx / P[B::kMass];
+  out[4] = Fy / P[B::kMass] - P[B::kGravity];
+  out[5] = M / P[B::kInertia];
+}
+
+/// Jacobians of the stance vector field (legs on_[0] anterior, on_[1] posterior).
+STRIDEMAP_MULTIVERSION void stance_jacobians(const bool on_[2], const CRef& x, const CRef& p, MRef fx, MRef fp) {
+  const double m = p[B::kMass], J = p[B::kInertia], im = 1.0 / m, iJ = 1.0 / J;
+  set_zero(fx);
+  set_zero(fp);
+  // Raw column-major access: fx(r, c) = X[r + c * ldx].
+  double* X = fx.data();
+  double* P = fp.data();
+  const Eigen::Index ldx = fx.outerStride(), ldp = fp.outerStride();
+  X[0 + 3 * ldx] = X[1 + 4 * ldx] = X[2 + 5 * ldx] = 1.0;
+  V2 F = V2::Zero();
+  double M = 0.0;
+  LegTerms t;
+  for (int i = 0; i < 2; ++i) {
+    if (!on_[i]) continue;
+    const LegSlots sl = slots(static_cast<B::Leg>(i));
+    leg_terms(static_cast<B::Leg>(i), x, p, t);
+    F += t.F;
+    M += t.M;
+    for (int j = 0; j < 3; ++j) {
+      double* c = X + j * ldx;
+      c[3] += t.Fq(0, j) * im;
+      c[4] += t.Fq(1, j) * im;
+      c[5] += t.Mq[j] * iJ;
+    }
+    const int pcols[5] = {B::kHipToCom, B::kLegLength, B::kStiffness, sl.tau, sl.toe};
+    for (int j = 0; j < 5; ++j) {
+      double* c = P + pcols[j] * ldp;
+      c[3] += t.Fp(0, j) * im;
+      c[4] += t.Fp(1, j) * im;
+      c[5] += t.Mp[j] * iJ;
+    }
+  }
+  P[3 + B::kMass * ldp] = -F.x() * im * im;
+  P[4 + B::kMass * ldp] = -F.y() * im * im;
+  P[5 + B::kInertia * ldp] = -M * iJ * iJ;
+  P[4 + B::kGravity * ldp] = -1.0;
+}
+
 /// Stance with one or both legs on the ground (seed eq. 1 with the forces above).
 class Stance final : public Phase {
  public:
@@ -105,63 +168,11 @@ class Stance final : public Phase {
         on_{anterior, posterior} {}
 
   void vector_field(const CRef& x, const CRef& p, VRef f) const override {
-    const double* X = x.data();
-    const double* P = p.data();
-    double sn, c;
-    sincos(X[2], sn, c);
-    double Fx = 0.0, Fy = 0.0, M = 0.0;
-    for (int i = 0; i < 2; ++i) {
-      if (!on_[i]) continue;
-      const LegForce lf = leg_force(slots(static_cast<B::Leg>(i)), X, P, sn, c);
-      Fx += lf.Fx;
-      Fy += lf.Fy;
-      M += lf.M;
-    }
-    double* out = f.data();
-    out[0] = X[3];
-    out[1] = X[4];
-    out[2] = X[5];
-    out[3] = Fx / P[B::kMass];
-    out[4] = Fy / P[B::kMass] - P[B::kGravity];
-    out[5] = M / P[B::kInertia];
+    stance_vector_field(on_, x, p, f);
   }
 
   void jacobians(const CRef& x, const CRef& p, MRef fx, MRef fp) const override {
-    const double m = p[B::kMass], J = p[B::kInertia], im = 1.0 / m, iJ = 1.0 / J;
-    set_zero(fx);
-    set_zero(fp);
-    // Raw column-major access: fx(r, c) = X[r + c * ldx].
-    double* X = fx.data();
-    double* P = fp.data();
-    const Eigen::Index ldx = fx.outerStride(), ldp = fp.outerStride();
-    X[0 + 3 * ldx] = X[1 + 4 * ldx] = X[2 + 5 * ldx] = 1.0;
-    V2 F = V2::Zero();
-    double M = 0.0;
-    LegTerms t;
-    for (int i = 0; i < 2; ++i) {
-      if (!on_[i]) continue;
-      const LegSlots sl = slots(static_cast<B::Leg>(i));
-      leg_terms(static_cast<B::Leg>(i), x, p, t);
-      F += t.F;
-      M += t.M;
-      for (int j = 0; j < 3; ++j) {
-        double* c = X + j * ldx;
-        c[3] += t.Fq(0, j) * im;
-        c[4] += t.Fq(1, j) * im;
-        c[5] += t.Mq[j] * iJ;
-      }
-      const int pcols[5] = {B::kHipToCom, B::kLegLength, B::kStiffness, sl.tau, sl.toe};
-      for (int j = 0; j < 5; ++j) {
-        double* c = P + pcols[j] * ldp;
-        c[3] += t.Fp(0, j) * im;
-        c[4] += t.Fp(1, j) * im;
-        c[5] += t.Mp[j] * iJ;
-      }
-    }
-    P[3 + B::kMass * ldp] = -F.x() * im * im;
-    P[4 + B::kMass * ldp] = -F.y() * im * im;
-    P[5 + B::kInertia * ldp] = -M * iJ * iJ;
-    P[4 + B::kGravity * ldp] = -1.0;
+    stance_jacobians(on_, x, p, fx, fp);
   }
 
  private:
