@@ -1,5 +1,6 @@
 #include "stridemap/control/pronk_pitch_control.hpp"
 
+#include <array>
 #include <cmath>
 
 #include "stridemap/models/pronking_terms.hpp"
@@ -9,7 +10,10 @@ namespace stridemap {
 namespace {
 
 using namespace pronking;
+using ad::AD;
 using C = PronkPitchControl;
+static_assert(kNx + kNp + C::kNumTheta <= ad::kMaxDirections,
+              "the controller's Jacobian seeds (x, p, theta) in the fixed AD storage");
 
 template <class T>
 T zero_like(const T& v) {
@@ -19,7 +23,7 @@ T zero_like(const T& v) {
 /// sqrt(max(v, 0)), with a zero derivative where v <= 0.
 template <class T>
 T sqrt_pos(const T& v) {
-  return value(v) > 0.0 ? T(sqrt(v)) : zero_like(v);
+  return value_of(v) > 0.0 ? T(sqrt(v)) : zero_like(v);
 }
 
 /// a0, a1 of (17) (see pitch_coefficients in the header).
@@ -45,18 +49,17 @@ void pitch_t(const T& th0, const T& thd0, const T& tau_sum, const T& xd, const T
   a1 = thpdT + free_rate(-thp0, -thpd0);
 }
 
-/// The controller's view of the parameter vector: the plant's p with the physical
-/// entries replaced by the controller's model (theta[0..9]); the positioning time
-/// and the internal slots (leg trajectories, toes) are measured, so they stay.
+/// The controller's view q of the parameter vector, made in place from a copy of
+/// the plant's p: the physical entries are replaced by the controller's model
+/// (theta[0..9]); the positioning time and the internal slots (leg trajectories,
+/// toes) are measured, so they stay.
 template <class T>
-VecT<T> controller_p(const VecT<T>& p, const VecT<T>& th) {
-  VecT<T> q = p;
+void use_controller_model(RefT<T> q, const CRefT<T>& th) {
   for (int i = 0; i <= C::kGravity; ++i) q[i] = th[i];
-  return q;
 }
 
 template <class T>
-T stance_time(const VecT<T>& th) {
+T stance_time(const CRefT<T>& th) {
   return M_PI * sqrt(th[C::kBodyMass] / (2.0 * th[C::kStiffness]));
 }
 
@@ -69,7 +72,7 @@ T stance_time(const VecT<T>& th) {
 /// m g / (2k), A = sqrt(delta^2 + (v / omega)^2), which is longer than pi / omega: gravity
 /// lengthens the stance (the seed's (27) ignores it, see its section V).
 template <class T>
-T stance_duration(const T& v_td, const T& gbar, const VecT<T>& th, bool seed_mass_form) {
+T stance_duration(const T& v_td, const T& gbar, const CRefT<T>& th, bool seed_mass_form) {
   const T k = th[C::kStiffness], b = th[C::kDamping], L = th[C::kLegLength];
   const T m = th[C::kBodyMass] + 2.0 * th[C::kLegMass], g = th[C::kGravity];
   const T M = seed_mass_form ? T(th[C::kBodyMass]) : m;
@@ -91,10 +94,10 @@ T stance_duration(const T& v_td, const T& gbar, const VecT<T>& th, bool seed_mas
     // Keep the iterate within (0.5, 2) x pi / omega (the liftoff lies there for any
     // touchdown speed); a Newton step that leaves it, or a non-finite one, falls back
     // to the undamped estimate.
-    if (!std::isfinite(value(t)) || value(t) < 0.5 * M_PI / value(w0) ||
-        value(t) > 2.0 * M_PI / value(w0))
+    if (!std::isfinite(value_of(t)) || value_of(t) < 0.5 * M_PI / value_of(w0) ||
+        value_of(t) > 2.0 * M_PI / value_of(w0))
       return (M_PI + 2.0 * asin(delta / A)) / w0;
-    if (std::abs(value(step)) < 1e-15) break;
+    if (std::abs(value_of(step)) < 1e-15) break;
   }
   return t;
 }
@@ -102,7 +105,7 @@ T stance_duration(const T& v_td, const T& gbar, const VecT<T>& th, bool seed_mas
 /// The stance torque law (see the header) from the state (x) and the vertical
 /// touchdown speed yd_td.
 template <class T>
-T torque_law(const VecT<T>& x, const T& yd_td, const VecT<T>& th) {
+T torque_law(const CRefT<T>& x, const T& yd_td, const CRefT<T>& th) {
   const T m = th[C::kBodyMass] + 2.0 * th[C::kLegMass], g = th[C::kGravity];
   const T Tst = stance_time(th);
   const T E = 0.5 * m * (x[3] * x[3] + x[4] * x[4]) + 0.5 * th[C::kBodyInertia] * x[5] * x[5] +
@@ -113,17 +116,17 @@ T torque_law(const VecT<T>& x, const T& yd_td, const VecT<T>& th) {
   return (th[C::kEnergyGain] * (Ec - E) + loss) / (2.0 * sweep);
 }
 
-/// The touchdown command at a liftoff into flight (see the header).
+/// The touchdown command at a liftoff into flight (see the header), from the state
+/// x and the controller's view q of the parameters (use_controller_model).
 template <class T>
-void command_t(const VecT<T>& x, const VecT<T>& p, const VecT<T>& th, bool pitch,
+void command_t(const CRefT<T>& x, const CRefT<T>& q, const CRefT<T>& th, bool pitch,
                bool seed_mass_form, T& gb, T& gf) {
-  const VecT<T> q = controller_p<T>(p, th);
   const T xd = x[3], y = x[1], yd = x[4], theta = x[2];
   const T L = th[C::kLegLength], g = th[C::kGravity];
   const T m = th[C::kBodyMass] + 2.0 * th[C::kLegMass];
   // Flight and stance predicted with the neutral angle of (27).
   T s0 = xd * stance_time(th) / (2.0 * L);
-  if (value(s0) > 0.9) s0 = zero_like(s0) + 0.9;
+  if (value_of(s0) > 0.9) s0 = zero_like(s0) + 0.9;
   const T g0 = asin(s0);
   const T y_td = L * cos(g0);
   const T v_td = sqrt_pos<T>(yd * yd + 2.0 * g * (y - y_td));  // |yd| at touchdown
@@ -134,7 +137,7 @@ void command_t(const VecT<T>& x, const VecT<T>& p, const VecT<T>& th, bool pitch
   // balanced (their horizontal impulse -2 tau T_s / L against a weight impulse m g
   // (T_s + T_fl) tilted by the offset), speed feedback.
   T s1 = xd * Tsd / (2.0 * L);
-  if (value(s1) > 0.9) s1 = zero_like(s1) + 0.9;
+  if (value_of(s1) > 0.9) s1 = zero_like(s1) + 0.9;
   const T gbar = asin(s1) - 2.0 * tau * Tsd / (L * m * g * (Tsd + Tfl)) +
                  th[C::kSpeedGain] * (xd - th[C::kForwardSpeed]);
   T gdif = zero_like(xd);
@@ -159,25 +162,31 @@ void command_t(const VecT<T>& x, const VecT<T>& p, const VecT<T>& th, bool pitch
     const T thetad_des = -(E1 * gd_lo + E2 * gd_lo) / E3;  // (20)
     T s = (thetad_des - a0) / a1;                          // (18)
     const T smax = sin(0.5 * th[C::kMaxGammaDif]);
-    if (value(s) > value(smax)) s = smax;
-    if (value(s) < -value(smax)) s = -smax;
+    if (value_of(s) > value_of(smax)) s = smax;
+    if (value_of(s) < -value_of(smax)) s = -smax;
     gdif = 2.0 * asin(s);
   }
   gb = gbar + 0.5 * gdif;
   gf = gbar - 0.5 * gdif;
 }
 
-/// The policy as one template: p+ = pi(event, x, p, theta).
+/// The two slots of p that the policy writes at an event of @p kind (see action()):
+/// the touchdown angles (1) or the stance torques (2).
+std::array<int, 2> written_slots(int kind) {
+  return kind == 1 ? std::array<int, 2>{kGammaB, kGammaF} : std::array<int, 2>{kTauB, kTauF};
+}
+
+/// The policy as one template: the new values of the two written slots at an event
+/// of @p kind 1 or 2, from the state x, the controller's view q of the parameters
+/// and theta; every other slot of p+ = pi(event, x, p, theta) keeps its value.
 template <class T>
-void apply_t(int kind, const VecT<T>& x, const VecT<T>& p, const VecT<T>& th, bool pitch,
-             bool seed_mass_form, VecT<T>& pn) {
-  pn = p;
+void apply_t(int kind, const CRefT<T>& x, const CRefT<T>& q, const CRefT<T>& th, bool pitch,
+             bool seed_mass_form, T& a, T& b) {
   if (kind == 1) {
-    command_t<T>(x, p, th, pitch, seed_mass_form, pn[kGammaB], pn[kGammaF]);
-  } else if (kind == 2) {
-    const T tau = torque_law<T>(x, x[4], th);
-    pn[kTauB] = tau;
-    pn[kTauF] = tau;
+    command_t<T>(x, q, th, pitch, seed_mass_form, a, b);
+  } else {
+    a = torque_law<T>(x, x[4], th);
+    b = a;
   }
 }
 
@@ -239,32 +248,37 @@ int action(int e, int phase, int td_b, int td_f, int lo_b, int lo_f) {
 
 void PronkPitchControl::apply(int e, int phase, const CRef& x, const CRef& p, const CRef& th,
                               VRef pn) const {
-  const Vec xx = x, pp = p, tt = th;
-  Vec out;
-  apply_t<double>(action(e, phase, td_b_, td_f_, lo_b_, lo_f_), xx, pp, tt, pitch_control_, seed_mass_form_, out);
-  pn = out;
+  pn = p;
+  const int kind = action(e, phase, td_b_, td_f_, lo_b_, lo_f_);
+  if (kind == 0) return;
+  ad::VecT<double> q = ad::local(p);
+  use_controller_model<double>(q, th);
+  const std::array<int, 2> slots = written_slots(kind);
+  apply_t<double>(kind, x, q, th, pitch_control_, seed_mass_form_, pn[slots[0]], pn[slots[1]]);
 }
 
 void PronkPitchControl::apply_jacobian(int e, int phase, const CRef& x, const CRef& p,
                                        const CRef& th, MRef px, MRef pp, MRef pt) const {
+  // The slots that the event does not write are copied: identity rows of dp+/dp.
+  set_zero(px);
+  pp.setIdentity();
+  set_zero(pt);
+  const int kind = action(e, phase, td_b_, td_f_, lo_b_, lo_f_);
+  if (kind == 0) return;
+  // Directions: x (0 .. nx-1), p (nx .. nx+np-1), theta (nx+np .. n-1); q takes p's
+  // directions and, for the entries replaced by the controller's model, theta's.
   const int nx = static_cast<int>(x.size()), np = static_cast<int>(p.size()),
-            nt = static_cast<int>(th.size()), n = nx + np + nt;
-  VecT<AD> xa(nx), pa(np), ta(nt), out;
-  for (int i = 0; i < nx; ++i) xa[i] = AD(x[i], n, i);
-  for (int j = 0; j < np; ++j) pa[j] = AD(p[j], n, nx + j);
-  for (int j = 0; j < nt; ++j) ta[j] = AD(th[j], n, nx + np + j);
-  apply_t<AD>(action(e, phase, td_b_, td_f_, lo_b_, lo_f_), xa, pa, ta, pitch_control_, seed_mass_form_, out);
-  for (int r = 0; r < np; ++r) {
-    const auto& dv = out[r].derivatives();
-    if (dv.size() == 0) {
-      px.row(r).setZero();
-      pp.row(r).setZero();
-      pt.row(r).setZero();
-      continue;
-    }
-    px.row(r) = dv.head(nx).transpose();
-    pp.row(r) = dv.segment(nx, np).transpose();
-    pt.row(r) = dv.segment(nx + np, nt).transpose();
+            n = nx + np + static_cast<int>(th.size());
+  const ad::VecT<AD> xa = ad::seed(x, n), ta = ad::seed(th, n, nx + np);
+  ad::VecT<AD> qa = ad::seed(p, n, nx);
+  use_controller_model<AD>(qa, ta);
+  AD out[2];
+  apply_t<AD>(kind, xa, qa, ta, pitch_control_, seed_mass_form_, out[0], out[1]);
+  const std::array<int, 2> slots = written_slots(kind);
+  for (int k = 0; k < 2; ++k) {
+    ad::derivatives_into(out[k], 0, px.row(slots[k]));
+    ad::derivatives_into(out[k], nx, pp.row(slots[k]));
+    ad::derivatives_into(out[k], nx + np, pt.row(slots[k]));
   }
 }
 
@@ -279,8 +293,9 @@ void PronkPitchControl::pitch_coefficients(double theta_td, double thetad_td, do
 
 void PronkPitchControl::touchdown_command(const CRef& x, const CRef& p, double& gb,
                                           double& gf) const {
-  const Vec xx = x, pp = p, tt = parameters();
-  command_t<double>(xx, pp, tt, pitch_control_, seed_mass_form_, gb, gf);
+  ad::VecT<double> q = ad::local(p);
+  use_controller_model<double>(q, parameters());
+  command_t<double>(x, q, parameters(), pitch_control_, seed_mass_form_, gb, gf);
 }
 
 }  // namespace stridemap

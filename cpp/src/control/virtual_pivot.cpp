@@ -50,9 +50,8 @@ void VirtualPivot::apply(int, int, const CRef& x, const CRef& p, const CRef& th,
   pn[M::kLp] = th[kLp];
   pn[M::kTdP] = th[kTdP];
   if (symmetric_) {
-    Vec gx(x.size()), gp(p.size());
     pn[M::kLa] = th[kLp];
-    pn[M::kTdA] = M_PI - M::leg_angle(M::kPosterior, x, p, gx, gp);  // (4.7)
+    pn[M::kTdA] = M_PI - M::leg_angle(M::kPosterior, x, p);  // (4.7)
   } else {
     pn[M::kLa] = th[kLa];
     pn[M::kTdA] = th[kTdA];
@@ -74,7 +73,8 @@ void VirtualPivot::apply_jacobian(int, int, const CRef& x, const CRef& p, const 
   for (int r : rows) pp(r, r) = 0.0;
   for (int i = 0; i < 6; ++i) pt(rows[i], i) = 1.0;
   if (symmetric_) {
-    Vec gx(x.size()), gp(p.size());
+    Eigen::Matrix<double, M::kNumX, 1> gx;
+    Eigen::Matrix<double, M::kNumP, 1> gp;
     M::leg_angle(M::kPosterior, x, p, gx, gp);
     pt(M::kLa, kLp) = 1.0;
     px.row(M::kTdA) = -gx.transpose();

@@ -2,16 +2,24 @@
 
 #include <cmath>
 
-#include "autodiff.hpp"
+#include "stridemap/core/autodiff.hpp"
 #include "stridemap/hybrid/ballistic_flight.hpp"
 
 namespace stridemap {
 
 namespace {
 
-using namespace ad;
+using ad::AD;
+using ad::CRefT;
+using ad::RefT;
+using ad::value_of;
+using ad::VecT;
 using Mi = Minitaur;
-constexpr int kNx = 6, kNp = Mi::kNumP;
+constexpr int kNx = Mi::kNumX, kNp = Mi::kNumP;
+static_assert(kNp <= ad::kMaxEntries && kNx + kNp <= ad::kMaxDirections,
+              "the Minitaur (x, p) must fit the fixed AD storage");
+template <class T>
+using V2 = Eigen::Matrix<T, 2, 1>;
 
 struct LegSlots {
   int s;  // +1 anterior, -1 posterior
@@ -44,18 +52,29 @@ T norm2(const V2<T>& a) {
 /// A point of the mid-line: C + (s L / 2) e(theta) (s = +1 anterior hip, -1
 /// posterior hip, 0 CoM).
 template <class T>
-V2<T> body_point(double s, const VecT<T>& x, const VecT<T>& p) {
+V2<T> body_point(double s, const CRefT<T>& x, const CRefT<T>& p) {
   V2<T> C;
   C << x[0], x[1];
   if (s == 0.0) return C;
   return C + (0.5 * s * p[Mi::kHipSpacing]) * unit<T>(x[2]);
 }
 
+/// Angle of the toe-to-hip vector H - T of leg sl from the ground's +x axis (the
+/// toe at its slots of p).
+template <class T>
+T leg_angle_t(const LegSlots& sl, const CRefT<T>& x, const CRefT<T>& p) {
+  using std::atan2;
+  V2<T> toe;
+  toe << p[sl.tx], p[sl.ty];
+  const V2<T> d = body_point<T>(sl.s, x, p) - toe;
+  return atan2(d.y(), d.x());
+}
+
 /// Stance force of leg sl on the torso with its virtual pivot point
 /// (3.11)-(3.13): F = k (l0 - l) w / (u . w), w = V - T, V = H - s d e(theta);
 /// M = (V - C) x F = s (L/2 - d) e(theta) x F.
 template <class T>
-void stance_force_t(const LegSlots& sl, const VecT<T>& x, const VecT<T>& p, bool thrust, V2<T>& F,
+void stance_force_t(const LegSlots& sl, const CRefT<T>& x, const CRefT<T>& p, bool thrust, V2<T>& F,
                     T& Mz) {
   const V2<T> e = unit<T>(x[2]);
   const V2<T> H = body_point<T>(sl.s, x, p);
@@ -80,20 +99,19 @@ void stance_force_t(const LegSlots& sl, const VecT<T>& x, const VecT<T>& p, bool
 }
 
 template <class T>
-VecT<T> stance_rhs_t(const LegSlots& sl, bool thrust, const VecT<T>& x, const VecT<T>& p) {
+void stance_rhs_t(const LegSlots& sl, bool thrust, const CRefT<T>& x, const CRefT<T>& p,
+                  RefT<T> f) {
   V2<T> F;
   T Mz;
   stance_force_t<T>(sl, x, p, thrust, F, Mz);
-  VecT<T> f(kNx);
   f << x[3], x[4], x[5], F.x() / p[Mi::kMass], F.y() / p[Mi::kMass] - p[Mi::kGravity],
       Mz / p[Mi::kInertia];
-  return f;
 }
 
 /// Lift (Table 2.1 -> torso state): H_p = T - R(q3) F(q1, q2), C = H_p + (L/2) e(q3),
 /// and the rates by the chain rule, d/dt R F = R (F1 dq1 + F2 dq2) + R' F dq3.
 template <class T>
-VecT<T> lift_t(const FiveBarLeg& leg, const VecT<T>& z, const T& toe_x, const T& toe_y,
+VecT<T> lift_t(const FiveBarLeg& leg, const CRefT<T>& z, const T& toe_x, const T& toe_y,
                const T& L) {
   using std::cos;
   using std::sin;
@@ -123,7 +141,7 @@ VecT<T> lift_t(const FiveBarLeg& leg, const VecT<T>& z, const T& toe_x, const T&
 /// Projection (torso state -> Table 2.1): inverse kinematics of the posterior leg
 /// and the motor rates from the 2x2 system [R F1, R F2] (dq1, dq2) = -dH_p - R' F dq3.
 template <class T>
-VecT<T> project_t(const FiveBarLeg& leg, const VecT<T>& x, const T& toe_x, const T& toe_y,
+VecT<T> project_t(const FiveBarLeg& leg, const CRefT<T>& x, const T& toe_x, const T& toe_y,
                   const T& L) {
   using std::atan2;
   using std::cos;
@@ -167,7 +185,7 @@ VecT<T> project_t(const FiveBarLeg& leg, const VecT<T>& x, const T& toe_x, const
 }
 
 template <class T>
-T energy_t(int phase, const VecT<T>& x, const VecT<T>& p) {
+T energy_t(int phase, const CRefT<T>& x, const CRefT<T>& p) {
   T e = 0.5 * p[Mi::kMass] * (x[3] * x[3] + x[4] * x[4]) + 0.5 * p[Mi::kInertia] * x[5] * x[5] +
         p[Mi::kMass] * p[Mi::kGravity] * x[1];
   const bool ant = phase == Mi::kStanceA || phase == Mi::kStanceAThrust;
@@ -187,35 +205,8 @@ T energy_t(int phase, const VecT<T>& x, const VecT<T>& p) {
   return e;
 }
 
-/// [x; p] as independent AD variables.
-struct Seeded {
-  VecT<AD> x, p;
-  int n;
-  Seeded(const CRef& xv, const CRef& pv) : n(static_cast<int>(xv.size() + pv.size())) {
-    x = seed(xv, n);
-    p = seed(pv, n, static_cast<int>(xv.size()));
-  }
-};
-
-/// Guards written once as `template <class T> T eval(x, p)`; gradients by AD.
-template <class D>
-class AdGuard : public Guard {
- public:
-  using Guard::Guard;
-  double value(const CRef& x, const CRef& p) const override {
-    return static_cast<const D&>(*this).template eval<double>(local(x), local(p));
-  }
-  void gradient(const CRef& x, const CRef& p, VRef hx, VRef hp) const override {
-    Seeded s(x, p);
-    const AD h = static_cast<const D&>(*this).template eval<AD>(s.x, s.p);
-    const RowT g = grad(h, s.n);
-    hx = g.head(x.size()).transpose();
-    hp = g.tail(p.size()).transpose();
-  }
-};
-
 /// Touchdown of leg i: h = H_y - l sin(theta_td) - terrain(T_x), T = H - l e(theta_td).
-class Touchdown final : public AdGuard<Touchdown> {
+class Touchdown final : public ad::AdGuard<Touchdown> {
  public:
   Touchdown(std::string name, Mi::Leg leg, const Terrain& terrain, int target,
             StrideStatus failure = StrideStatus::kOk)
@@ -224,11 +215,11 @@ class Touchdown final : public AdGuard<Touchdown> {
         terrain_(terrain),
         target_(target) {}
   template <class T>
-  V2<T> toe(const VecT<T>& x, const VecT<T>& p) const {
+  V2<T> toe(const CRefT<T>& x, const CRefT<T>& p) const {
     return body_point<T>(sl_.s, x, p) - p[sl_.l] * unit<T>(p[sl_.td]);
   }
   template <class T>
-  T eval(const VecT<T>& x, const VecT<T>& p) const {
+  T eval(const CRefT<T>& x, const CRefT<T>& p) const {
     const V2<T> t = toe<T>(x, p);
     return t.y() - terrain_.at(value_of(t.x()));
   }
@@ -236,16 +227,16 @@ class Touchdown final : public AdGuard<Touchdown> {
   void reset(const CRef& x, const CRef& p, VRef xp, VRef pp) const override {
     xp = x;
     pp = p;
-    const V2<double> t = toe<double>(local(x), local(p));
+    const V2<double> t = toe<double>(x, p);
     pp[sl_.tx] = t.x();
     pp[sl_.ty] = terrain_.at(t.x());
   }
   /// d toe_x / d(x, p) by AD; toe_y = terrain(toe_x) is piecewise constant.
   void reset_jacobian(const CRef& x, const CRef& p, MRef D) const override {
     D.setIdentity();
-    Seeded s(x, p);
+    const ad::Seeded s(x, p);
     const V2<AD> t = toe<AD>(s.x, s.p);
-    D.row(kNx + sl_.tx) = grad(t.x(), s.n);
+    ad::derivatives_into(t.x(), 0, D.row(kNx + sl_.tx));
     D.row(kNx + sl_.ty).setZero();
   }
 
@@ -256,12 +247,12 @@ class Touchdown final : public AdGuard<Touchdown> {
 };
 
 /// Liftoff of leg i: h = l - |H - T|.
-class Liftoff final : public AdGuard<Liftoff> {
+class Liftoff final : public ad::AdGuard<Liftoff> {
  public:
   Liftoff(std::string name, Mi::Leg leg, int target)
       : AdGuard(std::move(name), CrossingDirection::kDecreasing), sl_(slots(leg)), target_(target) {}
   template <class T>
-  T eval(const VecT<T>& x, const VecT<T>& p) const {
+  T eval(const CRefT<T>& x, const CRefT<T>& p) const {
     V2<T> toe;
     toe << p[sl_.tx], p[sl_.ty];
     return p[sl_.l] - norm2<T>(V2<T>(body_point<T>(sl_.s, x, p) - toe));
@@ -275,12 +266,12 @@ class Liftoff final : public AdGuard<Liftoff> {
 
 /// Maximum compression of leg i: h = -(H - T) . dH/dt (positive while the leg
 /// shortens), dH/dt = (xd, yd) + (s L/2) thetad e_perp(theta).
-class MaxCompression final : public AdGuard<MaxCompression> {
+class MaxCompression final : public ad::AdGuard<MaxCompression> {
  public:
   MaxCompression(std::string name, Mi::Leg leg, int target)
       : AdGuard(std::move(name), CrossingDirection::kDecreasing), sl_(slots(leg)), target_(target) {}
   template <class T>
-  T eval(const VecT<T>& x, const VecT<T>& p) const {
+  T eval(const CRefT<T>& x, const CRefT<T>& p) const {
     V2<T> toe, ep, v;
     toe << p[sl_.tx], p[sl_.ty];
     const V2<T> e = unit<T>(x[2]);
@@ -297,14 +288,14 @@ class MaxCompression final : public AdGuard<MaxCompression> {
 };
 
 /// Failure: a point of the mid-line (s = +1, -1 hips, 0 CoM) reaches the terrain.
-class Ground final : public AdGuard<Ground> {
+class Ground final : public ad::AdGuard<Ground> {
  public:
   Ground(std::string name, double s, const Terrain& terrain)
       : AdGuard(std::move(name), CrossingDirection::kDecreasing, StrideStatus::kFell),
         s_(s),
         terrain_(terrain) {}
   template <class T>
-  T eval(const VecT<T>& x, const VecT<T>& p) const {
+  T eval(const CRefT<T>& x, const CRefT<T>& p) const {
     const V2<T> q = body_point<T>(s_, x, p);
     return q.y() - terrain_.at(value_of(q.x()));
   }
@@ -336,13 +327,14 @@ class Stance final : public Phase {
         sl_(slots(leg)),
         thrust_(thrust) {}
   void vector_field(const CRef& x, const CRef& p, VRef f) const override {
-    f = stance_rhs_t<double>(sl_, thrust_, local(x), local(p));
+    stance_rhs_t<double>(sl_, thrust_, x, p, f);
   }
   void jacobians(const CRef& x, const CRef& p, MRef fx, MRef fp) const override {
-    Seeded s(x, p);
-    const MatT J = jacobian(stance_rhs_t<AD>(sl_, thrust_, s.x, s.p), s.n);
-    fx = J.leftCols(x.size());
-    fp = J.rightCols(p.size());
+    const ad::Seeded s(x, p);
+    VecT<AD> f(kNx);
+    stance_rhs_t<AD>(sl_, thrust_, s.x, s.p, f);
+    ad::jacobian_into(f, 0, fx);
+    ad::jacobian_into(f, x.size(), fp);
   }
 
  private:
@@ -360,19 +352,20 @@ class PosteriorLiftoffSection final : public Section {
         terrain_(terrain) {}
   void lift(const CRef& z, const CRef& p, VRef x0, VRef p0) const override {
     const double tx = p[Mi::kStartX], ty = terrain_.at(tx);
-    x0 = lift_t<double>(leg_, local(z), tx, ty, p[Mi::kHipSpacing]);
+    x0 = lift_t<double>(leg_, z, tx, ty, p[Mi::kHipSpacing]);
     p0 = p;
     p0[Mi::kToePx] = tx;
     p0[Mi::kToePy] = ty;
   }
   void lift_jacobian(const CRef& z, const CRef& p, MRef xz, MRef xp, MRef pz,
                      MRef pp) const override {
+    // Directions: z, then hip_spacing and start_x.
     VecT<double> u(kNx + 2);
     u << z, p[Mi::kHipSpacing], p[Mi::kStartX];
-    const VecT<AD> a = seed(u, kNx + 2);
+    const VecT<AD> a = ad::seed(u, kNx + 2);
     const double ty = terrain_.at(p[Mi::kStartX]);
-    const MatT J = jacobian(lift_t<AD>(leg_, VecT<AD>(a.head(kNx)), a[kNx + 1], AD(ty), a[kNx]),
-                           kNx + 2);
+    Eigen::Matrix<double, kNx, kNx + 2> J;
+    ad::jacobian_into(lift_t<AD>(leg_, a.head(kNx), a[kNx + 1], AD(ty), a[kNx]), 0, J);
     xz = J.leftCols(kNx);
     xp.setZero();
     xp.col(Mi::kHipSpacing) = J.col(kNx);
@@ -384,14 +377,14 @@ class PosteriorLiftoffSection final : public Section {
     pp.row(Mi::kToePy).setZero();
   }
   void project(const CRef& x, const CRef& p, VRef z) const override {
-    z = project_t<double>(leg_, local(x), p[Mi::kToePx], p[Mi::kToePy], p[Mi::kHipSpacing]);
+    z = project_t<double>(leg_, x, p[Mi::kToePx], p[Mi::kToePy], p[Mi::kHipSpacing]);
   }
   void project_jacobian(const CRef& x, const CRef& p, MRef zx, MRef zp) const override {
-    Seeded s(x, p);
-    const MatT J = jacobian(
-        project_t<AD>(leg_, s.x, s.p[Mi::kToePx], s.p[Mi::kToePy], s.p[Mi::kHipSpacing]), s.n);
-    zx = J.leftCols(x.size());
-    zp = J.rightCols(p.size());
+    const ad::Seeded s(x, p);
+    const VecT<AD> z =
+        project_t<AD>(leg_, s.x, s.p[Mi::kToePx], s.p[Mi::kToePy], s.p[Mi::kHipSpacing]);
+    ad::jacobian_into(z, 0, zx);
+    ad::jacobian_into(z, x.size(), zp);
   }
 
  private:
@@ -473,63 +466,61 @@ void Minitaur::check_parameters(const CRef& v) const {
 }
 
 double Minitaur::energy(int phase, const CRef& x, const CRef& p) const {
-  return energy_t<double>(phase, local(x), local(p));
+  return energy_t<double>(phase, x, p);
 }
 
 void Minitaur::energy_gradient(int phase, const CRef& x, const CRef& p, VRef ex, VRef ep) const {
-  Seeded s(x, p);
-  const RowT g = grad(energy_t<AD>(phase, s.x, s.p), s.n);
-  ex = g.head(x.size()).transpose();
-  ep = g.tail(p.size()).transpose();
+  const ad::Seeded s(x, p);
+  const AD e = energy_t<AD>(phase, s.x, s.p);
+  ad::derivatives_into(e, 0, ex);
+  ad::derivatives_into(e, x.size(), ep);
+}
+
+double Minitaur::leg_angle(Leg leg, const CRef& x, const CRef& p) {
+  return leg_angle_t<double>(slots(leg), x, p);
 }
 
 double Minitaur::leg_angle(Leg leg, const CRef& x, const CRef& p, VRef gx, VRef gp) {
-  const LegSlots sl = slots(leg);
-  Seeded s(x, p);
-  V2<AD> toe;
-  toe << s.p[sl.tx], s.p[sl.ty];
-  const V2<AD> d = body_point<AD>(sl.s, s.x, s.p) - toe;
-  const AD a = atan2(d.y(), d.x());
-  const RowT g = grad(a, s.n);
-  gx = g.head(x.size()).transpose();
-  gp = g.tail(p.size()).transpose();
+  const ad::Seeded s(x, p);
+  const AD a = leg_angle_t<AD>(slots(leg), s.x, s.p);
+  ad::derivatives_into(a, 0, gx);
+  ad::derivatives_into(a, x.size(), gp);
   return a.value();
 }
 
 Vec Minitaur::torso_state(const Vec& z, const Eigen::Vector2d& toe, double hip_spacing) const {
   if (z.size() != kNx) throw InvalidArgument("z", "expected size 6");
-  return lift_t<double>(leg_, local(z), toe.x(), toe.y(), hip_spacing);
+  return lift_t<double>(leg_, z, toe.x(), toe.y(), hip_spacing);
 }
 
 Vec Minitaur::section_state(const Vec& x, const Eigen::Vector2d& toe, double hip_spacing) const {
   if (x.size() != kNx) throw InvalidArgument("x", "expected size 6");
-  return project_t<double>(leg_, local(x), toe.x(), toe.y(), hip_spacing);
+  return project_t<double>(leg_, x, toe.x(), toe.y(), hip_spacing);
 }
 
 void Minitaur::stance_force(Leg leg, const CRef& x, const CRef& p, Eigen::Vector2d& F, double& M,
                             bool thrust) const {
   V2<double> f;
-  stance_force_t<double>(slots(leg), local(x), local(p), thrust, f, M);
+  stance_force_t<double>(slots(leg), x, p, thrust, f, M);
   F = f;
 }
 
 LegLoad Minitaur::leg_load(Leg leg, const CRef& x, const CRef& p, bool thrust) const {
   const LegSlots sl = slots(leg);
-  const VecT<double> xv(x), pv(p);
   LegLoad r;
   Eigen::Vector2d F;
   double M;
   stance_force(leg, x, p, F, M, thrust);
   r.grf_x = F.x();
   r.grf_y = F.y();
-  const V2<double> H = body_point<double>(sl.s, xv, pv);
+  const V2<double> H = body_point<double>(sl.s, x, p);
   const Eigen::Vector2d d = H - Eigen::Vector2d(p[sl.tx], p[sl.ty]);
   r.length = d.norm();
   r.angle = std::atan2(d.y(), d.x());
   const double phi = r.angle - x[2];
   if (!leg_.reachable(r.length))
     StrideError::raise(StrideStatus::kInvalidState, "virtual leg length outside the five-bar range",
-                       "", 0.0, xv);
+                       "", 0.0, Vec(x));
   leg_.inverse_t(r.length, phi, r.q1, r.q2);
   // Virtual leg rates: ld = u . dH, thetad_v = (d x dH) / l^2 (the toe is fixed),
   // relative rate phid = thetad_v - thetad; motor rates from J (2.1).

@@ -9,28 +9,8 @@ namespace stridemap {
 namespace {
 
 using namespace pronking;
+using ad::AD;
 using P = Pronking;
-
-/// Seeds (x, p) as independent AD variables: x_i is direction i, p_j is nx + j.
-void seed(const CRef& x, const CRef& p, VecT<AD>& xa, VecT<AD>& pa) {
-  const int nx = static_cast<int>(x.size()), np = static_cast<int>(p.size()), n = nx + np;
-  xa.resize(nx);
-  pa.resize(np);
-  for (int i = 0; i < nx; ++i) xa[i] = AD(x[i], n, i);
-  for (int j = 0; j < np; ++j) pa[j] = AD(p[j], n, nx + j);
-}
-
-/// Row r of the Jacobian d(out)/d(x, p) from an AD result (an empty derivative
-/// vector means a constant).
-void extract_row(const AD& v, int nx, int np, int r, MRef jx, MRef jp) {
-  if (v.derivatives().size() == 0) {
-    jx.row(r).setZero();
-    jp.row(r).setZero();
-    return;
-  }
-  jx.row(r) = v.derivatives().head(nx).transpose();
-  jp.row(r) = v.derivatives().segment(nx, np).transpose();
-}
 
 void check_leg_length(const StanceLeg<double>& s, const CRef& x, const CRef& p) {
   if (!(s.l > 1e-9 * p[kLegLength]))
@@ -48,7 +28,7 @@ class PronkPhase final : public Phase {
         seed_(seed_mass_form) {}
 
   template <class T>
-  void rhs(const VecT<T>& x, const VecT<T>& p, VecT<T>& f) const {
+  void rhs(const CRefT<T>& x, const CRefT<T>& p, RefT<T> f) const {
     if (kind_ == P::kFlight)
       flight_rhs<T>(x, p, f);
     else
@@ -56,20 +36,18 @@ class PronkPhase final : public Phase {
   }
 
   void vector_field(const CRef& x, const CRef& p, VRef f) const override {
-    const Vec xx = x, pp = p;
     for (int i = 0; i < 2; ++i)
-      if (P::in_stance(static_cast<P::Leg>(i), kind_)) check_leg_length(stance_leg<double>(i, xx, pp), x, p);
-    Vec out;
-    rhs<double>(xx, pp, out);
-    f = out;
+      if (P::in_stance(static_cast<P::Leg>(i), kind_))
+        check_leg_length(stance_leg<double>(i, x, p), x, p);
+    rhs<double>(x, p, f);
   }
 
   void jacobians(const CRef& x, const CRef& p, MRef fx, MRef fp) const override {
-    VecT<AD> xa, pa, out;
-    seed(x, p, xa, pa);
-    rhs<AD>(xa, pa, out);
-    for (int r = 0; r < kNx; ++r)
-      extract_row(out[r], static_cast<int>(x.size()), static_cast<int>(p.size()), r, fx, fp);
+    const ad::Seeded s(x, p);
+    ad::VecT<AD> f(kNx);
+    rhs<AD>(s.x, s.p, f);
+    ad::jacobian_into(f, 0, fx);
+    ad::jacobian_into(f, x.size(), fp);
   }
 
  private:
@@ -84,68 +62,23 @@ int stance_phase(bool b, bool f) {
   return P::kFlight;
 }
 
-/// Guards written as templates: Derived provides h<T>(x, p) and, if it has a
-/// reset, r<T>(x, p, x+, p+); value, gradient, reset and reset Jacobian follow.
-template <class Derived>
-class AdGuard : public Guard {
- public:
-  using Guard::Guard;
-  double value(const CRef& x, const CRef& p) const override {
-    const Vec xx = x, pp = p;
-    return self().template h<double>(xx, pp);
-  }
-  void gradient(const CRef& x, const CRef& p, VRef hx, VRef hp) const override {
-    VecT<AD> xa, pa;
-    seed(x, p, xa, pa);
-    const AD v = self().template h<AD>(xa, pa);
-    Mat jx(1, x.size()), jp(1, p.size());
-    extract_row(v, static_cast<int>(x.size()), static_cast<int>(p.size()), 0, jx, jp);
-    hx = jx.row(0).transpose();
-    hp = jp.row(0).transpose();
-  }
-  void reset(const CRef& x, const CRef& p, VRef x_plus, VRef p_plus) const override {
-    const Vec xx = x, pp = p;
-    Vec xo = xx, po = pp;
-    self().template r<double>(xx, pp, xo, po);
-    x_plus = xo;
-    p_plus = po;
-  }
-  void reset_jacobian(const CRef& x, const CRef& p, MRef D) const override {
-    const int nx = static_cast<int>(x.size()), np = static_cast<int>(p.size());
-    VecT<AD> xa, pa;
-    seed(x, p, xa, pa);
-    VecT<AD> xo = xa, po = pa;
-    self().template r<AD>(xa, pa, xo, po);
-    Mat jx(nx + np, nx), jp(nx + np, np);
-    for (int i = 0; i < nx; ++i) extract_row(xo[i], nx, np, i, jx, jp);
-    for (int j = 0; j < np; ++j) extract_row(po[j], nx, np, nx + j, jx, jp);
-    D << jx, jp;
-  }
-  /// Default: no reset.
-  template <class T>
-  void r(const VecT<T>&, const VecT<T>&, VecT<T>&, VecT<T>&) const {}
-
- private:
-  const Derived& self() const { return static_cast<const Derived&>(*this); }
-};
-
 const char* leg_name(int leg) { return leg == 0 ? "back" : "front"; }
 
 /// Touchdown of leg i: h = H_i,y - L cos(gamma_i(clock_i)).
-class Touchdown final : public AdGuard<Touchdown> {
+class Touchdown final : public ad::AdResetGuard<Touchdown> {
  public:
   explicit Touchdown(int leg)
-      : AdGuard(std::string("touchdown_") + leg_name(leg), CrossingDirection::kDecreasing),
+      : AdResetGuard(std::string("touchdown_") + leg_name(leg), CrossingDirection::kDecreasing),
         leg_(leg) {}
   template <class T>
-  T h(const VecT<T>& x, const VecT<T>& p) const {
+  T eval(const CRefT<T>& x, const CRefT<T>& p) const {
     T g, gd, gdd;
     air_leg<T>(leg_, x, p, g, gd, gdd);
     return x[1] + leg_index(leg_).s * p[kHalfHipSpacing] * sin(x[2]) - p[kLegLength] * cos(g);
   }
   /// toe_i = H_i,x + L sin(gamma_i), had_i = 1.
   template <class T>
-  void r(const VecT<T>& x, const VecT<T>& p, VecT<T>&, VecT<T>& pp) const {
+  void reset_t(const CRefT<T>& x, const CRefT<T>& p, RefT<T>, RefT<T> pp) const {
     const LegIndex li = leg_index(leg_);
     T g, gd, gdd;
     air_leg<T>(leg_, x, p, g, gd, gdd);
@@ -163,18 +96,18 @@ class Touchdown final : public AdGuard<Touchdown> {
 };
 
 /// Liftoff of leg i: h = k (L - l_i) - b ld_i (axial force; see the header).
-class Liftoff final : public AdGuard<Liftoff> {
+class Liftoff final : public ad::AdResetGuard<Liftoff> {
  public:
   explicit Liftoff(int leg)
-      : AdGuard(std::string("liftoff_") + leg_name(leg), CrossingDirection::kDecreasing),
+      : AdResetGuard(std::string("liftoff_") + leg_name(leg), CrossingDirection::kDecreasing),
         leg_(leg) {}
   template <class T>
-  T h(const VecT<T>& x, const VecT<T>& p) const {
+  T eval(const CRefT<T>& x, const CRefT<T>& p) const {
     return axial_force<T>(stance_leg<T>(leg_, x, p), p);
   }
   /// swing_angle_i = gamma_i, swing_rate_i = gammad_i (stance kinematics), clock_i = 0.
   template <class T>
-  void r(const VecT<T>& x, const VecT<T>& p, VecT<T>& xp, VecT<T>& pp) const {
+  void reset_t(const CRefT<T>& x, const CRefT<T>& p, RefT<T> xp, RefT<T> pp) const {
     const LegIndex li = leg_index(leg_);
     T g, gd;
     pronking::stance_leg_angle<T>(leg_, x, p, g, gd);
@@ -193,11 +126,11 @@ class Liftoff final : public AdGuard<Liftoff> {
 };
 
 /// Apex of the flight: h = yd.
-class Apex final : public AdGuard<Apex> {
+class Apex final : public ad::AdGuard<Apex> {
  public:
   Apex() : AdGuard("apex", CrossingDirection::kDecreasing) {}
   template <class T>
-  T h(const VecT<T>& x, const VecT<T>&) const {
+  T eval(const CRefT<T>& x, const CRefT<T>&) const {
     return x[4];
   }
   int target_phase(int from) const override { return from; }
@@ -206,13 +139,13 @@ class Apex final : public AdGuard<Apex> {
 /// End of the positioning of leg i: h = T_p - clock_i (no-op). The air trajectory's
 /// fifth derivative jumps there; stopping the integrator at it restarts the
 /// high-order methods on the smooth side.
-class Positioned final : public AdGuard<Positioned> {
+class Positioned final : public ad::AdGuard<Positioned> {
  public:
   explicit Positioned(int leg)
       : AdGuard(std::string("positioned_") + leg_name(leg), CrossingDirection::kDecreasing),
         leg_(leg) {}
   template <class T>
-  T h(const VecT<T>& x, const VecT<T>& p) const {
+  T eval(const CRefT<T>& x, const CRefT<T>& p) const {
     return p[kPositioningTime] - x[leg_index(leg_).clock];
   }
   int target_phase(int from) const override { return from; }
@@ -222,12 +155,12 @@ class Positioned final : public AdGuard<Positioned> {
 };
 
 /// Failure: a point of the body (CoM, s = 0, or a hip, s = +-1) reaches the ground.
-class Ground final : public AdGuard<Ground> {
+class Ground final : public ad::AdGuard<Ground> {
  public:
   Ground(std::string name, int s)
       : AdGuard(std::move(name), CrossingDirection::kDecreasing, StrideStatus::kFell), s_(s) {}
   template <class T>
-  T h(const VecT<T>& x, const VecT<T>& p) const {
+  T eval(const CRefT<T>& x, const CRefT<T>& p) const {
     return x[1] + s_ * p[kHalfHipSpacing] * sin(x[2]);
   }
   int target_phase(int) const override { return -1; }
@@ -297,7 +230,7 @@ class ApexSection final : public Section {
 };
 
 template <class T>
-T energy_t(int phase, const VecT<T>& x, const VecT<T>& p, bool seed_mass_form) {
+T energy_t(int phase, const CRefT<T>& x, const CRefT<T>& p, bool seed_mass_form) {
   const T m = p[kBodyMass] + 2.0 * p[kLegMass], g = p[kGravity];
   if (phase == P::kFlight) {
     const AirKinematics<T> k = air_kinematics<T>(x, p);
@@ -370,23 +303,18 @@ void Pronking::check_parameters(const CRef& v) const {
 }
 
 double Pronking::energy(int phase, const CRef& x, const CRef& p) const {
-  const Vec xx = x, pp = p;
-  return energy_t<double>(phase, xx, pp, seed_mass_form_);
+  return energy_t<double>(phase, x, p, seed_mass_form_);
 }
 
 void Pronking::energy_gradient(int phase, const CRef& x, const CRef& p, VRef ex, VRef ep) const {
-  VecT<AD> xa, pa;
-  seed(x, p, xa, pa);
-  const AD e = energy_t<AD>(phase, xa, pa, seed_mass_form_);
-  Mat jx(1, x.size()), jp(1, p.size());
-  extract_row(e, static_cast<int>(x.size()), static_cast<int>(p.size()), 0, jx, jp);
-  ex = jx.row(0).transpose();
-  ep = jp.row(0).transpose();
+  const ad::Seeded s(x, p);
+  const AD e = energy_t<AD>(phase, s.x, s.p, seed_mass_form_);
+  ad::derivatives_into(e, 0, ex);
+  ad::derivatives_into(e, x.size(), ep);
 }
 
 double Pronking::angular_momentum(const CRef& x, const CRef& p) {
-  const Vec xx = x, pp = p;
-  return pronking::angular_momentum<double>(xx, pp);
+  return pronking::angular_momentum<double>(x, p);
 }
 
 void Pronking::angular_momentum_coefficients(double theta, double gb, double gf, const CRef& p,
@@ -396,14 +324,12 @@ void Pronking::angular_momentum_coefficients(double theta, double gb, double gf,
 }
 
 void Pronking::air_leg_angle(Leg leg, const CRef& x, const CRef& p, double& g, double& gd) {
-  const Vec xx = x, pp = p;
   double gdd;
-  pronking::air_leg<double>(leg, xx, pp, g, gd, gdd);
+  pronking::air_leg<double>(leg, x, p, g, gd, gdd);
 }
 
 void Pronking::stance_leg_angle(Leg leg, const CRef& x, const CRef& p, double& g, double& gd) {
-  const Vec xx = x, pp = p;
-  pronking::stance_leg_angle<double>(leg, xx, pp, g, gd);
+  pronking::stance_leg_angle<double>(leg, x, p, g, gd);
 }
 
 double Pronking::design_inertia(double k, double m, double b, double d) {

@@ -86,7 +86,9 @@ struct FiveBarLeg {
   /// l_u^2 - l_v^2) / (2 l_u (l_l + l_f)); the foot lies at the angle
   /// eta = atan2((l_l + l_f) sin beta, l_u - (l_l + l_f) cos beta) from link 1 and E at
   /// psi = atan2(l_l sin beta, l_u - l_l cos beta); so q1 = eta - phi + pi and
-  /// q2 = q1 - 2 psi. The caller checks reachability (reachable()).
+  /// q2 = q1 - 2 psi. The caller checks reachability (reachable()). The arguments
+  /// of atan2 are of exactly type T, so that for T = ad::AD the fixed-storage
+  /// overload of core/autodiff.hpp (included by the caller) is chosen.
   template <class T>
   void inverse_t(const T& lv, const T& phi, T& q1, T& q2) const {
     using std::acos;
@@ -96,8 +98,8 @@ struct FiveBarLeg {
     const double lf = lower + foot;
     const T cb = (lf * lf + upper * upper - lv * lv) / (2.0 * upper * lf);
     const T beta = acos(cb);
-    const T eta = atan2(lf * sin(beta), upper - lf * cos(beta));
-    const T psi = atan2(lower * sin(beta), upper - lower * cos(beta));
+    const T eta = atan2(T(lf * sin(beta)), T(upper - lf * cos(beta)));
+    const T psi = atan2(T(lower * sin(beta)), T(upper - lower * cos(beta)));
     q1 = eta - phi + M_PI;
     q2 = q1 - 2.0 * psi;
   }

@@ -97,6 +97,8 @@ class Minitaur final : public HybridSystem {
                        kToePx = 13, kToePy = 14, kToeAx = 15, kToeAy = 16, kThrustP = 17,
                        kThrustA = 18;
   static constexpr int kNumP = 19;
+  /// Size of the state x.
+  static constexpr int kNumX = 6;
   static constexpr int kFlight1 = 0, kStanceA = 1, kFlight2 = 2, kStanceP = 3;
   /// Terminal phases entered when a constraint of section 4.1.1 is violated; their
   /// only guard fails at once with kConstraintViolated.
@@ -123,7 +125,9 @@ class Minitaur final : public HybridSystem {
   std::shared_ptr<const Section> posterior_liftoff_section() const;
 
   /// Angle theta of the toe-to-hip vector of leg @p leg whose toe is at the
-  /// toe slots of p, with its gradients (used by the symmetric policy (4.7)).
+  /// toe slots of p (used by the symmetric policy (4.7)).
+  static double leg_angle(Leg leg, const CRef& x, const CRef& p);
+  /// The same with its gradients.
   static double leg_angle(Leg leg, const CRef& x, const CRef& p, VRef gx, VRef gp);
 
   /// Torso state (x, y, theta, xd, yd, thetad) of the section state z with the

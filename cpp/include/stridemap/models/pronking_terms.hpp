@@ -3,26 +3,20 @@
 /// The equations of the pronking model (seed 000, Cherouvim & Papadopoulos),
 /// written once as templates over the scalar type so that the model and the
 /// pitch controller evaluate them in double and differentiate them exactly by
-/// forward-mode automatic differentiation (Eigen's AutoDiffScalar). The
-/// conventions (state and parameter layout, signs) are those of
+/// forward-mode automatic differentiation (core/autodiff.hpp). Vectors are passed
+/// as views (CRefT, RefT: CRef and VRef for double), so that neither path copies
+/// its arguments. The conventions (state and parameter layout, signs) are those of
 /// models/pronking.hpp.
 #include <cmath>
 
-#include <unsupported/Eigen/AutoDiff>
-
+#include "stridemap/core/autodiff.hpp"
 #include "stridemap/core/types.hpp"
 
 namespace stridemap::pronking {
 
-/// Derivative vector of the automatic-differentiation scalar: dynamic size, at
-/// most 64 directions, stored without heap allocation.
-using Deriv = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 64, 1>;
-using AD = Eigen::AutoDiffScalar<Deriv>;
-template <class T>
-using VecT = Eigen::Matrix<T, Eigen::Dynamic, 1>;
-
-inline double value(double v) { return v; }
-inline double value(const AD& v) { return v.value(); }
+using ad::CRefT;
+using ad::RefT;
+using ad::value_of;
 
 // Index layout (see models/pronking.hpp).
 constexpr int kNx = 8;
@@ -34,6 +28,8 @@ constexpr int kGammaB = 11, kGammaF = 12, kTauB = 13, kTauF = 14, kToeB = 15, kT
               kHadB = 17, kHadF = 18, kSwingAngleB = 19, kSwingAngleF = 20, kSwingRateB = 21,
               kSwingRateF = 22;
 constexpr int kNp = 23;
+static_assert(kNp <= ad::kMaxEntries && kNx + kNp <= ad::kMaxDirections,
+              "the pronking (x, p) must fit the fixed AD storage");
 
 /// Slots of one leg: sign s (-1 back, +1 front: hip at C + s d (cos theta, sin theta)),
 /// its clock state, and its internal slots.
@@ -59,7 +55,7 @@ inline LegIndex leg_index(int leg) {
 /// their dense output straddle).
 template <class T>
 void swing(const T& s, const T& g0, const T& w0, const T& g1, const T& Tp, T& g, T& gd, T& gdd) {
-  if (!(value(s) < value(Tp))) {
+  if (!(value_of(s) < value_of(Tp))) {
     g = g1;
     gd = T(0.0) * s;
     gdd = T(0.0) * s;
@@ -81,7 +77,7 @@ void swing(const T& s, const T& g0, const T& w0, const T& g1, const T& Tp, T& g,
 
 /// Angle of leg @p leg in the air (its prescribed trajectory) with its rates.
 template <class T>
-void air_leg(int leg, const VecT<T>& x, const VecT<T>& p, T& g, T& gd, T& gdd) {
+void air_leg(int leg, const CRefT<T>& x, const CRefT<T>& p, T& g, T& gd, T& gdd) {
   const LegIndex li = leg_index(leg);
   swing<T>(x[li.clock], p[li.swing_angle], p[li.swing_rate], p[li.gamma_td],
            p[kPositioningTime], g, gd, gdd);
@@ -107,7 +103,7 @@ struct AirKinematics {
 };
 
 template <class T>
-AirKinematics<T> air_kinematics(const VecT<T>& x, const VecT<T>& p) {
+AirKinematics<T> air_kinematics(const CRefT<T>& x, const CRefT<T>& p) {
   AirKinematics<T> k;
   const T d = p[kHalfHipSpacing], l1 = p[kLegCom], ml = p[kLegMass];
   const T c = cos(x[2]), sn = sin(x[2]), thd = x[5];
@@ -139,7 +135,7 @@ AirKinematics<T> air_kinematics(const VecT<T>& x, const VecT<T>& p) {
 /// H = I_b thetad + I_l (gammad_b + gammad_f) + m_l sum_i rho_i x rho_i' - m c_rel x c_rel'.
 /// Expanding it gives H = D1 gammad_b + D2 gammad_f + D3 thetad (see pronk_D).
 template <class T>
-T angular_momentum(const VecT<T>& x, const VecT<T>& p) {
+T angular_momentum(const CRefT<T>& x, const CRefT<T>& p) {
   const AirKinematics<T> k = air_kinematics<T>(x, p);
   const T ml = p[kLegMass];
   T H = p[kBodyInertia] * x[5] + p[kLegInertia] * (k.gd[0] + k.gd[1]);
@@ -172,7 +168,7 @@ void pronk_D(const T& theta, const T& gb, const T& gf, const T& Ib, const T& d, 
 ///   D3 = I_b + m_l sum rho_i x A_i.
 /// Both leg clocks run: clockd = 1.
 template <class T>
-void flight_rhs(const VecT<T>& x, const VecT<T>& p, VecT<T>& f) {
+void flight_rhs(const CRefT<T>& x, const CRefT<T>& p, RefT<T> f) {
   const AirKinematics<T> k = air_kinematics<T>(x, p);
   const T ml = p[kLegMass];
   T num = p[kLegInertia] * (k.gdd[0] + k.gdd[1]) - k.m * cross(k.cx, k.cy, k.cddx, k.cddy);
@@ -181,7 +177,6 @@ void flight_rhs(const VecT<T>& x, const VecT<T>& p, VecT<T>& f) {
     num += ml * cross(k.rx[i], k.ry[i], k.Bx[i], k.By[i]);
     den += ml * cross(k.rx[i], k.ry[i], k.Ax[i], k.Ay[i]);
   }
-  f.resize(kNx);
   f << x[3], x[4], x[5], -k.cddx, -p[kGravity] - k.cddy, -num / den, T(1.0) + 0.0 * x[0],
       T(1.0) + 0.0 * x[0];
 }
@@ -193,7 +188,7 @@ struct StanceLeg {
   T rx, ry, l, ld, ux, uy;
 };
 template <class T>
-StanceLeg<T> stance_leg(int leg, const VecT<T>& x, const VecT<T>& p) {
+StanceLeg<T> stance_leg(int leg, const CRefT<T>& x, const CRefT<T>& p) {
   const LegIndex li = leg_index(leg);
   const T d = p[kHalfHipSpacing], c = cos(x[2]), sn = sin(x[2]);
   StanceLeg<T> o;
@@ -210,7 +205,7 @@ StanceLeg<T> stance_leg(int leg, const VecT<T>& x, const VecT<T>& p) {
 
 /// Axial force of a stance leg, k (L - l) - b ld (positive when pushing).
 template <class T>
-T axial_force(const StanceLeg<T>& s, const VecT<T>& p) {
+T axial_force(const StanceLeg<T>& s, const CRefT<T>& p) {
   return p[kStiffness] * (p[kLegLength] - s.l) - p[kDamping] * s.ld;
 }
 
@@ -223,8 +218,8 @@ T axial_force(const StanceLeg<T>& s, const VecT<T>& p) {
 /// keeps that form (M_x = M_y = m_b); otherwise the legs' mass is lumped into the
 /// body (M_x = M_y = m), which is consistent with massless stance legs.
 template <class T>
-void stance_rhs(const VecT<T>& x, const VecT<T>& p, bool on_b, bool on_f, bool seed_mass_form,
-                VecT<T>& f) {
+void stance_rhs(const CRefT<T>& x, const CRefT<T>& p, bool on_b, bool on_f, bool seed_mass_form,
+                RefT<T> f) {
   const bool on[2] = {on_b, on_f};
   T Fx = 0.0 * x[0], Fy = 0.0 * x[0], M = 0.0 * x[0];
   for (int i = 0; i < 2; ++i) {
@@ -239,15 +234,14 @@ void stance_rhs(const VecT<T>& x, const VecT<T>& p, bool on_b, bool on_f, bool s
   }
   const T m = p[kBodyMass] + 2.0 * p[kLegMass];
   const T Mt = seed_mass_form ? T(p[kBodyMass]) : m;
-  f.resize(kNx);
   f << x[3], x[4], x[5], Fx / Mt, (Fy - m * p[kGravity]) / Mt, M / p[kBodyInertia],
       T(1.0) + 0.0 * x[0], T(1.0) + 0.0 * x[0];
 }
 
 /// Angle from the vertical (toe ahead positive) of a stance leg and its rate:
-/// gamma = atan2(toe - H_x, H_y).
+/// gamma = atan2(toe - H_x, H_y) (exact-T arguments: the fixed-storage AD atan2).
 template <class T>
-void stance_leg_angle(int leg, const VecT<T>& x, const VecT<T>& p, T& g, T& gd) {
+void stance_leg_angle(int leg, const CRefT<T>& x, const CRefT<T>& p, T& g, T& gd) {
   const LegIndex li = leg_index(leg);
   const T d = p[kHalfHipSpacing], c = cos(x[2]), sn = sin(x[2]);
   const T a = p[li.toe] - x[0] - li.s * d * c, b = x[1] + li.s * d * sn;

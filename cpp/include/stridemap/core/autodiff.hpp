@@ -1,0 +1,222 @@
+#pragma once
+/// @file
+/// Forward-mode automatic differentiation (Eigen's AutoDiffScalar) for the models
+/// whose functions are written once, as templates over the scalar T: T = double
+/// gives the value, T = AD its exact first derivatives with respect to every seeded
+/// variable, T = Dual one directional derivative.
+///
+/// Storage is fixed at a maximum size, on the stack, so that the value and
+/// derivative paths of a model allocate nothing:
+///  - kMaxDirections = 64 derivative directions (AD). The largest use is the pronk
+///    controller's Jacobian, nx + np + ntheta = 8 + 23 + 15 = 46 directions;
+///  - kMaxEntries = 32 entries of a VecT (the largest is the pronking p, 23).
+/// seed(), Seeded, local() and AdGuard::value_and_rate() check these sizes and
+/// throw std::length_error (a std::logic_error) naming the size and the limit,
+/// before anything is written.
+///
+/// Stack use: an AD is 544 bytes and a VecT<AD> of full capacity ~17 KB, whatever
+/// its size. A model's derivative path holds a few of them (the pronk controller's
+/// Jacobian, the largest, about 100 KB); the 8 MB stacks of the Python and
+/// std::thread threads hold this easily, a thread with a small custom stack may not.
+///
+/// Eigen's atan2 for AutoDiffScalar returns a heap-allocated dynamic derivative
+/// vector whatever its arguments' derivative type; the non-template overloads
+/// below keep the fixed storage. They are chosen for arguments of exactly AD (or
+/// Dual): the templates pass atan2 exact T arguments, e.g. atan2(T(a), T(b)).
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include <Eigen/Core>  // before the AutoDiff module, which does not include it
+#include <unsupported/Eigen/AutoDiff>
+
+#include "stridemap/core/types.hpp"
+#include "stridemap/hybrid/guard.hpp"
+
+namespace stridemap::ad {
+
+/// Most derivative directions of an AD (independent variables seeded at once).
+constexpr int kMaxDirections = 64;
+/// Most entries of a VecT.
+constexpr int kMaxEntries = 32;
+
+using Deriv = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxDirections, 1>;
+/// Value and first derivatives with respect to up to kMaxDirections variables.
+using AD = Eigen::AutoDiffScalar<Deriv>;
+/// Value and one directional derivative.
+using Dual = Eigen::AutoDiffScalar<Eigen::Matrix<double, 1, 1>>;
+
+/// A vector of up to kMaxEntries scalars, on the stack.
+template <class T>
+using VecT = Eigen::Matrix<T, Eigen::Dynamic, 1, 0, kMaxEntries, 1>;
+/// The templates' read-only vector argument: CRef for T = double, and a view of a
+/// VecT<AD> (or VecT<Dual>) without copying.
+template <class T>
+using CRefT = Eigen::Ref<const Eigen::Matrix<T, Eigen::Dynamic, 1>>;
+/// The templates' writable vector argument: VRef for T = double.
+template <class T>
+using RefT = Eigen::Ref<Eigen::Matrix<T, Eigen::Dynamic, 1>>;
+
+inline double value_of(double a) { return a; }
+template <class D>
+double value_of(const Eigen::AutoDiffScalar<D>& a) {
+  return a.value();
+}
+
+/// Throws std::length_error unless @p size <= @p max.
+inline void check_size(const char* what, Eigen::Index size, int max) {
+  if (size > max)
+    throw std::length_error(std::string("stridemap::ad: ") + what + " " + std::to_string(size) +
+                            " exceeds the maximum " + std::to_string(max) +
+                            " of the fixed automatic-differentiation storage (core/autodiff.hpp)");
+}
+
+/// A double vector in the fixed storage (checked: at most kMaxEntries entries).
+inline VecT<double> local(const CRef& v) {
+  check_size("vector size", v.size(), kMaxEntries);
+  return VecT<double>(v);
+}
+
+/// The entries of @p u as independent variables: the derivative vector of a_i is
+/// the unit vector of direction first + i among @p n. Checked: n <= kMaxDirections,
+/// u.size() <= kMaxEntries and first + u.size() <= n.
+inline VecT<AD> seed(const CRef& u, int n, int first = 0) {
+  check_size("number of directions", n, kMaxDirections);
+  check_size("vector size", u.size(), kMaxEntries);
+  if (first < 0 || first + u.size() > n)
+    throw std::logic_error("stridemap::ad: directions " + std::to_string(first) + " .. " +
+                           std::to_string(first + u.size() - 1) + " outside the " +
+                           std::to_string(n) + " seeded");
+  VecT<AD> a(u.size());
+  for (Eigen::Index i = 0; i < u.size(); ++i) {
+    a[i].value() = u[i];
+    a[i].derivatives().setZero(n);
+    a[i].derivatives()[first + i] = 1.0;
+  }
+  return a;
+}
+
+/// The state and parameter vectors as independent variables: x_i is direction i,
+/// p_j direction nx + j, of n = nx + np.
+struct Seeded {
+  Seeded(const CRef& xv, const CRef& pv)
+      : n(static_cast<int>(xv.size() + pv.size())),
+        x(seed(xv, n)),
+        p(seed(pv, n, static_cast<int>(xv.size()))) {}
+  int n;
+  VecT<AD> x, p;
+};
+
+/// d a / d u_j for the directions j = first ... first + out.size() - 1 into @p out
+/// (a vector, or a row or column of a matrix); zeros for a constant (an AD with an
+/// empty derivative vector).
+template <class Out>
+void derivatives_into(const AD& a, Eigen::Index first, Out&& out) {
+  const Deriv& d = a.derivatives();
+  if (d.size() == 0) {
+    out.setZero();
+    return;
+  }
+  if (first + out.size() > d.size())
+    throw std::logic_error("stridemap::ad: derivative directions " + std::to_string(first) +
+                           " .. " + std::to_string(first + out.size() - 1) + " of " +
+                           std::to_string(d.size()) + " seeded");
+  for (Eigen::Index j = 0; j < out.size(); ++j) out(j) = d(first + j);
+}
+
+/// J(i, j) = d a_i / d u_{first + j} for the rows i < J.rows() and the columns of J.
+inline void jacobian_into(const VecT<AD>& a, Eigen::Index first, MRef J) {
+  for (Eigen::Index i = 0; i < J.rows(); ++i) derivatives_into(a[i], first, J.row(i));
+}
+
+/// atan2(a, b) with its derivative (b da - a db) / (a^2 + b^2) in the storage of
+/// the arguments' type; an argument with an empty derivative vector is a constant.
+template <class S>
+S atan2_same_storage(const S& a, const S& b) {
+  using std::atan2;
+  S r(atan2(a.value(), b.value()));
+  const double r2 = a.value() * a.value() + b.value() * b.value();
+  const auto& da = a.derivatives();
+  const auto& db = b.derivatives();
+  if (da.size() == 0 && db.size() == 0) return r;
+  if (db.size() == 0)
+    r.derivatives() = da * b.value() / r2;
+  else if (da.size() == 0)
+    r.derivatives() = -a.value() * db / r2;
+  else
+    r.derivatives() = (da * b.value() - a.value() * db) / r2;
+  return r;
+}
+
+/// A guard written once, in Derived, as
+///   template <class T> T eval(const CRefT<T>& x, const CRefT<T>& p) const;
+/// value() evaluates it in double, gradient() in AD (every direction of (x, p)),
+/// value_and_rate() in Dual with the direction (f, 0): h and dh/dt = dh/dx . f in
+/// one evaluation.
+template <class Derived>
+class AdGuard : public Guard {
+ public:
+  using Guard::Guard;
+  double value(const CRef& x, const CRef& p) const override {
+    return self().template eval<double>(x, p);
+  }
+  void gradient(const CRef& x, const CRef& p, VRef hx, VRef hp) const override {
+    const Seeded s(x, p);
+    const AD h = self().template eval<AD>(s.x, s.p);
+    derivatives_into(h, 0, hx);
+    derivatives_into(h, x.size(), hp);
+  }
+  void value_and_rate(const CRef& x, const CRef& p, const CRef& f, double& h, double& hdot, VRef,
+                      VRef) const override {
+    check_size("vector size", x.size(), kMaxEntries);
+    check_size("vector size", p.size(), kMaxEntries);
+    VecT<Dual> xd(x.size()), pd(p.size());
+    for (Eigen::Index i = 0; i < x.size(); ++i)
+      xd[i] = Dual(x[i], Eigen::Matrix<double, 1, 1>(f[i]));
+    for (Eigen::Index j = 0; j < p.size(); ++j) pd[j] = Dual(p[j]);
+    const Dual v = self().template eval<Dual>(xd, pd);
+    h = v.value();
+    hdot = v.derivatives()[0];
+  }
+
+ protected:
+  const Derived& self() const { return static_cast<const Derived&>(*this); }
+};
+
+/// An AdGuard whose reset is written once, in Derived, as
+///   template <class T> void reset_t(const CRefT<T>& x, const CRefT<T>& p,
+///                                   RefT<T> x_plus, RefT<T> p_plus) const;
+/// which writes the entries that change (x_plus and p_plus arrive as copies of x
+/// and p); the reset Jacobian is its AD derivative.
+template <class Derived>
+class AdResetGuard : public AdGuard<Derived> {
+ public:
+  using AdGuard<Derived>::AdGuard;
+  void reset(const CRef& x, const CRef& p, VRef x_plus, VRef p_plus) const override {
+    x_plus = x;
+    p_plus = p;
+    this->self().template reset_t<double>(x, p, x_plus, p_plus);
+  }
+  void reset_jacobian(const CRef& x, const CRef& p, MRef D) const override {
+    const Seeded s(x, p);
+    VecT<AD> xo = s.x, po = s.p;
+    this->self().template reset_t<AD>(s.x, s.p, xo, po);
+    jacobian_into(xo, 0, D.topRows(x.size()));
+    jacobian_into(po, 0, D.bottomRows(p.size()));
+  }
+};
+
+}  // namespace stridemap::ad
+
+namespace Eigen {
+
+/// atan2 for the fixed-storage AD types: exact-type arguments choose these over
+/// Eigen's template, which would return a dynamic (heap) derivative vector.
+inline stridemap::ad::AD atan2(const stridemap::ad::AD& a, const stridemap::ad::AD& b) {
+  return stridemap::ad::atan2_same_storage(a, b);
+}
+inline stridemap::ad::Dual atan2(const stridemap::ad::Dual& a, const stridemap::ad::Dual& b) {
+  return stridemap::ad::atan2_same_storage(a, b);
+}
+
+}  // namespace Eigen
