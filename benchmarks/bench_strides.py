@@ -3,21 +3,28 @@
 
 Everything runs in one process, for the Scout II bounding model
 (``sm.models.Bounding()``) with fixed touchdown angles (0.20, 0.26) rad, at the
-passive fixed point ``Z_STAR`` (forward speed 1.2 m/s), at rtol = atol = 1e-10:
+passive fixed point ``Z_STAR`` (forward speed 1.2 m/s). The C++ return map runs with
+each backend, ``dop853`` (native, the default), ``cvodes`` and ``arkode`` (SUNDIALS),
+at the default settings of ``sm.ReturnMap`` (rtol = atol = 1e-10); scipy runs at
+the same tolerance:
 
-* one stride P(z)                   C++ CVODES / ARKODE  vs  scipy ``bounding_return_map``
+* one stride P(z)                   C++  vs  scipy ``bounding_return_map``
+* one stride at tight settings       dop853 at the loosest rtol = atol of TIGHT_TOLS
+                                     whose stride error is <= TIGHT_ERROR
 * one stride with the Jacobian       ``P.jacobian`` (exact)  vs  central differences (2*5 + 1 strides)
 * a fixed-point solve, xd = 1.2      ``sm.fixed_point``  vs  ``scipy.optimize.least_squares``
 * batch throughput of N strides      ``P.batch`` (1 and 2 threads)  vs  a serial loop
 * the error of each result against a reference computed at rtol = atol = 1e-13,
-  so that the timings are compared at (roughly) equal accuracy.
+  so that the timings are compared at (roughly) equal accuracy;
+* the Python overhead: ``P(z)`` and ``P.jacobian(z)`` from Python minus the same call
+  made in C++ by the ``bench_core`` executable (benchmarks/cpp), when it is built.
 
 Times are medians over repeats of ``time.perf_counter`` loops, garbage collection
-off. Usage::
+off. Usage (from the repository root)::
 
-    cd /work/main && PYTHONPATH=python python3 benchmarks/bench_strides.py [--quick] [--json out.json]
+    python benchmarks/bench_strides.py [--quick] [--json out.json] [--bench-core PATH]
 
-``--quick`` (fewer iterations and repeats) takes about 15-25 s, the full run about 60-90 s
+``--quick`` (fewer repeats, shorter loops) takes about 30 s, the full run about 1-2 min
 on an idle 2-core machine. See benchmarks/README.md.
 """
 import argparse
@@ -53,34 +60,52 @@ from tests.reference import scipy_models as ref  # noqa: E402  (the independent 
 Z_STAR = np.array([0.322965936451375, -0.023206545975564, 1.2, -0.048585848929677, -4.685648620654215])
 TOUCHDOWN = (0.20, 0.26)          #: (anterior, posterior) touchdown angles, rad
 SPEED = 1.2                       #: xd fixed in the fixed-point solves, m/s
-TOL = 1e-10                       #: rtol = atol of every benchmarked integration
+TOL = 1e-10                       #: rtol = atol of scipy; the default of sm.ReturnMap (checked)
 TOL_REF = 1e-13                   #: rtol = atol of the reference results
+TIGHT_TOLS = (1e-10, 3e-11, 1e-11, 3e-12, 1e-12, 3e-13)   #: candidates of the tight dop853 setting
+TIGHT_ERROR = 2e-11               #: stride error the tight setting must reach
 PERTURBATION = 1e-3               #: size of the perturbations around Z_STAR
 FD_STEP = 3e-7                    #: central-difference step of the scipy Jacobian (see README)
 LSQ_TOL = 1e-10                   #: xtol = ftol = gtol of least_squares
 SEED = 0                          #: seed of the batch states
-INTEGRATORS = ("cvodes", "arkode")
+INTEGRATORS = ("dop853", "cvodes", "arkode")
+DEFAULT_INTEGRATOR = "dop853"     #: the integrator of sm.ReturnMap(model, policy) (checked)
+
+#: The project's targets (for the default integrator unless stated), shown beside the results.
+TARGETS = dict(
+    stride=10e-6,                 #: s, default settings
+    stride_error=3e-9,
+    stride_tight=28.6e-6,         #: s, heyoka's stride at tol = 2.2e-16 (bench_peers.py): to beat
+    jacobian=60e-6,               #: s, default settings (heyoka: 170 us)
+    jacobian_error=1e-8,          #: max |DP - DP_ref| / max |DP_ref|
+    fixed_point=1e-3,             #: s
+    batch_1=1e5,                  #: strides/s, one thread
+    batch_scaling=1.9,            #: 2 threads / 1 thread
+    speedup_stride=1000.0,        #: scipy time / C++ time, one stride
+    overhead=3e-6,                #: s, P(z) from Python minus the same call in C++
+)
 
 
 @dataclass(frozen=True)
 class Settings:
-    """How many calls each measurement makes: ``iters`` calls per repeat, median of ``repeats``."""
+    """How long each measurement runs. C++ loops are calibrated to ``repeat_s`` seconds per
+    repeat (the number of calls is recorded); scipy loops make a fixed number of calls."""
 
-    repeats: int            #: repeats of every timing loop
-    stride_iters: int       #: C++ P(z) calls per repeat
-    jacobian_iters: int     #: C++ P.jacobian calls per repeat
-    fixed_point_iters: int  #: C++ fixed-point solves per repeat
+    repeats: int            #: repeats of every timing loop (the median is reported)
+    repeat_s: float         #: target duration of one repeat of a C++ loop, s
     batch_n: int            #: states per C++ batch
     scipy_stride_iters: int
     scipy_jacobian_iters: int
     scipy_fixed_point_iters: int
     scipy_batch_n: int      #: states of the scipy serial loop (the first rows of the C++ batch)
+    overhead_rounds: int    #: alternations of bench_core and the same Python loop
+    overhead_iters: int     #: P(z) calls per repeat in each of them (P.jacobian: a quarter)
 
 
-FULL = Settings(repeats=7, stride_iters=300, jacobian_iters=60, fixed_point_iters=6, batch_n=2000,
-                scipy_stride_iters=10, scipy_jacobian_iters=1, scipy_fixed_point_iters=1, scipy_batch_n=100)
-QUICK = Settings(repeats=5, stride_iters=60, jacobian_iters=15, fixed_point_iters=2, batch_n=400,
-                 scipy_stride_iters=3, scipy_jacobian_iters=1, scipy_fixed_point_iters=1, scipy_batch_n=20)
+FULL = Settings(repeats=7, repeat_s=0.15, batch_n=2000, scipy_stride_iters=10, scipy_jacobian_iters=1,
+                scipy_fixed_point_iters=1, scipy_batch_n=100, overhead_rounds=7, overhead_iters=2000)
+QUICK = Settings(repeats=5, repeat_s=0.04, batch_n=400, scipy_stride_iters=3, scipy_jacobian_iters=1,
+                 scipy_fixed_point_iters=1, scipy_batch_n=20, overhead_rounds=3, overhead_iters=500)
 
 
 def log(msg):
@@ -110,6 +135,23 @@ def timed(fn, iters, repeats, warmup=1):
         if gc_was_enabled:
             gc.enable()
     return summary(samples, iters), out
+
+
+def calibrated_iters(fn, seconds, probe_s=0.01):
+    """Number of calls of ``fn()`` that take about ``seconds``, from calls made for at least
+    ``probe_s`` (the first of them is also the warm-up)."""
+    n, t0 = 0, time.perf_counter()
+    while True:
+        fn()
+        n += 1
+        elapsed = time.perf_counter() - t0
+        if elapsed >= probe_s:
+            return max(1, round(seconds * n / elapsed))
+
+
+def timed_for(fn, seconds, repeats):
+    """:func:`timed` with the number of calls per repeat calibrated to ``seconds``."""
+    return timed(fn, calibrated_iters(fn, seconds), repeats)
 
 
 def summary(samples, iters):
@@ -180,58 +222,125 @@ class ScipyMap:
 
 
 # -- measurements ---------------------------------------------------------------------------
-def references(model, policy, Z_batch):
-    """Results at TOL_REF: C++ CVODES is the reference; the independent scipy implementation
-    and ARKODE at the same tolerance check it."""
+def available_integrators(model, policy):
+    """The integrators of INTEGRATORS that this build of sm.ReturnMap accepts."""
+    names = []
+    for name in INTEGRATORS:
+        try:
+            sm.ReturnMap(model, policy, integrator=name)
+        except ValueError as err:
+            log(f"skipping integrator {name!r}: {err}")
+            continue
+        names.append(name)
+    return names
+
+
+def return_map(model, policy, integrator):
+    """The map at the default settings: ``sm.ReturnMap(model, policy)`` for the default
+    integrator, else the same with ``integrator=``."""
+    if integrator == DEFAULT_INTEGRATOR:
+        return sm.ReturnMap(model, policy)
+    return sm.ReturnMap(model, policy, integrator=integrator)
+
+
+def check_defaults(model, policy, integrators):
+    """``sm.ReturnMap(model, policy)`` must be the default integrator at rtol = atol = TOL:
+    the same P(z*), bit for bit, as the map with these settings given explicitly."""
+    if DEFAULT_INTEGRATOR not in integrators:
+        return f"{DEFAULT_INTEGRATOR} is not available: the default settings were not checked"
+    explicit = sm.ReturnMap(model, policy, integrator=DEFAULT_INTEGRATOR, rtol=TOL, atol=TOL)
+    d = max_err(sm.ReturnMap(model, policy)(Z_STAR), explicit(Z_STAR))
+    if d != 0.0:
+        raise RuntimeError(f"sm.ReturnMap(model, policy) is not {DEFAULT_INTEGRATOR} at rtol = atol = {TOL:g} "
+                           f"(P(z*) differs by {d:.1e}): the defaults changed, update the script")
+    return None
+
+
+def references(model, policy, Z_batch, integrators):
+    """Results at TOL_REF: C++ CVODES is the reference; the independent scipy implementation,
+    ARKODE and DOP853 at the same tolerance check it. The reference strides are those that
+    CVODES integrates with the variational equations: CVODES puts them under error control,
+    which makes the stride more accurate than a plain one at the same tolerance (for P(z*),
+    about 8e-13 against 2e-11, measured against dop853 at 1e-14)."""
     log("references at rtol = atol = 1e-13 ...")
     P = sm.ReturnMap(model, policy, integrator="cvodes", rtol=TOL_REF, atol=TOL_REF)
-    Pa = sm.ReturnMap(model, policy, integrator="arkode", rtol=TOL_REF, atol=TOL_REF)
     z1, J = P.jacobian(Z_STAR)
-    Z1, status = P.batch(Z_batch, threads=0)
+    Z1, _, status = P.batch(Z_batch, jacobian=True, threads=0)
     if np.any(status != 0):
         raise RuntimeError(f"reference batch: {np.count_nonzero(status)} strides failed")
-    z1_scipy = ScipyMap(TOL_REF)(Z_STAR)
-    return dict(
+    refs = dict(
         z1=z1, jacobian=J, batch=Z1,
         fixed_point_residual=max_err(z1, Z_STAR),           # Z_STAR is the fixed-point reference
-        check_stride_scipy=max_err(z1, z1_scipy),
-        check_jacobian_arkode=max_err(J, Pa.jacobian(Z_STAR)[1]),
-        check_batch_arkode=max_err(Z1, Pa.batch(Z_batch, threads=0)[0]),
+        check_stride_scipy=max_err(z1, ScipyMap(TOL_REF)(Z_STAR)),
         jacobian_scale=float(np.max(np.abs(J))),
     )
+    for name in ("arkode", "dop853"):
+        if name in integrators:
+            Q = sm.ReturnMap(model, policy, integrator=name, rtol=TOL_REF, atol=TOL_REF)
+            refs[f"check_stride_{name}"] = max_err(z1, Q(Z_STAR))
+            refs[f"check_jacobian_{name}"] = max_err(J, Q.jacobian(Z_STAR)[1])
+            refs[f"check_batch_{name}"] = max_err(Z1, Q.batch(Z_batch, threads=0)[0])
+    return refs
 
 
-def bench_cpp(integrator, model, policy, s, Z_batch, refs):
-    """C++ timings and errors for one integrator."""
-    log(f"C++ {integrator} ...")
-    P = sm.ReturnMap(model, policy, integrator=integrator, rtol=TOL, atol=TOL)
-    guess = fixed_point_guess(model)
-    r = {}
-    r["stride"], z1 = timed(lambda: P(Z_STAR), s.stride_iters, s.repeats)
-    r["stride_error"] = max_err(z1, refs["z1"])
-    r["jacobian"], (_, J) = timed(lambda: P.jacobian(Z_STAR), s.jacobian_iters, s.repeats)
-    r["jacobian_error"] = max_err(J, refs["jacobian"])
-    r["fixed_point"], fp = timed(lambda: sm.fixed_point(P, guess, fix={"xd": SPEED}),
-                                 s.fixed_point_iters, s.repeats)
-    r["fixed_point_error"] = max_err(fp.z, Z_STAR)
-    r["fixed_point_iterations"] = int(fp.iterations)
-
-    # Batch: 1 and 2 threads interleaved in every repeat, so that a drift of the machine
-    # affects both alike.
-    P.batch(Z_batch[:10], threads=2)
+def time_batch(P, Z, s, label):
+    """Strides per second of ``P.batch(Z, threads=1)`` and ``threads=2``: the two alternate in
+    every repeat, so that a drift of the machine affects both alike; each sample is a loop of
+    batches calibrated to ``s.repeat_s`` at one thread."""
+    P.batch(Z[:10], threads=2)
+    t0 = time.perf_counter()
+    P.batch(Z, threads=1)
+    calls = max(1, round(s.repeat_s / (time.perf_counter() - t0)))
     samples = {1: [], 2: []}
+    Z1 = None
     for _ in range(s.repeats):
         for threads in (1, 2):
             t0 = time.perf_counter()
-            Z1, status = P.batch(Z_batch, threads=threads)
-            samples[threads].append(time.perf_counter() - t0)
+            for _ in range(calls):
+                Z1, status = P.batch(Z, threads=threads)
+            samples[threads].append(calls * len(Z) / (time.perf_counter() - t0))
             if np.any(status != 0):
-                raise RuntimeError(f"C++ {integrator} batch: {np.count_nonzero(status)} strides failed")
-    n = len(Z_batch)
-    for threads in (1, 2):
-        r[f"batch_{threads}"] = summary([n / t for t in samples[threads]], n)   # strides/s
-    r["batch_scaling"] = r["batch_2"]["median"] / r["batch_1"]["median"]
+                raise RuntimeError(f"{label} batch: {np.count_nonzero(status)} strides failed")
+    out = {f"batch_{t}": summary(samples[t], len(Z)) for t in (1, 2)}
+    out["batch_calls"] = calls
+    out["batch_scaling"] = out["batch_2"]["median"] / out["batch_1"]["median"]
+    return out, Z1
+
+
+def bench_cpp(integrator, model, policy, s, Z_batch, refs):
+    """C++ timings and errors for one integrator, at the default settings."""
+    log(f"C++ {integrator} ...")
+    P = return_map(model, policy, integrator)
+    guess = fixed_point_guess(model)
+    r = {}
+    r["stride"], z1 = timed_for(lambda: P(Z_STAR), s.repeat_s, s.repeats)
+    r["stride_error"] = max_err(z1, refs["z1"])
+    r["jacobian"], (_, J) = timed_for(lambda: P.jacobian(Z_STAR), s.repeat_s, s.repeats)
+    r["jacobian_error"] = max_err(J, refs["jacobian"])
+    r["jacobian_rel_error"] = r["jacobian_error"] / refs["jacobian_scale"]
+    r["fixed_point"], fp = timed_for(lambda: sm.fixed_point(P, guess, fix={"xd": SPEED}),
+                                     s.repeat_s, s.repeats)
+    r["fixed_point_error"] = max_err(fp.z, Z_STAR)
+    r["fixed_point_iterations"] = int(fp.iterations)
+    batch, Z1 = time_batch(P, Z_batch, s, f"C++ {integrator}")
+    r.update(batch)
     r["batch_error"] = max_err(Z1, refs["batch"])
+    return r
+
+
+def bench_tight(model, policy, s, refs):
+    """dop853 at the loosest rtol = atol of TIGHT_TOLS whose stride error is <= TIGHT_ERROR
+    (the error of every candidate is measured; the chosen one is timed)."""
+    log("C++ dop853, tight settings ...")
+    scan = []
+    for tol in TIGHT_TOLS:
+        P = sm.ReturnMap(model, policy, integrator="dop853", rtol=tol, atol=tol)
+        scan.append(dict(tol=tol, stride_error=max_err(P(Z_STAR), refs["z1"])))
+        if scan[-1]["stride_error"] <= TIGHT_ERROR:
+            break
+    r = dict(scan=scan, tol=scan[-1]["tol"], stride_error=scan[-1]["stride_error"],
+             reached=scan[-1]["stride_error"] <= TIGHT_ERROR)
+    r["stride"], _ = timed_for(lambda: P(Z_STAR), s.repeat_s, s.repeats)
     return r
 
 
@@ -245,6 +354,7 @@ def bench_scipy(s, model, Z_batch, refs):
     r["stride_error"] = max_err(z1, refs["z1"])
     r["jacobian"], (_, J) = timed(lambda: P.jacobian(Z_STAR), s.scipy_jacobian_iters, s.repeats)
     r["jacobian_error"] = max_err(J, refs["jacobian"])
+    r["jacobian_rel_error"] = r["jacobian_error"] / refs["jacobian_scale"]
     r["jacobian_strides"] = 2 * Z_STAR.size + 1
     P.strides = 0
     r["fixed_point"], sol = timed(lambda: P.fixed_point(guess), s.scipy_fixed_point_iters, s.repeats, warmup=0)
@@ -257,6 +367,60 @@ def bench_scipy(s, model, Z_batch, refs):
     stats, Z1 = timed(lambda: P.batch(Zs), 1, s.repeats, warmup=0)
     r["batch_1"] = summary([len(Zs) / t for t in stats["samples"]], len(Zs))
     r["batch_error"] = max_err(Z1, refs["batch"][:len(Zs)])
+    return r
+
+
+# -- the Python overhead ------------------------------------------------------------------------
+BUILD_BENCH_CORE = ("cmake -S . -B build-bench -DSTRIDEMAP_BUILD_PYTHON=OFF -DSTRIDEMAP_BUILD_BENCHMARKS=ON "
+                    "&& cmake --build build-bench --target bench_core")
+
+
+def find_bench_core(path=None):
+    """The ``bench_core`` executable: ``path`` if given, else the newest ``build*/bench_core``
+    (or one level deeper) under the repository root; None if there is none."""
+    if path is not None:
+        p = Path(path)
+        if not (p.is_file() and os.access(p, os.X_OK)):
+            raise SystemExit(f"--bench-core: {path} is not an executable file")
+        return p
+    found = [p for pattern in ("build*/bench_core", "build*/*/bench_core") for p in ROOT.glob(pattern)
+             if p.is_file() and os.access(p, os.X_OK)]
+    return max(found, key=lambda p: p.stat().st_mtime) if found else None
+
+
+def run_bench_core(exe, integrator, iters, repeats):
+    out = subprocess.run([str(exe), "--only", integrator, "--iters", str(iters), "--repeats", str(repeats)],
+                         capture_output=True, text=True, timeout=600)
+    if out.returncode != 0:
+        raise RuntimeError(f"{exe} failed ({out.returncode}): {out.stderr.strip()}")
+    return json.loads(out.stdout)[integrator]
+
+
+def bench_overhead(exe, model, policy, s, integrator=DEFAULT_INTEGRATOR):
+    """P(z*) and P.jacobian(z*) from Python minus the same calls in C++ (``bench_core``), at the
+    default settings. ``s.overhead_rounds`` rounds alternate the executable and the Python
+    loops (the same numbers of calls and repeats), so that both see the same machine; the
+    overhead is the median over the rounds of the difference of the two medians."""
+    log(f"Python overhead ({integrator}, {exe.relative_to(ROOT) if exe.is_relative_to(ROOT) else exe}) ...")
+    P = return_map(model, policy, integrator)
+    n_stride, n_jac, reps = s.overhead_iters, max(1, s.overhead_iters // 4), s.repeats
+    rounds = []
+    for _ in range(s.overhead_rounds):
+        cpp = run_bench_core(exe, integrator, n_stride, reps)
+        py_stride, z1 = timed(lambda: P(Z_STAR), n_stride, reps)
+        py_jac, _ = timed(lambda: P.jacobian(Z_STAR), n_jac, reps)
+        rounds.append(dict(cpp_stride=cpp["stride_s"], cpp_stride_min=cpp["stride_min_s"],
+                           cpp_jacobian=cpp["jacobian_s"], cpp_jacobian_min=cpp["jacobian_min_s"],
+                           py_stride=py_stride["median"], py_stride_min=py_stride["min"],
+                           py_jacobian=py_jac["median"], py_jacobian_min=py_jac["min"]))
+    med = lambda key: statistics.median(r[key] for r in rounds)
+    r = dict(executable=str(exe), executable_built=datetime.datetime.fromtimestamp(exe.stat().st_mtime)
+             .isoformat(timespec="seconds"), integrator=integrator, rounds=rounds,
+             same_result=max_err(cpp["z"], z1))
+    for q in ("stride", "jacobian"):
+        r[f"cpp_{q}"], r[f"py_{q}"] = med(f"cpp_{q}"), med(f"py_{q}")
+        r[f"overhead_{q}"] = statistics.median(x[f"py_{q}"] - x[f"cpp_{q}"] for x in rounds)
+        r[f"overhead_{q}_min"] = (min(x[f"py_{q}_min"] for x in rounds) - min(x[f"cpp_{q}_min"] for x in rounds))
     return r
 
 
@@ -316,6 +480,12 @@ def git_revision():
     return (rev + ("+dirty" if dirty else "")) if rev else "unknown"
 
 
+def module_location():
+    """Whether stridemap was imported from this repository's python/ or from elsewhere."""
+    path = Path(sm.__file__).resolve()
+    return "in-tree python/" if path.is_relative_to(ROOT) else "installed package"
+
+
 def core_build():
     """sha256 prefix and modification time of the compiled module, to identify the build."""
     path = Path(sm._core.__file__)
@@ -331,7 +501,7 @@ def machine_info():
         cpu=cpu_model(), cores=os.cpu_count(), usable_cores=affinity,
         system=f"{platform.system()} {platform.release()} {platform.machine()}",
         python=platform.python_version(), numpy=np.__version__, scipy=scipy.__version__,
-        stridemap=sm.__version__, revision=git_revision(), core_build=core_build(), libraries=debian_versions(),
+        stridemap=sm.__version__, module=module_location(), revision=git_revision(), core_build=core_build(), libraries=debian_versions(),
         parallel_baseline=parallel_baseline(),
     )
     return info
@@ -380,8 +550,15 @@ def after_run(machine, other_load):
 
 
 # -- report ---------------------------------------------------------------------------------
-def fmt_ms(x):
-    return f"{1e3 * x:.3g} ms" if x < 1 else f"{x:.3g} s"
+LABELS = dict(dop853="C++ dop853", cvodes="C++ CVODES", arkode="C++ ARKODE")
+
+
+def fmt_time(x):
+    if not np.isfinite(x):
+        return "—"
+    if abs(x) < 1e-3:
+        return f"{1e6 * x:.3g} µs"
+    return f"{1e3 * x:.3g} ms" if abs(x) < 1 else f"{x:.3g} s"
 
 
 def fmt_rate(x):
@@ -392,61 +569,143 @@ def fmt_err(x):
     return f"{x:.1e}"
 
 
+def met(ok):
+    return "yes" if ok else "**no**"
+
+
 def render(results):
     """The Markdown table and the notes under it."""
-    c, a, s = results["cvodes"], results["arkode"], results["scipy"]
-    refs, m = results["references"], results["machine"]
+    names = results["integrators"]
+    s, refs, m = results["scipy"], results["references"], results["machine"]
+    tight, ov = results.get("tight"), results.get("overhead")
+    d = results.get(DEFAULT_INTEGRATOR)
+    T = TARGETS
 
-    def speedup(key, rate=False):
+    def cells(fn):
+        return [fn(results[n]) for n in names]
+
+    def speedups(key, rate=False):
         def one(r):
             x = r[key]["median"] / s[key]["median"] if rate else s[key]["median"] / r[key]["median"]
-            return f"{x:.3g}×"
-        return f"{one(c)} / {one(a)}"
+            return f"{x:,.4g}×"
+        return " / ".join(cells(one))
 
-    def batch2_speedup():
-        return " / ".join(f"{r['batch_2']['median'] / s['batch_1']['median']:.3g}×" for r in (c, a))
+    def default_only(text):
+        return [text if n == DEFAULT_INTEGRATOR else "—" for n in names]
 
+    def row(label, cpp, scipy_cell, speedup, target="—", ok=None):
+        return (label, *cpp, scipy_cell, speedup, target, "—" if ok is None else met(ok))
+
+    speedup_stride = s["stride"]["median"] / d["stride"]["median"] if d else float("nan")
     rows = [
-        ("stride P(z), time", *(fmt_ms(r["stride"]["median"]) for r in (c, a, s)), speedup("stride")),
-        ("stride + Jacobian, time (scipy: central differences, 11 strides)",
-         *(fmt_ms(r["jacobian"]["median"]) for r in (c, a, s)), speedup("jacobian")),
-        ("fixed-point solve from a 1e-3 guess, time",
-         *(fmt_ms(r["fixed_point"]["median"]) for r in (c, a, s)), speedup("fixed_point")),
-        ("fixed-point solve, iterations (scipy: Jacobians, strides)",
-         str(c["fixed_point_iterations"]), str(a["fixed_point_iterations"]),
-         f"{s['fixed_point_iterations']} ({s['fixed_point_strides']} strides)", "—"),
-        (f"batch, 1 thread (scipy: serial loop), N = {c['batch_1']['iters']} / {s['batch_1']['iters']}",
-         *(fmt_rate(r["batch_1"]["median"]) for r in (c, a, s)), speedup("batch_1", rate=True)),
-        ("batch, 2 threads", fmt_rate(c["batch_2"]["median"]), fmt_rate(a["batch_2"]["median"]),
-         "— (serial)", f"{batch2_speedup()} (vs serial scipy)"),
-        ("batch, 2 threads / 1 thread", f"{c['batch_scaling']:.2f}", f"{a['batch_scaling']:.2f}", "—", "—"),
-        ("error of P(z): max \\|P(z) − z_ref\\|", *(fmt_err(r["stride_error"]) for r in (c, a, s)), "—"),
-        ("error of DP: max \\|DP − DP_ref\\|", *(fmt_err(r["jacobian_error"]) for r in (c, a, s)), "—"),
-        ("error of the fixed point: max \\|z* − z_ref*\\|",
-         *(fmt_err(r["fixed_point_error"]) for r in (c, a, s)), "—"),
-        ("error of the batch: max over rows \\|P(z_i) − ref_i\\|",
-         *(fmt_err(r["batch_error"]) for r in (c, a, s)), "—"),
+        row("stride P(z), default settings, time", cells(lambda r: fmt_time(r["stride"]["median"])),
+            fmt_time(s["stride"]["median"]), speedups("stride"),
+            f"≤ {fmt_time(T['stride'])}; ≥ {T['speedup_stride']:.0f}× vs scipy",
+            d and d["stride"]["median"] <= T["stride"] and speedup_stride >= T["speedup_stride"]),
+        row("error of P(z): max \\|P(z) − z_ref\\|", cells(lambda r: fmt_err(r["stride_error"])),
+            fmt_err(s["stride_error"]), "—", f"≤ {T['stride_error']:g}", d and d["stride_error"] <= T["stride_error"]),
     ]
-    head = ("quantity", "C++ CVODES", "C++ ARKODE", "scipy (DOP853)", "speed-up C++ vs scipy (CVODES / ARKODE)")
+    if tight:
+        rows += [
+            row(f"stride P(z), tight settings (dop853 at rtol = atol = {tight['tol']:g}), time",
+                default_only(fmt_time(tight["stride"]["median"])), "—", "—",
+                f"< {fmt_time(T['stride_tight'])} (heyoka)", tight["stride"]["median"] < T["stride_tight"]),
+            row("error of the tight stride", default_only(fmt_err(tight["stride_error"])), "—", "—",
+                f"≤ {TIGHT_ERROR:g}", tight["reached"]),
+        ]
+    rows += [
+        row("stride + exact DP, default settings, time (scipy: central differences, 11 strides)",
+            cells(lambda r: fmt_time(r["jacobian"]["median"])), fmt_time(s["jacobian"]["median"]),
+            speedups("jacobian"), f"≤ {fmt_time(T['jacobian'])} (heyoka 170 µs)",
+            d and d["jacobian"]["median"] <= T["jacobian"]),
+        row("error of DP: max \\|DP − DP_ref\\| / max \\|DP_ref\\|", cells(lambda r: fmt_err(r["jacobian_rel_error"])),
+            fmt_err(s["jacobian_rel_error"]), "—", f"≤ {T['jacobian_error']:g}",
+            d and d["jacobian_rel_error"] <= T["jacobian_error"]),
+        row("fixed-point solve from a 1e-3 guess, time", cells(lambda r: fmt_time(r["fixed_point"]["median"])),
+            fmt_time(s["fixed_point"]["median"]), speedups("fixed_point"), f"≤ {fmt_time(T['fixed_point'])}",
+            d and d["fixed_point"]["median"] <= T["fixed_point"]),
+        row("fixed-point solve, iterations (scipy: Jacobians, strides)",
+            cells(lambda r: str(r["fixed_point_iterations"])),
+            f"{s['fixed_point_iterations']} ({s['fixed_point_strides']} strides)", "—"),
+        row("error of the fixed point: max \\|z* − z_ref*\\|", cells(lambda r: fmt_err(r["fixed_point_error"])),
+            fmt_err(s["fixed_point_error"]), "—"),
+        row(f"batch, 1 thread (scipy: serial loop), N = {results['settings']['batch_n']} / {s['batch_1']['iters']}",
+            cells(lambda r: fmt_rate(r["batch_1"]["median"])), fmt_rate(s["batch_1"]["median"]),
+            speedups("batch_1", rate=True), f"≥ {T['batch_1']:,.0f} /s", d and d["batch_1"]["median"] >= T["batch_1"]),
+        row("batch, 2 threads", cells(lambda r: fmt_rate(r["batch_2"]["median"])), "— (serial)",
+            " / ".join(cells(lambda r: f"{r['batch_2']['median'] / s['batch_1']['median']:,.4g}×")) + " (vs serial scipy)"),
+        row("batch, 2 threads / 1 thread", cells(lambda r: f"{r['batch_scaling']:.2f}"), "—", "—",
+            f"≥ {T['batch_scaling']}", d and d["batch_scaling"] >= T["batch_scaling"]),
+        row("error of the batch: max over rows \\|P(z_i) − ref_i\\|", cells(lambda r: fmt_err(r["batch_error"])),
+            fmt_err(s["batch_error"]), "—"),
+    ]
+    if ov:
+        rows += [
+            row("P(z) and P(z) + DP in C++ (bench_core), time",
+                default_only(f"{fmt_time(ov['cpp_stride'])}, {fmt_time(ov['cpp_jacobian'])}"), "—", "—"),
+            row("Python overhead of P(z): Python − C++ (min − min)",
+                default_only(f"{fmt_time(ov['overhead_stride'])} ({fmt_time(ov['overhead_stride_min'])})"), "—", "—",
+                f"≤ {fmt_time(T['overhead'])}", ov["overhead_stride"] <= T["overhead"]),
+            row("Python overhead of P.jacobian(z): Python − C++ (min − min)",
+                default_only(f"{fmt_time(ov['overhead_jacobian'])} ({fmt_time(ov['overhead_jacobian_min'])})"),
+                "—", "—"),
+        ]
+    else:
+        rows += [row("Python overhead of P(z): Python − C++", default_only("not measured (no bench_core)"),
+                     "—", "—", f"≤ {fmt_time(T['overhead'])}")]
+    head = ("quantity", *(LABELS[n] for n in names), "scipy (DOP853)",
+            f"speed-up C++ vs scipy ({' / '.join(LABELS[n][4:] for n in names)})", f"target ({DEFAULT_INTEGRATOR})",
+            "met")
     lines = ["| " + " | ".join(head) + " |", "|" + "|".join([":---"] + ["---:"] * (len(head) - 1)) + "|"]
-    lines += ["| " + " | ".join(row) + " |" for row in rows]
+    lines += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
+
     libs = ", ".join(f"{k} {v}" for k, v in m["libraries"].items()) or "unknown"
+    checks = "; ".join(f"{name.upper() if name != 'dop853' else name} at {TOL_REF:g} by "
+                       f"{refs[f'check_stride_{name}']:.1e} in P(z*), {refs[f'check_jacobian_{name}']:.1e} in DP "
+                       f"and {refs[f'check_batch_{name}']:.1e} in the batch"
+                       for name in ("dop853", "arkode") if f"check_stride_{name}" in refs)
     notes = [
         "",
-        f"Bounding model (Scout II), touchdown angles {TOUCHDOWN}, fixed point z* at xd = {SPEED} m/s; "
-        f"rtol = atol = {TOL:g} everywhere; medians of {results['settings']['repeats']} repeats"
-        f"{' (--quick)' if results['quick'] else ''}. Speed-up = scipy time / C++ time "
-        f"(for throughputs C++ / scipy).",
+        f"Bounding model (Scout II), touchdown angles {TOUCHDOWN}, fixed point z* at xd = {SPEED} m/s. "
+        f"Default settings: `sm.ReturnMap(model, policy)` ({DEFAULT_INTEGRATOR}, rtol = atol = {TOL:g}); "
+        f"CVODES and ARKODE at the same tolerances, scipy `solve_ivp` DOP853 at rtol = atol = {TOL:g}. "
+        f"Medians of {results['settings']['repeats']} repeats{' (--quick)' if results['quick'] else ''}, "
+        f"each C++ repeat a loop of about {results['settings']['repeat_s']:g} s. Speed-up = scipy time / C++ time "
+        f"(for throughputs C++ / scipy). Targets are for {DEFAULT_INTEGRATOR}; "
+        f"heyoka's figures are those of bench_peers.py (tol = 2.2e-16 for the stride, error ≈ 1e-14).",
         "",
-        f"References at rtol = atol = {TOL_REF:g} (C++ CVODES): z_ref = P(z*), DP_ref (max \\|DP_ref\\| = "
+        f"References at rtol = atol = {TOL_REF:g} (C++ CVODES, strides integrated with their variational "
+        f"equations): z_ref = P(z*), DP_ref (max \\|DP_ref\\| = "
         f"{refs['jacobian_scale']:.3g}), ref_i = P(z_i); z_ref* = z*, whose residual at {TOL_REF:g} is "
         f"{refs['fixed_point_residual']:.1e}. Checks of the references: scipy at {TOL_REF:g} differs by "
-        f"{refs['check_stride_scipy']:.1e} in P(z*); ARKODE at {TOL_REF:g} by {refs['check_jacobian_arkode']:.1e} "
-        f"in DP and {refs['check_batch_arkode']:.1e} in the batch.",
+        f"{refs['check_stride_scipy']:.1e} in P(z*); {checks}.",
+    ]
+    if tight:
+        scan = ", ".join(f"{x['tol']:g} → {x['stride_error']:.1e}" for x in tight["scan"])
+        notes += ["", f"Tight settings: the loosest rtol = atol of {', '.join(f'{t:g}' for t in TIGHT_TOLS)} whose "
+                      f"dop853 stride error is ≤ {TIGHT_ERROR:g}; errors measured (rtol → error): {scan}."
+                      + ("" if tight["reached"] else " None reached it: the row shows the tightest.")]
+    if ov:
+        exe = Path(ov["executable"])
+        exe = exe.relative_to(ROOT) if exe.is_relative_to(ROOT) else exe
+        notes += ["", f"Python overhead: `{exe}` (built {ov['executable_built']}) and the same Python loops alternate "
+                      f"in {len(ov['rounds'])} rounds of {results['settings']['overhead_iters']} P(z) and "
+                      f"{max(1, results['settings']['overhead_iters'] // 4)} P.jacobian calls × "
+                      f"{results['settings']['repeats']} repeats; the overhead is the median over the rounds of "
+                      f"Python − C++. Python {fmt_time(ov['py_stride'])} and {fmt_time(ov['py_jacobian'])}, C++ "
+                      f"{fmt_time(ov['cpp_stride'])} and {fmt_time(ov['cpp_jacobian'])}; in parentheses, the difference of "
+                      f"the fastest repeats of all rounds, less sensitive to other load. "
+                      f"bench_core's P(z*) differs from the module's by {ov['same_result']:.1e}"
+                      + (" (the same computation)." if ov["same_result"] == 0.0 else
+                         ": they are not built from the same sources or flags, the overhead is unreliable.")]
+    else:
+        notes += ["", "Python overhead not measured: `bench_core` is not built. Build it from the repository root "
+                      f"with `{BUILD_BENCH_CORE}` (or pass `--bench-core PATH`)."]
+    notes += [
         "",
         f"Machine ({m['date']}): {m['cpu']}, {m['cores']} cores ({m['usable_cores']} usable), {m['system']}; "
         f"Python {m['python']}, numpy {m['numpy']}, scipy {m['scipy']}, "
-        f"stridemap {m['stridemap']} ({m['revision']}; {m['core_build']}); {libs}. "
+        f"stridemap {m['stridemap']} ({m['module']}, {m['core_build']}; repository at {m['revision']}); {libs}. "
         f"GIL-free 2-thread / 1-thread baseline (hashlib): {m['parallel_baseline']:.2f} before, "
         f"{results['after']['parallel_baseline']:.2f} after the run; CPU used by other processes during the run: "
         f"{results['after']['other_load']:.2f} cores on average.",
@@ -458,24 +717,37 @@ def render(results):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--quick", action="store_true", help="fewer iterations and repeats (< 1 min)")
+    ap.add_argument("--quick", action="store_true", help="fewer repeats, shorter loops (about 30 s)")
     ap.add_argument("--json", metavar="FILE", help="also write every sample and setting to FILE")
+    ap.add_argument("--bench-core", metavar="PATH",
+                    help="the bench_core executable (default: the newest build*/bench_core of the repository)")
     args = ap.parse_args(argv)
     settings = QUICK if args.quick else FULL
+    exe = find_bench_core(args.bench_core)
     t_start = time.perf_counter()
     other_load = OtherLoad()
 
     model = sm.models.Bounding()
     policy = sm.policies.FixedTouchdown(anterior=TOUCHDOWN[0], posterior=TOUCHDOWN[1])
+    integrators = available_integrators(model, policy)
+    warnings = [w for w in (check_defaults(model, policy, integrators),) if w]
     Z_batch = batch_states(settings.batch_n, model)
-    results = dict(quick=args.quick, settings=asdict(settings), machine=machine_info())
-    refs = references(model, policy, Z_batch)
-    for integrator in INTEGRATORS:
+    results = dict(quick=args.quick, settings=asdict(settings), targets=TARGETS, integrators=integrators,
+                   machine=machine_info())
+    refs = references(model, policy, Z_batch, integrators)
+    for integrator in integrators:
         results[integrator] = bench_cpp(integrator, model, policy, settings, Z_batch, refs)
+    if "dop853" in integrators:
+        results["tight"] = bench_tight(model, policy, settings, refs)
+    if exe is not None and DEFAULT_INTEGRATOR in integrators:
+        results["overhead"] = bench_overhead(exe, model, policy, settings)
+    elif exe is None:
+        log(f"bench_core not found: build it with `{BUILD_BENCH_CORE}`; skipping the Python overhead")
     results["scipy"] = bench_scipy(settings, model, Z_batch, refs)
     results["references"] = {k: v for k, v in refs.items() if not isinstance(v, np.ndarray)}
     results["elapsed_s"] = time.perf_counter() - t_start
-    results["after"], results["warnings"] = after_run(results["machine"], other_load.cores())
+    results["after"], more = after_run(results["machine"], other_load.cores())
+    results["warnings"] = warnings + more
 
     print(render(results))
     print(f"\n(total {results['elapsed_s']:.0f} s)", flush=True)

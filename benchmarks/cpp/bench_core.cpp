@@ -1,16 +1,27 @@
 // C++ timings of the Scout II stride (the problem of benchmarks/bench_strides.py):
 // P(z) and P(z) with its exact Jacobian for each backend, called directly on the
-// core, so that bench_strides.py can report the Python binding's overhead as the
-// difference to the same call made from Python. Prints one JSON object.
+// core at its default settings (rtol = atol = 1e-10), so that bench_strides.py can
+// report the Python binding's overhead as the difference to the same call made from
+// Python. Prints one JSON object:
 //
-//   bench_core [--quick]
+//   {"dop853": {"stride_s": median, "stride_min_s": min,
+//               "jacobian_s": median, "jacobian_min_s": min, "z": P(z)}, ...}
+//
+// "z" (17 digits) lets the caller check that it runs the same code as this executable.
+//
+//   bench_core [--quick] [--only dop853|cvodes|arkode] [--iters N] [--repeats R]
+//
+// --iters is the number of dop853 stride calls per repeat (the Jacobian loop makes a
+// quarter of it, the SUNDIALS backends a twentieth); --repeats the number of repeats.
 #include <algorithm>
 #include <chrono>
-#include <functional>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
+#include <functional>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "stridemap/analysis/return_map.hpp"
@@ -21,7 +32,8 @@ using namespace stridemap;
 
 namespace {
 
-double seconds_per_call(const std::function<void()>& fn, int iters, int repeats) {
+// (median, min) of the seconds per call over `repeats` loops of `iters` calls, after one warm-up call.
+std::pair<double, double> seconds_per_call(const std::function<void()>& fn, int iters, int repeats) {
   fn();
   std::vector<double> s;
   for (int r = 0; r < repeats; ++r) {
@@ -31,18 +43,41 @@ double seconds_per_call(const std::function<void()>& fn, int iters, int repeats)
     s.push_back(std::chrono::duration<double>(t1 - t0).count() / iters);
   }
   std::sort(s.begin(), s.end());
-  return s[s.size() / 2];
+  return {s[s.size() / 2], s.front()};
 }
 
 const char* name(IntegratorKind k) {
   return k == IntegratorKind::kDop853 ? "dop853" : k == IntegratorKind::kCvodes ? "cvodes" : "arkode";
 }
 
+int usage() {
+  std::fprintf(stderr, "usage: bench_core [--quick] [--only dop853|cvodes|arkode] [--iters N] [--repeats R]\n");
+  return 2;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  const bool quick = argc > 1 && std::strcmp(argv[1], "--quick") == 0;
-  const int iters = quick ? 200 : 2000, repeats = quick ? 5 : 9;
+  int iters = 2000, repeats = 9;
+  std::string only;
+  for (int i = 1; i < argc; ++i) {
+    const bool has_value = i + 1 < argc;
+    if (std::strcmp(argv[i], "--quick") == 0) {
+      iters = 200;
+      repeats = 5;
+    } else if (std::strcmp(argv[i], "--only") == 0 && has_value) {
+      only = argv[++i];
+    } else if (std::strcmp(argv[i], "--iters") == 0 && has_value) {
+      iters = std::atoi(argv[++i]);
+    } else if (std::strcmp(argv[i], "--repeats") == 0 && has_value) {
+      repeats = std::atoi(argv[++i]);
+    } else {
+      return usage();
+    }
+  }
+  if (iters < 1 || repeats < 1 || !(only.empty() || only == "dop853" || only == "cvodes" || only == "arkode"))
+    return usage();
+
   auto model = std::make_shared<Bounding>();
   auto policy = std::make_shared<FixedControls>(
       *model, std::vector<std::string>{"touchdown_anterior", "touchdown_posterior"},
@@ -52,19 +87,24 @@ int main(int argc, char** argv) {
   std::printf("{");
   bool first = true;
   for (IntegratorKind kind : {IntegratorKind::kDop853, IntegratorKind::kCvodes, IntegratorKind::kArkode}) {
-    SimulationOptions opt;
+    if (!only.empty() && only != name(kind)) continue;
+    SimulationOptions opt;  // the defaults: rtol = atol = 1e-10
     opt.integrator = kind;
     ReturnMap P(model, policy, model->anterior_touchdown_section(), opt);
     Workspace ws;
     StrideEvaluation ev;
     const Vec& alpha = P.alpha();
     const int k = kind == IntegratorKind::kDop853 ? 1 : 20;  // SUNDIALS: fewer calls
-    const double t_stride = seconds_per_call(
-        [&] { P.evaluate_into(z, alpha, Derivatives::kNone, ws, ev); }, iters / k, repeats);
-    const double t_jac = seconds_per_call(
+    const auto stride = seconds_per_call(
+        [&] { P.evaluate_into(z, alpha, Derivatives::kNone, ws, ev); }, std::max(1, iters / k), repeats);
+    const Vec z1 = ev.z;
+    const auto jac = seconds_per_call(
         [&] { P.evaluate_into(z, alpha, Derivatives::kState, ws, ev); }, std::max(1, iters / (4 * k)), repeats);
-    std::printf("%s\"%s\": {\"stride_s\": %.6e, \"jacobian_s\": %.6e}", first ? "" : ", ", name(kind),
-                t_stride, t_jac);
+    std::printf("%s\"%s\": {\"stride_s\": %.6e, \"stride_min_s\": %.6e, \"jacobian_s\": %.6e, "
+                "\"jacobian_min_s\": %.6e, \"z\": [",
+                first ? "" : ", ", name(kind), stride.first, stride.second, jac.first, jac.second);
+    for (Eigen::Index i = 0; i < z1.size(); ++i) std::printf("%s%.17g", i ? ", " : "", z1[i]);
+    std::printf("]}");
     first = false;
   }
   std::printf("}\n");
