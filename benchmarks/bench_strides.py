@@ -643,11 +643,9 @@ def render(results):
         rows += [
             row("P(z) and P(z) + DP in C++ (bench_core), time",
                 default_only(f"{fmt_time(ov['cpp_stride'])}, {fmt_time(ov['cpp_jacobian'])}"), "—", "—"),
-            row("Python overhead of P(z): Python − C++ (min − min)",
-                default_only(f"{fmt_time(ov['overhead_stride'])} ({fmt_time(ov['overhead_stride_min'])})"), "—", "—",
+            row("Python overhead of P(z): Python − C++", default_only(fmt_time(ov["overhead_stride"])), "—", "—",
                 f"≤ {fmt_time(T['overhead'])}", ov["overhead_stride"] <= T["overhead"]),
-            row("Python overhead of P.jacobian(z): Python − C++ (min − min)",
-                default_only(f"{fmt_time(ov['overhead_jacobian'])} ({fmt_time(ov['overhead_jacobian_min'])})"),
+            row("Python overhead of P.jacobian(z): Python − C++", default_only(fmt_time(ov["overhead_jacobian"])),
                 "—", "—"),
         ]
     else:
@@ -693,8 +691,9 @@ def render(results):
                       f"{max(1, results['settings']['overhead_iters'] // 4)} P.jacobian calls × "
                       f"{results['settings']['repeats']} repeats; the overhead is the median over the rounds of "
                       f"Python − C++. Python {fmt_time(ov['py_stride'])} and {fmt_time(ov['py_jacobian'])}, C++ "
-                      f"{fmt_time(ov['cpp_stride'])} and {fmt_time(ov['cpp_jacobian'])}; in parentheses, the difference of "
-                      f"the fastest repeats of all rounds, less sensitive to other load. "
+                      f"{fmt_time(ov['cpp_stride'])} and {fmt_time(ov['cpp_jacobian'])} (medians over the rounds); the "
+                      f"fastest repeats of all rounds differ by {fmt_time(ov['overhead_stride_min'])} and "
+                      f"{fmt_time(ov['overhead_jacobian_min'])}. On a busy machine both differences are noise. "
                       f"bench_core's P(z*) differs from the module's by {ov['same_result']:.1e}"
                       + (" (the same computation)." if ov["same_result"] == 0.0 else
                          ": they are not built from the same sources or flags, the overhead is unreliable.")]
