@@ -408,7 +408,7 @@ def bench_overhead(exe, model, policy, s, integrator=DEFAULT_INTEGRATOR):
     for _ in range(s.overhead_rounds):
         cpp = run_bench_core(exe, integrator, n_stride, reps)
         py_stride, z1 = timed(lambda: P(Z_STAR), n_stride, reps)
-        py_jac, _ = timed(lambda: P.jacobian(Z_STAR), n_jac, reps)
+        py_jac, (_, J) = timed(lambda: P.jacobian(Z_STAR), n_jac, reps)
         rounds.append(dict(cpp_stride=cpp["stride_s"], cpp_stride_min=cpp["stride_min_s"],
                            cpp_jacobian=cpp["jacobian_s"], cpp_jacobian_min=cpp["jacobian_min_s"],
                            py_stride=py_stride["median"], py_stride_min=py_stride["min"],
@@ -416,7 +416,9 @@ def bench_overhead(exe, model, policy, s, integrator=DEFAULT_INTEGRATOR):
     med = lambda key: statistics.median(r[key] for r in rounds)
     r = dict(executable=str(exe), executable_built=datetime.datetime.fromtimestamp(exe.stat().st_mtime)
              .isoformat(timespec="seconds"), integrator=integrator, rounds=rounds,
-             same_result=max_err(cpp["z"], z1))
+             same_result=max(max_err(cpp["z"], z1), max_err(cpp["jacobian"], J)),
+             module_built=datetime.datetime.fromtimestamp(Path(sm._core.__file__).stat().st_mtime)
+             .isoformat(timespec="seconds"))
     for q in ("stride", "jacobian"):
         r[f"cpp_{q}"], r[f"py_{q}"] = med(f"cpp_{q}"), med(f"py_{q}")
         r[f"overhead_{q}"] = statistics.median(x[f"py_{q}"] - x[f"cpp_{q}"] for x in rounds)
@@ -694,9 +696,11 @@ def render(results):
                       f"{fmt_time(ov['cpp_stride'])} and {fmt_time(ov['cpp_jacobian'])} (medians over the rounds); the "
                       f"fastest repeats of all rounds differ by {fmt_time(ov['overhead_stride_min'])} and "
                       f"{fmt_time(ov['overhead_jacobian_min'])}. On a busy machine both differences are noise. "
-                      f"bench_core's P(z*) differs from the module's by {ov['same_result']:.1e}"
-                      + (" (the same computation)." if ov["same_result"] == 0.0 else
-                         ": they are not built from the same sources or flags, the overhead is unreliable.")]
+                      f"bench_core's P(z*) and DP differ from the module's by {ov['same_result']:.1e}"
+                      + (" (the same results; that does not prove the same build)." if ov["same_result"] == 0.0 else
+                         ": they are not built from the same sources or flags, the overhead is unreliable.")
+                      + (f" bench_core is older than the module (built {ov['module_built']}): rebuild it if the "
+                         "sources changed." if ov["executable_built"] < ov["module_built"] else "")]
     else:
         notes += ["", "Python overhead not measured: `bench_core` is not built. Build it from the repository root "
                       f"with `{BUILD_BENCH_CORE}` (or pass `--bench-core PATH`)."]

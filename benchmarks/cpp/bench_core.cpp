@@ -5,9 +5,10 @@
 // Python. Prints one JSON object:
 //
 //   {"dop853": {"stride_s": median, "stride_min_s": min,
-//               "jacobian_s": median, "jacobian_min_s": min, "z": P(z)}, ...}
+//               "jacobian_s": median, "jacobian_min_s": min, "z": P(z), "jacobian": DP}, ...}
 //
-// "z" (17 digits) lets the caller check that it runs the same code as this executable.
+// "z" and "jacobian" (row by row, 17 digits) let the caller check that it runs the same
+// computation as this executable.
 //
 //   bench_core [--quick] [--only dop853|cvodes|arkode] [--iters N] [--repeats R]
 //
@@ -100,10 +101,17 @@ int main(int argc, char** argv) {
     const Vec z1 = ev.z;
     const auto jac = seconds_per_call(
         [&] { P.evaluate_into(z, alpha, Derivatives::kState, ws, ev); }, std::max(1, iters / (4 * k)), repeats);
+    const Mat J = ev.jacobian;
     std::printf("%s\"%s\": {\"stride_s\": %.6e, \"stride_min_s\": %.6e, \"jacobian_s\": %.6e, "
                 "\"jacobian_min_s\": %.6e, \"z\": [",
                 first ? "" : ", ", name(kind), stride.first, stride.second, jac.first, jac.second);
     for (Eigen::Index i = 0; i < z1.size(); ++i) std::printf("%s%.17g", i ? ", " : "", z1[i]);
+    std::printf("], \"jacobian\": [");
+    for (Eigen::Index i = 0; i < J.rows(); ++i) {
+      std::printf("%s[", i ? ", " : "");
+      for (Eigen::Index j = 0; j < J.cols(); ++j) std::printf("%s%.17g", j ? ", " : "", J(i, j));
+      std::printf("]");
+    }
     std::printf("]}");
     first = false;
   }
