@@ -646,7 +646,8 @@ def render(results):
             row("P(z) and P(z) + DP in C++ (bench_core), time",
                 default_only(f"{fmt_time(ov['cpp_stride'])}, {fmt_time(ov['cpp_jacobian'])}"), "—", "—"),
             row("Python overhead of P(z): Python − C++", default_only(fmt_time(ov["overhead_stride"])), "—", "—",
-                f"≤ {fmt_time(T['overhead'])}", ov["overhead_stride"] <= T["overhead"]),
+                f"≤ {fmt_time(T['overhead'])}",
+                ov["overhead_stride"] <= T["overhead"] if ov["same_result"] == 0.0 else None),
             row("Python overhead of P.jacobian(z): Python − C++", default_only(fmt_time(ov["overhead_jacobian"])),
                 "—", "—"),
         ]
