@@ -1044,7 +1044,6 @@ TEST(SensitivityErrorControl, ExcludingSensitivitiesKeepsTheJacobians) {
     SCOPED_TRACE(stridemap::integrator_name(kind));
     auto b = std::make_shared<Bounding>();
     SimulationOptions o = map_options(kind);
-    o.sensitivity_error_control = true;
     const ReturnMap controlled(b, bounding_fixed_controls(*b), b->anterior_touchdown_section(), o);
     o.sensitivity_error_control = false;
     const ReturnMap free_steps(b, bounding_fixed_controls(*b), b->anterior_touchdown_section(), o);
@@ -1053,9 +1052,6 @@ TEST(SensitivityErrorControl, ExcludingSensitivitiesKeepsTheJacobians) {
     const StrideEvaluation c = free_steps.evaluate(bounding_fixed_point(), Derivatives::kStateAndParameters, ws);
     // The state is integrated to the same tolerance either way.
     EXPECT_LT((a.z - c.z).cwiseAbs().maxCoeff(), 1e-9);
-    // Unset, the option takes the backend's default.
-    SimulationOptions d = map_options(kind);
-    EXPECT_EQ(d.sensitivities_in_error_test(), kind != IntegratorKind::kDop853);
     EXPECT_TRUE(jacobian_near(c.jacobian, a.jacobian, 1e-6, 1e-8));
     EXPECT_TRUE(jacobian_near(c.parameter_jacobian, a.parameter_jacobian, 1e-6, 1e-8));
   }

@@ -607,7 +607,7 @@ class Run {
       for (std::size_t i = 0; i < gl.size(); ++i) m_.dirs[i] = m_.masked[i] ? 1 : -1;
       try {
         solver.start(ode, t_, y.data(), m_.dirs.data(), t_stop, opt_.rtol, opt_.atol,
-                     opt_.max_steps, opt_.max_step, opt_.sensitivities_in_error_test() ? ny : nx_,
+                     opt_.max_steps, opt_.max_step, opt_.sensitivity_error_control ? ny : nx_,
                      first_step);
         OdeStop stop;
         double t_prev = t_;

@@ -28,7 +28,6 @@
 #include <chrono>
 #include <cstddef>
 #include <map>
-#include <optional>
 #include <memory>
 #include <tuple>
 #include <vector>
@@ -58,17 +57,13 @@ struct SimulationOptions {
   double dense_dt = 0.0;        ///< spacing of recorded trajectory samples, s (0: steps only; else >= kMinDenseDt)
   long max_samples = 1000000;   ///< most trajectory samples one simulate() call records
   /// Whether the variational (sensitivity) components enter the integrator's
-  /// error test; with false the steps are chosen by the state alone. Unset: the
-  /// backend's default, which is false for the native backend (its sensitivities
-  /// are integrated on the state's steps, so DP is the exact derivative of the
-  /// computed map; measured relative error of DP on the Scout II stride at
-  /// 1e-10: 4e-10) and true for the SUNDIALS backends (whose DP is about 6 times
-  /// less accurate without it).
-  std::optional<bool> sensitivity_error_control;
-  /// The value of sensitivity_error_control in effect for the chosen backend.
-  bool sensitivities_in_error_test() const {
-    return sensitivity_error_control.value_or(integrator != IntegratorKind::kDop853);
-  }
+  /// error test. With false the steps are chosen by the state alone (the
+  /// variational system is then integrated on the state's steps, so DP is the
+  /// exact derivative of the computed map): about 16 % less work for the native
+  /// backend on the Scout II stride, but the steps may be too long for the
+  /// sensitivities of a model with sharp transients (the pronk's leg
+  /// trajectories: relative error of DP 6e-7 instead of 3e-10 at 1e-10).
+  bool sensitivity_error_control = true;
   /// Throws InvalidArgument naming the first invalid option.
   void validate() const;
 };
