@@ -494,6 +494,16 @@ TEST_P(ModelDerivatives, VectorFieldJacobians) {
     // Smooth closed-form expressions: see kStep / kRtol.
     EXPECT_TRUE(jacobian_near(fx, central_difference(f_of_x, s.x, kStep), kRtol, kAtol)) << "df/dx";
     EXPECT_TRUE(jacobian_near(fp, central_difference(f_of_p, s.p, kStep), kRtol, kAtol)) << "df/dp";
+    // The declared kinematic rows are exactly f_i = x_{nq + i}.
+    const int nq = ph.kinematic_rows();
+    ASSERT_LE(2 * nq, nx());
+    Vec f(nx());
+    ph.vector_field(s.x, s.p, f);
+    for (int i = 0; i < nq; ++i) {
+      EXPECT_EQ(f[i], s.x[nq + i]) << "kinematic row " << i;
+      for (int j = 0; j < nx(); ++j) EXPECT_EQ(fx(i, j), j == nq + i ? 1.0 : 0.0) << "kinematic row " << i;
+      for (int j = 0; j < np(); ++j) EXPECT_EQ(fp(i, j), 0.0) << "kinematic row " << i;
+    }
   }
 }
 

@@ -97,36 +97,40 @@ struct RunMemory {
 /// nonzero rows `active` of S_p (np x nc); N fixed at compile time, so that the
 /// small products are unrolled and vectorised (a general product's dispatch
 /// costs more than the arithmetic at these sizes).
-template <int N>
-__attribute__((always_inline)) inline void variational_rhs_n(int nc, const double* __restrict fx, const double* __restrict fp,
-                       const std::vector<int>& active, const Mat& Sp, const double* __restrict S,
-                       double* __restrict dS) {
+/// The rows r >= Q of dS = f_x S + f_p S_p for N x nc blocks (column-major);
+/// rows r < Q are kinematic (f_r = x_{Q + r}): dS_r = S_{Q + r}.
+template <int N, int Q>
+__attribute__((always_inline)) inline void variational_rhs_n(
+    int nc, const double* __restrict fx, const double* __restrict fp, const std::vector<int>& active,
+    const Mat& Sp, const double* __restrict S, double* __restrict dS) {
+  constexpr int R = N - Q;
   for (int c = 0; c < nc; ++c) {
     const double* s = S + c * N;
-    double d[N] = {};
+    double* out = dS + c * N;
+    for (int r = 0; r < Q; ++r) out[r] = s[Q + r];
+    double d[R] = {};
     for (int k = 0; k < N; ++k) {
       const double a = s[k];
-      for (int r = 0; r < N; ++r) d[r] += fx[k * N + r] * a;
+      for (int r = 0; r < R; ++r) d[r] += fx[k * N + Q + r] * a;
     }
     for (int j : active) {
       const double a = Sp(j, c);
-      for (int r = 0; r < N; ++r) d[r] += fp[j * N + r] * a;
+      for (int r = 0; r < R; ++r) d[r] += fp[j * N + Q + r] * a;
     }
-    for (int r = 0; r < N; ++r) dS[c * N + r] = d[r];
+    for (int r = 0; r < R; ++r) out[Q + r] = d[r];
   }
 }
 
-STRIDEMAP_MULTIVERSION void variational_rhs(int nx, int nc, const double* fx, const double* fp,
-                     const std::vector<int>& active, const Mat& Sp, const double* S, double* dS) {
-  switch (nx) {
-    case 2: return variational_rhs_n<2>(nc, fx, fp, active, Sp, S, dS);
-    case 4: return variational_rhs_n<4>(nc, fx, fp, active, Sp, S, dS);
-    case 6: return variational_rhs_n<6>(nc, fx, fp, active, Sp, S, dS);
-    case 8: return variational_rhs_n<8>(nc, fx, fp, active, Sp, S, dS);
-    case 10: return variational_rhs_n<10>(nc, fx, fp, active, Sp, S, dS);
-    case 12: return variational_rhs_n<12>(nc, fx, fp, active, Sp, S, dS);
-    default: break;
-  }
+STRIDEMAP_MULTIVERSION void variational_rhs(int nx, int nq, int nc, const double* fx, const double* fp,
+                                            const std::vector<int>& active, const Mat& Sp,
+                                            const double* S, double* dS) {
+  // Fixed sizes for the built-in models: (states, kinematic rows).
+  if (nx == 6 && nq == 3) return variational_rhs_n<6, 3>(nc, fx, fp, active, Sp, S, dS);
+  if (nx == 4 && nq == 2) return variational_rhs_n<4, 2>(nc, fx, fp, active, Sp, S, dS);
+  if (nx == 8 && nq == 3) return variational_rhs_n<8, 3>(nc, fx, fp, active, Sp, S, dS);
+  if (nx == 6 && nq == 0) return variational_rhs_n<6, 0>(nc, fx, fp, active, Sp, S, dS);
+  if (nx == 4 && nq == 0) return variational_rhs_n<4, 0>(nc, fx, fp, active, Sp, S, dS);
+  if (nx == 8 && nq == 0) return variational_rhs_n<8, 0>(nc, fx, fp, active, Sp, S, dS);
   Eigen::Map<const Mat> Fx(fx, nx, nx), Sx(S, nx, nc);
   Eigen::Map<Mat> D(dS, nx, nc);
   D.noalias() = Fx.lazyProduct(Sx);
@@ -152,6 +156,7 @@ class PhaseOde final : public OdeProblem {
         hx_(m.hx_rate),
         hp_(m.hp_rate),
         nx_(sys.num_states()),
+        nq_(std::min(std::max(phase.kinematic_rows(), 0), sys.num_states() / 2)),
         nc_(nc),
         nroots_(nroots),
         tol_(tol) {}
@@ -166,7 +171,7 @@ class PhaseOde final : public OdeProblem {
                          "non-finite vector field in phase " + phase_.name(), "", 0.0, Vec(x));
     if (nc_ > 0) {
       phase_.jacobians(x, p_, fx_, fp_);
-      variational_rhs(nx_, nc_, m_.fx.data(), m_.fp.data(), m_.active, m_.Sp, y + nx_, ydot + nx_);
+      variational_rhs(nx_, nq_, nc_, m_.fx.data(), m_.fp.data(), m_.active, m_.Sp, y + nx_, ydot + nx_);
     }
   }
 
@@ -262,7 +267,7 @@ class PhaseOde final : public OdeProblem {
   RunMemory& m_;
   MRef fx_, fp_;
   VRef hx_, hp_;
-  int nx_, nc_, nroots_;
+  int nx_, nq_, nc_, nroots_;
   double tol_;
 };
 

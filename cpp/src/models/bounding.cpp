@@ -174,6 +174,7 @@ class Stance final : public Phase {
   void jacobians(const CRef& x, const CRef& p, MRef fx, MRef fp) const override {
     stance_jacobians(on_, x, p, fx, fp);
   }
+  int kinematic_rows() const override { return 3; }  // (xd, yd, thetad)
 
  private:
   bool on_[2];

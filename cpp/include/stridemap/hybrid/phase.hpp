@@ -39,6 +39,12 @@ class Phase {
   /// Jacobians df/dx (nx x nx) and df/dp (nx x np).
   virtual void jacobians(const CRef& x, const CRef& p, MRef fx, MRef fp) const = 0;
 
+  /// The number nq of leading components of the vector field that are the
+  /// state's own rates, f_i(x, p) = x_{nq + i} for i < nq (a mechanical state
+  /// ordered positions then velocities); 0 when there are none. The simulator's
+  /// variational products skip those rows of f_x S (they copy rows of S).
+  virtual int kinematic_rows() const { return 0; }
+
   /// True when flow() and flow_jacobians() give the exact flow.
   virtual bool has_closed_form() const { return false; }
   /// Closed-form flow x(t) = phi(t, x0, p).
