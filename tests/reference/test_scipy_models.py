@@ -261,7 +261,16 @@ def test_bounding_simulate_matches_return_map():
     assert labels[0] == "A" and labels[-1] == "A"
     np.testing.assert_allclose([te for te, _ in events[:4]],
                                [te for te, _ in info["events"]], atol=1e-12)
-    k = np.searchsorted(t, info["period"])
+    # The section state is the last sample of the fourth phase (A, F, P, F), which ends at
+    # the anterior touchdown. It is located by the phase labels, not by searching for the
+    # period among the times: the two runs locate that event independently, so their event
+    # times differ by rounding, and a search by time lands on either side of the reset.
+    starts = [i for i in range(1, len(labels)) if labels[i] != labels[i - 1]]
+    assert [labels[0]] + [labels[i] for i in starts] == ["A", "F", "P", "F", "A"]
+    k = starts[3] - 1
+    assert t[k] == events[3][0]                 # the segment ends at its event, sampled exactly
+    # Same initial state, same integrator and tolerances: the two runs agree to rounding.
+    assert t[k] == pytest.approx(info["period"], abs=1e-12)
     np.testing.assert_allclose(x[k], info["x1"], atol=1e-12)
 
 
