@@ -5,6 +5,7 @@
 #include <thread>
 
 #include "bindings.hpp"
+#include "interrupt.hpp"
 #include "stridemap/analysis/batch.hpp"
 #include "stridemap/analysis/dlqr.hpp"
 #include "stridemap/analysis/fixed_point.hpp"
@@ -67,30 +68,33 @@ void init_analysis(py::module_& m) {
           "evaluate",
           [](const ReturnMap& P, const Vec& z, std::optional<Vec> alpha, const std::string& d) {
             const Derivatives der = parse_derivatives(d);
-            py::gil_scoped_release release;
-            return alpha ? P.evaluate(z, *alpha, der, thread_workspace())
-                         : P.evaluate(z, der, thread_workspace());
+            return interruptible([&](Workspace& ws) {
+              return alpha ? P.evaluate(z, *alpha, der, ws) : P.evaluate(z, der, ws);
+            });
           },
           py::arg("z"), py::arg("alpha") = py::none(), py::arg("derivatives") = "none",
           "Evaluates one stride; derivatives in {'none', 'state', 'all'}.")
       .def(
           "trajectory",
-          [](const ReturnMap& P, const Vec& z, std::optional<Vec> alpha, double dense_dt) {
-            if (!(dense_dt >= 0.0)) throw InvalidArgument("dense_dt", "must be >= 0");
+          [](const ReturnMap& P, const Vec& z, std::optional<Vec> alpha, double dense_dt,
+             std::optional<long> max_samples) {
             SimulationOptions opt = P.options();
             opt.dense_dt = dense_dt;
+            if (max_samples) opt.max_samples = *max_samples;
+            opt.validate();
             ReturnMap Pd(P.system_ptr(), P.policy_ptr(), P.section_ptr(), opt);
             Trajectory traj;
-            StrideEvaluation ev;
-            {
-              py::gil_scoped_release release;
-              ev = alpha ? Pd.evaluate(z, *alpha, Derivatives::kNone, thread_workspace(), &traj)
-                         : Pd.evaluate(z, Derivatives::kNone, thread_workspace(), &traj);
-            }
+            const StrideEvaluation ev = interruptible([&](Workspace& ws) {
+              return alpha ? Pd.evaluate(z, *alpha, Derivatives::kNone, ws, &traj)
+                           : Pd.evaluate(z, Derivatives::kNone, ws, &traj);
+            });
             return py::make_tuple(ev, trajectory_tuple(traj, P.system().num_states()));
           },
           py::arg("z"), py::arg("alpha") = py::none(), py::arg("dense_dt") = 1e-3,
-          "One stride with a dense record: (evaluation, (t, x, phase)).")
+          py::arg("max_samples") = py::none(),
+          "One stride with a dense record: (evaluation, (t, x, phase)); samples every dense_dt s\n"
+          "(0: the integrator's steps only, else >= 1e-6 s) and at the events, at most max_samples\n"
+          "(default: the map's options) or ValueError.")
       .def(
           "batch",
           [](const ReturnMap& P, const Mat& Z, std::optional<Mat> alphas, bool jacobian,
@@ -161,8 +165,8 @@ void init_analysis(py::module_& m) {
       [](const ReturnMap& P, const Vec& z0, const Vec& alpha0, const std::vector<int>& free,
          const std::vector<std::shared_ptr<const StrideEquation>>& eqs,
          const FixedPointOptions& opt) {
-        py::gil_scoped_release release;
-        return solve_fixed_point(P, z0, alpha0, free, eqs, opt, thread_workspace());
+        return interruptible(
+            [&](Workspace& ws) { return solve_fixed_point(P, z0, alpha0, free, eqs, opt, ws); });
       },
       py::arg("map"), py::arg("z0"), py::arg("alpha0"), py::arg("free"), py::arg("equations"),
       py::arg("options") = FixedPointOptions(),
@@ -172,9 +176,9 @@ void init_analysis(py::module_& m) {
       [](const ReturnMap& P, const Vec& z0, const Vec& alpha0, const std::vector<int>& free,
          const std::vector<std::shared_ptr<const StrideEquation>>& eqs, const Vec& lower,
          const Vec& upper, const FixedPointOptions& opt) {
-        py::gil_scoped_release release;
-        return solve_fixed_point_bounded(P, z0, alpha0, free, eqs, lower, upper, opt,
-                                         thread_workspace());
+        return interruptible([&](Workspace& ws) {
+          return solve_fixed_point_bounded(P, z0, alpha0, free, eqs, lower, upper, opt, ws);
+        });
       },
       py::arg("map"), py::arg("z0"), py::arg("alpha0"), py::arg("free"), py::arg("equations"),
       py::arg("lower"), py::arg("upper"), py::arg("options") = FixedPointOptions(),

@@ -1,5 +1,6 @@
 // Bindings of the hybrid layer: systems, sections, options, simulation.
 #include "bindings.hpp"
+#include "interrupt.hpp"
 #include "stridemap/hybrid/hybrid_system.hpp"
 #include "stridemap/hybrid/section.hpp"
 
@@ -21,6 +22,7 @@ void init_hybrid(py::module_& m) {
       .def_readwrite("max_events", &SimulationOptions::max_events)
       .def_readwrite("guard_tol", &SimulationOptions::guard_tol)
       .def_readwrite("dense_dt", &SimulationOptions::dense_dt)
+      .def_readwrite("max_samples", &SimulationOptions::max_samples)
       .def_readwrite("sensitivity_error_control", &SimulationOptions::sensitivity_error_control)
       .def("validate", &SimulationOptions::validate);
 
@@ -105,12 +107,9 @@ void init_hybrid(py::module_& m) {
       [](std::shared_ptr<const HybridSystem> sys, int phase0, const Vec& x0, const Vec& p0,
          double t_final, const SimulationOptions& opt) {
         Trajectory traj;
-        SimulationResult res;
-        {
-          py::gil_scoped_release release;
-          res = simulate(*sys, nullptr, nullptr, phase0, x0, p0, nullptr, t_final, opt,
-                         thread_workspace(), &traj);
-        }
+        const SimulationResult res = interruptible([&](Workspace& ws) {
+          return simulate(*sys, nullptr, nullptr, phase0, x0, p0, nullptr, t_final, opt, ws, &traj);
+        });
         Mat X(static_cast<Eigen::Index>(traj.x.size()), sys->num_states());
         for (std::size_t i = 0; i < traj.x.size(); ++i) X.row(static_cast<Eigen::Index>(i)) = traj.x[i].transpose();
         return py::make_tuple(res, traj.t, X, traj.phase);

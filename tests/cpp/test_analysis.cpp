@@ -11,6 +11,7 @@
 #include <limits>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "stridemap/analysis/batch.hpp"
@@ -101,6 +102,37 @@ TEST(FixedPoint, InvalidArgumentsAreRejected) {
   EXPECT_THROW(solve_fixed_point_bounded(*map, fixed_point(), map->alpha(), {}, {}, fixed_point(),
                                          fixed_point() - vec({1, 1, 1, 1, 1}), FixedPointOptions(), ws),
                InvalidArgument);  // lower > upper
+}
+
+/// Says stop once, at its first poll, like a single Ctrl-C (Python's signal flag is
+/// consumed by the check that reports it); later polls let the computation go on.
+struct StopOnce final : Interrupter {
+  bool fired = false;
+  bool interrupted() override { return !std::exchange(fired, true); }
+};
+
+TEST(FixedPoint, AnInterruptionStopsBothSolversAndLeavesTheWorkspaceUsable) {
+  // Interrupted is not a failed stride: neither the Levenberg-Marquardt trials nor
+  // NLopt's objective may take it for one and carry on (the interruption would be
+  // lost, since it is reported once).
+  const auto map = bounding_map();
+  Workspace ws;
+  StopOnce once;
+  ws.set_interrupter(&once, 0.0);
+  EXPECT_THROW(solve_fixed_point(*map, perturbed_guess(), map->alpha(), {}, {fix_coordinate(2, 1.2)},
+                                 FixedPointOptions(), ws),
+               Interrupted);
+  once.fired = false;
+  const Vec width = vec({0.01, 0.02, 0.05, 0.05, 0.3});
+  EXPECT_THROW(solve_fixed_point_bounded(*map, perturbed_guess(), map->alpha(), {},
+                                         {fix_coordinate(2, 1.2)}, fixed_point() - width,
+                                         fixed_point() + width, FixedPointOptions(), ws),
+               Interrupted);
+  // Uninstalled, the same workspace gives the result of a fresh one, bitwise.
+  ws.set_interrupter(nullptr);
+  Workspace fresh;
+  EXPECT_EQ(map->evaluate(fixed_point(), Derivatives::kState, ws).jacobian,
+            map->evaluate(fixed_point(), Derivatives::kState, fresh).jacobian);
 }
 
 // --- Stability --------------------------------------------------------------------

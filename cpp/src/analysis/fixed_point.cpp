@@ -3,8 +3,11 @@
 #include <nlopt.h>
 
 #include <cmath>
+#include <exception>
 #include <limits>
 #include <sstream>
+
+#include "stridemap/core/interrupt.hpp"
 
 namespace stridemap {
 
@@ -205,8 +208,10 @@ FixedPointResult solve_fixed_point(const ReturnMap& map, const Vec& z0, const Ve
 namespace {
 struct NloptData {
   const Problem* prob;
+  nlopt_opt opt = nullptr;
   std::string failure;
   long evals = 0;
+  std::exception_ptr interrupted;  ///< an Interrupted from a stride, rethrown after nlopt_optimize
 };
 
 double nlopt_objective(unsigned n, const double* x, double* grad, void* data) {
@@ -216,6 +221,12 @@ double nlopt_objective(unsigned n, const double* x, double* grad, void* data) {
   Mat J;
   try {
     d->prob->eval(u, r, grad ? &J : nullptr);
+  } catch (const Interrupted&) {
+    // Not a failed stride: stop the optimiser and let the caller rethrow it.
+    d->interrupted = std::current_exception();
+    nlopt_force_stop(d->opt);
+    if (grad) std::fill(grad, grad + n, 0.0);
+    return 0.0;
   } catch (const std::exception& e) {
     d->failure = e.what();
     if (grad) std::fill(grad, grad + n, 0.0);
@@ -243,9 +254,9 @@ FixedPointResult solve_fixed_point_bounded(
   if (upper.size() != n) throw InvalidArgument("upper", "expected size " + std::to_string(n));
   if ((lower.array() > upper.array()).any()) throw InvalidArgument("lower", "must be <= upper");
   Vec u = prob.pack(z0).cwiseMax(lower).cwiseMin(upper);
-  NloptData data{&prob, "", 0};
   nlopt_opt opt = nlopt_create(NLOPT_LD_SLSQP, static_cast<unsigned>(n));
   if (!opt) throw ConvergenceError("nlopt_create failed");
+  NloptData data{&prob, opt, "", 0, nullptr};
   struct Guard {
     nlopt_opt o;
     ~Guard() { nlopt_destroy(o); }
@@ -258,6 +269,7 @@ FixedPointResult solve_fixed_point_bounded(
   check_nlopt(nlopt_set_maxeval(opt, 20 * options.max_iterations), "nlopt_set_maxeval");
   double fval = 0.0;
   const nlopt_result res = nlopt_optimize(opt, u.data(), &fval);
+  if (data.interrupted) std::rethrow_exception(data.interrupted);
   check_nlopt(res, "nlopt_optimize");
   Vec r;
   prob.eval(u, r, nullptr);
