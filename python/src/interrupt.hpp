@@ -11,26 +11,28 @@
 
 namespace stridemap::bindings {
 
-/// Asks Python whether a signal handler raised (PyErr_CheckSignals); the
-/// exception it raised stays pending for the caller.
-class PythonSignals final : public Interrupter {
- public:
-  bool interrupted() override;
-};
-
-/// Installs PythonSignals on a Workspace for its lifetime and restores the
-/// previous Interrupter afterwards. Construct and destroy with the GIL held.
-class SignalPolling {
+/// Installs, for its lifetime, an Interrupter on a Workspace that asks Python
+/// whether a signal handler raised (PyErr_CheckSignals), and restores the
+/// previous one afterwards. Construct and destroy with the GIL held.
+///
+/// Python reports a signal once (the handler's exception stays pending), so the
+/// answer is sticky: once interrupted, every later poll says stop, and the
+/// caller raises the pending exception even if the computation ended otherwise.
+class SignalPolling final : public Interrupter {
  public:
   explicit SignalPolling(Workspace& workspace);
-  ~SignalPolling();
+  ~SignalPolling() override;
   SignalPolling(const SignalPolling&) = delete;
   SignalPolling& operator=(const SignalPolling&) = delete;
+
+  bool interrupted() override;
+  /// Whether a signal handler raised during the computation.
+  bool fired() const { return fired_; }
 
  private:
   Workspace& workspace_;
   Interrupter* previous_;
-  PythonSignals signals_;
+  bool fired_ = false;
 };
 
 /// Raises the Python exception of an interruption (the one the signal handler
@@ -38,18 +40,26 @@ class SignalPolling {
 [[noreturn]] void raise_interrupt();
 
 /// Runs f(workspace) on the calling thread's Workspace with the GIL released and
-/// Ctrl-C polled: an interruption raises KeyboardInterrupt (or whatever the
-/// signal handler raised) once the GIL is back. Every binding that releases the
-/// GIL around the core goes through here.
+/// Ctrl-C polled. Once a signal handler has raised, its exception (KeyboardInterrupt
+/// for Ctrl-C) is what the call raises, whether the computation then stopped with
+/// Interrupted, failed otherwise or completed. Every binding that releases the GIL
+/// around the core goes through here.
 template <class F>
 auto interruptible(F&& f) -> decltype(f(std::declval<Workspace&>())) {
   Workspace& ws = thread_workspace();
   SignalPolling polling(ws);
   try {
-    py::gil_scoped_release release;
-    return f(ws);
-  } catch (const Interrupted&) {
-    raise_interrupt();
+    auto result = [&] {
+      py::gil_scoped_release release;
+      return f(ws);
+    }();
+    if (polling.fired()) raise_interrupt();
+    return result;
+  } catch (const py::error_already_set&) {
+    throw;
+  } catch (...) {
+    if (polling.fired()) raise_interrupt();
+    throw;
   }
 }
 
