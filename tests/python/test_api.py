@@ -44,7 +44,7 @@ def test_exports_and_exception_hierarchy():
     assert not issubclass(sm.ConvergenceError, sm.StrideError)
     assert sm.STATUS == {0: "ok", 1: "fell", 2: "no_touchdown", 3: "no_liftoff",
                          4: "integrator_failure", 5: "invalid_state", 6: "section_not_reached",
-                         7: "constraint_violated"}
+                         7: "constraint_violated", 8: "invalid_parameter", 9: "cancelled"}
 
 
 def test_models_describe_themselves():
@@ -175,7 +175,68 @@ def test_batch_with_per_sample_parameters(bounding_map):
     for i in range(3):
         assert status[i] == 0
         np.testing.assert_array_equal(Z1[i], bounding_map(Z[i], alpha=alphas[i]))
-    assert status[3] != 0 and np.all(np.isnan(Z1[3]))
+    # Its own status, not that of a bad state; the serial call names the parameter.
+    assert sm.STATUS[status[3]] == "invalid_parameter" and np.all(np.isnan(Z1[3]))
+    with pytest.raises(ValueError, match="mass"):
+        bounding_map(Z[3], alpha=alphas[3])
+
+
+def _run_child(code, timeout=120):
+    """Runs ``code`` in a fresh interpreter; returns (exit code, stdout, stderr)."""
+    import subprocess
+    import sys
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=timeout)
+    return r.returncode, r.stdout, r.stderr
+
+
+_CHILD_SETUP = """
+import resource, numpy as np, stridemap as sm
+P = sm.ReturnMap(sm.models.Bounding(), sm.policies.FixedTouchdown(anterior=0.20, posterior=0.26))
+z = np.array({z!r})
+serial = P(z)
+def vm_size():
+    for line in open("/proc/self/status"):
+        if line.startswith("VmSize:"):
+            return int(line.split()[1]) * 1024
+""".format(z=BOUNDING_Z.tolist())
+
+
+def test_batch_thread_count_is_capped():
+    # threads=10**6 under a 3 GiB address-space limit: a thread per requested worker
+    # (8 MiB of stack each) would exceed it; the count is capped to the rows and the
+    # cores, so the batch completes with the serial results.
+    code = _CHILD_SETUP + """
+resource.setrlimit(resource.RLIMIT_AS, (3 << 30, 3 << 30))
+Z1, status = P.batch(np.tile(z, (8, 1)), threads=10**6)
+assert (status == 0).all() and (Z1 == serial).all()
+print("ok")
+"""
+    rc, out, err = _run_child(code)
+    assert rc == 0 and out.strip() == "ok", (rc, out, err)
+
+
+def test_batch_failed_thread_spawn_is_an_exception():
+    # With the address space limited to what the process uses plus 12 MiB, the first
+    # thread (the batch's runner, 8 MiB stack) starts and the next cannot: a RuntimeError,
+    # not an abort of the interpreter; afterwards the process goes on.
+    code = _CHILD_SETUP + """
+limit = vm_size() + (12 << 20)
+resource.setrlimit(resource.RLIMIT_AS, (limit, resource.RLIM_INFINITY))
+try:
+    P.batch(np.tile(z, (64, 1)), threads=2)
+except RuntimeError as e:
+    print("RuntimeError:", e)
+else:
+    print("returned")
+resource.setrlimit(resource.RLIMIT_AS, (resource.RLIM_INFINITY, resource.RLIM_INFINITY))
+assert (P(z) == serial).all()
+print("usable")
+"""
+    rc, out, err = _run_child(code)
+    assert rc == 0, (rc, out, err)
+    lines = out.strip().splitlines()
+    assert lines[-1] == "usable" and lines[0].startswith("RuntimeError:"), out
+    assert "thread" in lines[0] or "Resource temporarily unavailable" in lines[0], lines[0]
 
 
 def test_batch_of_no_rows(bounding_map):
