@@ -44,6 +44,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _core
+from . import _validate as check
 
 __all__ = [
     "ClosedLoop", "TaylorModel", "taylor_model", "SosEstimate", "sos_estimate",
@@ -56,7 +57,7 @@ __all__ = [
 
 
 def _progress(iterable, show, **kw):
-    if not show:
+    if not check.flag("progress", show):
         return iterable
     from tqdm.auto import tqdm
     return tqdm(iterable, **kw)
@@ -79,34 +80,40 @@ class ClosedLoop:
         for name in ("P", "z_star", "K", "columns", "r"):
             if not hasattr(controller, name):
                 raise TypeError(f"controller: needs attribute {name!r} (e.g. a minitaur.VppDlqr)")
+        from .return_map import ReturnMap
+        if not isinstance(controller.P, ReturnMap):
+            raise TypeError(f"controller: its P must be a stridemap ReturnMap, got {type(controller.P).__name__}")
         self.controller = controller
         self.P = controller.P
-        self.z_star = np.asarray(controller.z_star, float)
-        self.K = np.asarray(controller.K, float)
-        self.columns = list(controller.columns)
-        self.r = np.asarray(controller.r, float)
         self.dim = self.P.dim
+        na = len(self.P.alpha_names)
+        self.z_star = check.vector("controller.z_star", controller.z_star, self.dim)
+        self.columns = [check.count("controller.columns", c, minimum=0, maximum=na - 1) for c in controller.columns]
+        self.K = check.array("controller.K", controller.K, (len(self.columns), self.dim))
+        self.r = check.vector("controller.r", controller.r, na)
 
     def alpha(self, z):
         """The map's parameters at the section state ``z`` (rows for a 2-D ``z``)."""
-        z = np.asarray(z, float)
+        z = check.array("z", z, finite=False)
+        if z.ndim not in (1, 2) or z.shape[-1] != self.dim:
+            raise ValueError(f"z: expected shape ({self.dim},) or (N, {self.dim}), got {z.shape}")
         a = np.broadcast_to(self.r, z.shape[:-1] + self.r.shape).copy()
         a[..., self.columns] -= (z - self.z_star) @ self.K.T
         return a
 
     def __call__(self, z):
-        z = np.asarray(z, float)
+        z = check.vector("z", z, self.dim)
         return self.P(z, self.alpha(z))
 
     def jacobian(self, z):
         """``(F(z), dF/dz)`` from the exact state and parameter Jacobians."""
-        z = np.asarray(z, float)
+        z = check.vector("z", z, self.dim)
         z1, A, B = self.P.parameter_jacobian(z, self.alpha(z))
         return z1, A - B[:, self.columns] @ self.K
 
     def batch(self, Z, threads=None):
         """``(F(Z), status)`` for the rows of ``Z`` in parallel (status 0: completed)."""
-        Z = np.asarray(Z, float)
+        Z = check.array("Z", Z, (None, self.dim), finite=False)
         return self.P.batch(Z, self.alpha(Z), threads=threads)
 
 
@@ -139,6 +146,16 @@ class TaylorModel:
         return dx @ self.A.T + 0.5 * np.einsum("ijk,...j,...k->...i", self.H, dx, dx)
 
 
+def _positive_per_coordinate(name, value, n):
+    """A positive number or n positive numbers, as an (n,) array."""
+    a = check.array(name, value)
+    if a.ndim == 0:
+        a = np.full(n, float(a))
+    if a.shape != (n,) or not np.all(a > 0):
+        raise ValueError(f"{name}: expected a positive number or {n} positive numbers, got {value!r}")
+    return a
+
+
 def _jacobian_derivative(F, z, h):
     n = len(z)
     T = np.empty((n, n, n))
@@ -167,15 +184,10 @@ def taylor_model(closed_loop, *, step=None, scale=None, max_discrepancy=1e-3):
     F = _closed_loop(closed_loop)
     z = F.z_star
     n = F.dim
+    max_discrepancy = check.positive("max_discrepancy", max_discrepancy)
+    scale = np.maximum(0.05, 0.05 * np.abs(z)) if scale is None else _positive_per_coordinate("scale", scale, n)
+    step = 1e-4 * scale if step is None else _positive_per_coordinate("step", step, n)
     z1, A = F.jacobian(z)
-    if scale is None:
-        scale = np.maximum(0.05, 0.05 * np.abs(z))
-    scale = np.asarray(scale, float)
-    if step is None:
-        step = 1e-4 * scale
-    step = np.broadcast_to(np.asarray(step, float), (n,)).copy()
-    if not np.all(step > 0):
-        raise ValueError("step: must be positive")
     T1 = _jacobian_derivative(F, z, step)
     T2 = _jacobian_derivative(F, z, 0.5 * step)
     Tmax = max(np.max(np.abs(T2)), 1e-300)
@@ -288,22 +300,32 @@ def quadratic_constraint(fun, z_star, *, name="g", margin=0.0, scale=None, step=
     """Second-order Taylor model of the scalar ``fun(z)`` at ``z_star`` by central
     differences of its values (steps ``step * scale``, scale as in
     :func:`taylor_model`) as a :class:`QuadraticConstraint` ``fun >= margin``."""
-    z = np.asarray(z_star, float)
+    if not callable(fun):
+        raise TypeError(f"fun: expected a callable z -> float, got {fun!r}")
+    z = check.array("z_star", z_star, ndim=1)
     n = len(z)
-    scale = np.maximum(0.05, 0.05 * np.abs(z)) if scale is None else np.asarray(scale, float)
-    h = step * scale
-    f0 = float(fun(z))
+    if n == 0:
+        raise ValueError("z_star: expected at least one coordinate")
+    if not isinstance(name, str):
+        raise TypeError(f"name: expected a string, got {name!r}")
+    margin = check.finite("margin", margin)
+    scale = np.maximum(0.05, 0.05 * np.abs(z)) if scale is None else _positive_per_coordinate("scale", scale, n)
+    h = check.positive("step", step) * scale
+
+    def value(x):
+        return check.finite("fun(z)", fun(x))
+    f0 = value(z)
     grad = np.empty(n)
     hess = np.empty((n, n))
     E = np.diag(h)
     for i in range(n):
-        fp, fm = fun(z + E[i]), fun(z - E[i])
+        fp, fm = value(z + E[i]), value(z - E[i])
         grad[i] = (fp - fm) / (2 * h[i])
         hess[i, i] = (fp - 2 * f0 + fm) / h[i] ** 2
         for j in range(i):
-            hess[i, j] = hess[j, i] = (fun(z + E[i] + E[j]) - fun(z + E[i] - E[j])
-                                       - fun(z - E[i] + E[j]) + fun(z - E[i] - E[j])) / (4 * h[i] * h[j])
-    return QuadraticConstraint(name=name, g0=f0, grad=grad, hess=hess, margin=float(margin), fun=fun)
+            hess[i, j] = hess[j, i] = (value(z + E[i] + E[j]) - value(z + E[i] - E[j])
+                                       - value(z - E[i] + E[j]) + value(z - E[i] - E[j])) / (4 * h[i] * h[j])
+    return QuadraticConstraint(name=name, g0=f0, grad=grad, hess=hess, margin=margin, fun=fun)
 
 
 def touchdown_clearance(closed_loop):
@@ -315,6 +337,8 @@ def touchdown_clearance(closed_loop):
     stride's domain, which a smooth Taylor model of the map does not see."""
     F = _closed_loop(closed_loop)
     m = F.P.model
+    if not isinstance(m, _core.Minitaur):
+        raise TypeError(f"closed_loop: expected a closed loop of a Minitaur, got a {m.name} map")
     names = F.P.alpha_names
     i_L, i_l = names.index("hip_spacing"), names.index("l_p")
     i_tx, i_ty = m.internal_index("toe_posterior_x"), m.internal_index("toe_posterior_y")
@@ -496,10 +520,16 @@ def sos_estimate(taylor, S0=None, *, eps=None, constraints=(), iterations=4, obj
     S-procedure with a constant multiplier: ``g - sigma (rho - V)`` is a PSD quadratic
     form in (1, dx) (lossless for one quadratic constraint).
     """
-    if objective not in ("trace", "ball"):
-        raise ValueError(f"objective: must be 'trace' or 'ball', got {objective!r}")
+    check.choice("objective", objective, ("trace", "ball"))
     if not isinstance(taylor, TaylorModel):
-        raise TypeError("taylor: expected a basin.TaylorModel")
+        raise TypeError(f"taylor: expected a basin.TaylorModel, got {type(taylor).__name__}")
+    import cvxpy as cp
+    check.choice("solver", solver, cp.installed_solvers())
+    iterations = check.count("iterations", iterations)
+    rho_rtol = check.positive("rho_rtol", rho_rtol)
+    eps = check.optional(check.positive, "eps", eps)
+    if isinstance(constraints, QuadraticConstraint):
+        constraints = [constraints]
     n = taylor.dim
     A = taylor.A
     if np.max(np.abs(np.linalg.eigvals(A))) >= 1.0:
@@ -509,8 +539,9 @@ def sos_estimate(taylor, S0=None, *, eps=None, constraints=(), iterations=4, obj
         D0 = taylor.step / taylor.step.max()
         Dinv = np.diag(1.0 / D0)
         S0 = Dinv @ _initial_lyapunov(np.diag(1 / D0) @ A @ np.diag(D0)) @ Dinv
-    S = 0.5 * (np.asarray(S0, float) + np.asarray(S0, float).T)
-    if S.shape != (n, n) or np.linalg.eigvalsh(S)[0] <= 0:
+    S0 = check.array("S0", S0, (n, n))
+    S = 0.5 * (S0 + S0.T)
+    if np.linalg.eigvalsh(S)[0] <= 0:
         raise ValueError("S0: must be a symmetric positive definite (n, n) matrix")
     if eps is None:
         eps = 1e-3 * float(np.linalg.eigvalsh(S - A.T @ S @ A)[0])
@@ -595,17 +626,19 @@ def sos_estimate(taylor, S0=None, *, eps=None, constraints=(), iterations=4, obj
 def sample_ellipsoid(S, rho, n, rng=None, *, distribution="volume"):
     """``n`` points dx with ``dx' S dx <= rho``: uniform in the volume
     (``distribution="volume"``), or with V(dx) uniform in [0, rho] (``"level"``)."""
-    rng = np.random.default_rng(rng)
-    S = np.asarray(S, float)
+    S = check.array("S", S, ndim=2)
     d = S.shape[0]
-    u = rng.standard_normal((int(n), d))
+    if S.shape != (d, d) or d == 0 or not np.allclose(S, S.T) or np.linalg.eigvalsh(S)[0] <= 0:
+        raise ValueError(f"S: expected a symmetric positive definite matrix, got {S.tolist()}")
+    rho = check.positive("rho", rho)
+    n = check.count("n", n, minimum=0)
+    check.choice("distribution", distribution, ("volume", "level"))
+    if rng is not None and not isinstance(rng, np.random.Generator):
+        rng = check.count("rng", rng, minimum=0, maximum=None)
+    rng = np.random.default_rng(rng)
+    u = rng.standard_normal((n, d))
     u /= np.linalg.norm(u, axis=1, keepdims=True)
-    if distribution == "volume":
-        r = rng.random(int(n)) ** (1.0 / d)
-    elif distribution == "level":
-        r = np.sqrt(rng.random(int(n)))
-    else:
-        raise ValueError(f"distribution: 'volume' or 'level', got {distribution!r}")
+    r = rng.random(n) ** (1.0 / d) if distribution == "volume" else np.sqrt(rng.random(n))
     L = np.linalg.cholesky(np.linalg.inv(S))
     return math.sqrt(rho) * (r[:, None] * u) @ L.T
 
@@ -635,9 +668,11 @@ def iterate(closed_loop, Z0, *, S=None, tol=1e-4, max_strides=300, threads=None,
     (diverging) or ``max_strides`` strides: not converged.
     Returns (converged, status, strides taken, final states)."""
     F = _closed_loop(closed_loop)
-    Z = np.array(Z0, float)
+    Z = check.array("Z0", Z0, (None, F.dim))
     N = len(Z)
-    S = np.eye(F.dim) if S is None else np.asarray(S, float)
+    S = np.eye(F.dim) if S is None else check.array("S", S, (F.dim, F.dim))
+    tol = check.positive("tol", tol)
+    max_strides = check.count("max_strides", max_strides, minimum=0)
     V = lambda z: np.einsum("...i,ij,...j->...", z - F.z_star, S, z - F.z_star)
     v0 = V(Z)
     converged = v0 == 0.0
@@ -673,9 +708,9 @@ def sampling_estimate(closed_loop, S, rho_max, *, samples=200, distribution="lev
     every stride completed. Returns the converged set and the largest sublevel set of V
     that it contains (the smallest V of a non-converged sample)."""
     F = _closed_loop(closed_loop)
-    S = np.asarray(S, float)
-    if not rho_max > 0:
-        raise ValueError(f"rho_max: must be > 0, got {rho_max}")
+    S = check.array("S", S, (F.dim, F.dim))
+    rho_max = check.positive("rho_max", rho_max)
+    samples = check.count("samples", samples)
     dx0 = sample_ellipsoid(S, rho_max, samples, seed, distribution=distribution)
     conv, status, strides, _ = iterate(F, F.z_star + dx0, S=S, tol=tol, max_strides=max_strides,
                                        threads=threads, progress=progress)
@@ -691,12 +726,19 @@ def transition_matrix(z_stars, estimates):
     """``T[i, j]``: whether fixed point ``z_stars[i]`` lies in the estimated basin of
     gait j, ``estimates[j] = (z_star_j, S_j, rho_j)`` (or an object with ``z_star``,
     ``S``, ``rho``); the diagonal is True. Table 4.4's rows are "from", columns "to"."""
-    Z = np.asarray(z_stars, float)
+    Z = check.array("z_stars", z_stars, ndim=2)
+    n = Z.shape[1]
     T = np.zeros((len(Z), len(estimates)), bool)
     for j, e in enumerate(estimates):
-        zj, Sj, rj = (e.z_star, e.S, e.rho) if hasattr(e, "S") else e
-        d = Z - np.asarray(zj, float)
-        T[:, j] = np.einsum("...i,ij,...j->...", d, np.asarray(Sj, float), d) <= rj
+        try:
+            zj, Sj, rj = (e.z_star, e.S, e.rho) if hasattr(e, "S") else e
+        except (TypeError, ValueError):
+            raise TypeError(f"estimates[{j}]: expected (z_star, S, rho) or an estimate, got {e!r}") from None
+        zj = check.vector(f"estimates[{j}].z_star", zj, n)
+        Sj = check.array(f"estimates[{j}].S", Sj, (n, n))
+        rj = check.nonnegative(f"estimates[{j}].rho", rj)
+        d = Z - zj
+        T[:, j] = np.einsum("...i,ij,...j->...", d, Sj, d) <= rj
     return T
 
 
@@ -758,15 +800,26 @@ def transition_simulation(a, b, *, via=(), strides_before=2, strides_via=15, str
     :func:`stridemap.minitaur.stride_diagnostics` against ``limits`` (default
     :data:`~stridemap.minitaur.MOTOR_LIMITS`). A failing stride (fall, double stance,
     phase order) ends the run with ``failure`` set."""
-    from .minitaur import MOTOR_LIMITS, stride_diagnostics
+    from .minitaur import MOTOR_LIMITS, MotorLimits, _controller, stride_diagnostics
+    _controller(a)
+    _controller(b)
+    if isinstance(via, (str, bytes)) or not hasattr(via, "__iter__"):
+        raise TypeError(f"via: expected a sequence of controllers, got {via!r}")
+    via = [_controller(c) for c in via]
+    strides_before = check.count("strides_before", strides_before, minimum=0)
+    strides_via = check.count("strides_via", strides_via, minimum=0)
+    strides_after = check.count("strides_after", strides_after)
     limits = MOTOR_LIMITS if limits is None else limits
+    if not isinstance(limits, MotorLimits):
+        raise TypeError(f"limits: expected a minitaur.MotorLimits, got {type(limits).__name__}")
+    tol = check.positive("tol", tol)
     z = np.array(a.z_star, float)
     zs, vx, tq, sp, fr, ok, diags = [z.copy()], [], [], [], [], [], []
     failure = None
-    plan = [a] * int(strides_before)
+    plan = [a] * strides_before
     for c in via:
-        plan += [c] * int(strides_via)
-    plan += [b] * int(strides_after)
+        plan += [c] * strides_via
+    plan += [b] * strides_after
     for c in plan:
         try:
             d = stride_diagnostics(c.P, z, 1, alphas=c.alpha, dense_dt=dense_dt)
@@ -794,7 +847,7 @@ def simulated_transition_matrix(controllers, *, rows=None, strides_after=60, pro
     with every stride inside the limits, 0 otherwise (-1 on the diagonal and for rows
     not in ``rows``); also returns the :class:`TransitionResult` per pair."""
     n = len(controllers)
-    rows = range(n) if rows is None else rows
+    rows = range(n) if rows is None else [check.count("rows", i, minimum=0, maximum=n - 1) for i in rows]
     T = -np.ones((n, n), int)
     results = {}
     pairs = [(i, j) for i in rows for j in range(n) if i != j]
@@ -825,9 +878,8 @@ def table_controller(speed, *, inputs=None, rtol=1e-12, tol=1e-10):
     from .minitaur import ALPHA_SETS, VppDlqr
     from .return_map import ReturnMap
     rows = {r["vx"]: r for r in _data_file()["rows"]}
-    if speed not in rows:
-        raise ValueError(f"speed: one of {sorted(rows)}, got {speed!r}")
-    row = rows[speed]
+    row = rows[check.choice("speed", speed, sorted(rows))]
+    rtol, tol = check.positive("rtol", rtol), check.positive("tol", tol)
     a = list(row["alpha"])
     a[1] = a[0]
     P = ReturnMap(models.Minitaur(), policies.VirtualPivot(*a), rtol=rtol, atol=rtol)
@@ -896,9 +948,7 @@ _TERM = re.compile(r"([+-]?)\s*([0-9.]+)x(\d)(?:\^2|x(\d))")
 def appendix_b_quadratic(speed):
     """``(S, rho)`` of Appendix B at ``speed`` (m/s): V(dx) = dx' S dx (S symmetric,
     cross terms halved); rho is None for 2.25 m/s (missing in the seed)."""
-    if speed not in APPENDIX_B:
-        raise ValueError(f"speed: one of {sorted(APPENDIX_B)}, got {speed!r}")
-    text, rho = APPENDIX_B[speed]
+    text, rho = APPENDIX_B[check.choice("speed", speed, sorted(APPENDIX_B))]
     S = np.zeros((6, 6))
     seen = set()
     for sign, c, i, j in _TERM.findall(text):

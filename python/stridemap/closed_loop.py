@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _core
+from . import _validate as valid
 from .continuation import nontrivial_eigenvalues
 from .gait import Gait
 from .policies import BoundingController
@@ -58,7 +59,14 @@ def closed_loop_map(gait, c, K=0.0, K_vel=0.0, **options):
     (32)-(33) with gain ``c``, the energy controller (35) with ``K`` and the velocity
     feedback (36) with ``K_vel`` (as printed in the seed: gamma_p = -gamma_a_lo +
     K_vel (xd_bar - xd))."""
-    return ReturnMap(gait.model, BoundingController(gait, c, K, K_vel), "anterior_touchdown", **options)
+    policy = BoundingController(gait, c, K, K_vel)
+    return ReturnMap(gait.model, policy, "anterior_touchdown", **options)
+
+
+def _return_map(return_map):
+    if not isinstance(return_map, ReturnMap):
+        raise TypeError(f"return_map: expected a stridemap ReturnMap, got {type(return_map).__name__}")
+    return return_map
 
 
 def closed_loop_jacobian(gait, c, K=0.0, K_vel=0.0, **options):
@@ -71,11 +79,11 @@ def perturb_at_energy(return_map, z, dz, adjust="xd"):
     energy equals that of ``z`` (an energy-preserving perturbation, Fig 5). For
     ``adjust`` in {"xd", "yd", "thetad"} the energy is quadratic in it and the root
     of the same sign as in z is taken."""
-    z = np.asarray(z, dtype=float)
-    z1 = z + np.asarray(dz, dtype=float)
+    _return_map(return_map)
+    z = valid.vector("z", z, return_map.dim)
+    z1 = z + valid.vector("dz", dz, return_map.dim)
     coords = return_map.coordinates
-    if adjust not in ("xd", "yd", "thetad") or adjust not in coords:
-        raise ValueError(f"adjust: must be a velocity coordinate of {coords}, got {adjust!r}")
+    valid.choice("adjust", adjust, [c for c in ("xd", "yd", "thetad") if c in coords])
     i = coords.index(adjust)
     E0 = return_map.energy(z)
     # E(v) = a v^2 + b with a from two evaluations
@@ -93,8 +101,9 @@ def iterate(return_map, z0, strides):
     """The discrete evolution z_0, z_1 = P(z_0), ... over ``strides`` strides. Stops
     early at a failed stride; returns ``(Z, error)`` with Z of shape (n + 1, dim) and the
     failure (a :class:`~stridemap.StrideError`) or None."""
-    Z = [np.asarray(z0, dtype=float)]
-    for _ in range(int(strides)):
+    _return_map(return_map)
+    Z = [valid.vector("z0", z0, return_map.dim)]
+    for _ in range(valid.count("strides", strides, minimum=0)):
         try:
             Z.append(return_map(Z[-1]))
         except _core.StrideError as err:
@@ -109,10 +118,12 @@ def root_locus(gait, c=None, *, check=True, rtol=1e-11, atol=1e-11, **options):
     closest to 1 (energy and the family of symmetric gaits).
     """
     if not isinstance(gait, Gait) or not isinstance(gait.model, _core.Bounding):
-        raise TypeError("gait: expected a Gait of sm.models.Bounding")
-    c = np.linspace(-1.5, 1.5, 301) if c is None else np.atleast_1d(np.asarray(c, dtype=float))
-    if c.ndim != 1 or not np.all(np.isfinite(c)):
-        raise ValueError("c: expected finite gains")
+        raise TypeError(f"gait: expected a Gait of sm.models.Bounding, got {gait!r}")
+    c = np.linspace(-1.5, 1.5, 301) if c is None else valid.array("c", np.atleast_1d(c) if np.ndim(c) == 0 else c,
+                                                                  ndim=1)
+    if len(c) == 0:
+        raise ValueError("c: expected at least one gain")
+    check = valid.flag("check", check)
     opts = dict(options, rtol=rtol, atol=atol)
     A0 = closed_loop_jacobian(gait, 0.0, **opts)
     M = closed_loop_jacobian(gait, 1.0, **opts) - A0

@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _core
+from . import _validate as check
 from .gait import Gait, _describe
 from .policies import FixedTouchdown
 from .return_map import ReturnMap
@@ -148,11 +149,10 @@ class _Problem:
         self.P = ReturnMap(model, FixedTouchdown(anterior=ga, posterior=gp), "anterior_touchdown",
                            **options)
         names = self.P.alpha_names
-        known = ["speed", "energy", *_ANGLES, *model.parameter_names]
+        known = ["speed", "xd", "energy", *_ANGLES, *model.parameter_names]
+        check.choice("parameter", parameter, known)
         if parameter == "xd":
             parameter = "speed"
-        if parameter not in known:
-            raise ValueError(f"parameter: must be one of {known}, got {parameter!r}")
         self.parameter = parameter
         self.alpha0 = self.P.alpha
         self.free = [] if parameter in ("speed", "energy") else [names.index(parameter)]
@@ -266,15 +266,16 @@ def continue_family(gait, parameter, *, span=None, step=0.01, max_step=0.05, min
     """
     if not isinstance(gait, Gait):
         raise TypeError(f"gait: expected a stridemap Gait, got {type(gait).__name__}")
-    if direction not in (1, -1):
-        raise ValueError(f"direction: must be +1 or -1, got {direction!r}")
-    for name, v in (("step", step), ("max_step", max_step), ("min_step", min_step), ("tol", tol)):
-        if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
-            raise ValueError(f"{name}: must be a positive number, got {v!r}")
-    if not (isinstance(max_points, (int, np.integer)) and max_points >= 2):
-        raise ValueError(f"max_points: must be an integer >= 2, got {max_points!r}")
+    check.choice("direction", direction, (1, -1))
+    step, max_step, min_step = (check.positive(n, v) for n, v in
+                                (("step", step), ("max_step", max_step), ("min_step", min_step)))
+    if not min_step <= step <= max_step:
+        raise ValueError(f"step: expected min_step <= step <= max_step, got {min_step:g}, {step:g}, {max_step:g}")
+    tol = check.positive("tol", tol)
+    max_points = check.count("max_points", max_points, minimum=2)
+    max_corrector = check.count("max_corrector", max_corrector)
     if span is not None:
-        lo, hi = (float(s) for s in span)
+        lo, hi = check.vector("span", span, 2)
         if not lo < hi:
             raise ValueError(f"span: expected (lo, hi) with lo < hi, got {span!r}")
     options = dict(options, rtol=rtol, atol=atol)

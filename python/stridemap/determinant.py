@@ -39,6 +39,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import _core
+from . import _validate as check
+
 __all__ = ["TouchdownLaw", "symmetric_law", "constant_law", "flight_time",
            "flight_map_determinant"]
 
@@ -55,7 +58,7 @@ class TouchdownLaw:
 
 def constant_law(gamma_a):
     """gamma_a held constant (a fixed touchdown angle)."""
-    g = float(gamma_a)
+    g = check.finite("gamma_a", gamma_a)
     return TouchdownLaw(lambda z0: g, lambda z0: (np.zeros(5), 0.0), f"gamma_a = {g}")
 
 
@@ -70,7 +73,8 @@ def symmetric_law(model, gamma_a_bar, gamma_p_lo_bar, c):
     """Seed 003, eq. (33): gamma_a = gamma_a_bar + c (gamma_p_lo_bar - gamma_p_lo(z0)),
     with the posterior liftoff angle of z0 for the geometry of ``model``."""
     L, l0, _ = _params(model)
-    ga, gp, c = (float(v) for v in (gamma_a_bar, gamma_p_lo_bar, c))
+    ga, gp, c = (check.finite(n, v) for n, v in (("gamma_a_bar", gamma_a_bar), ("gamma_p_lo_bar", gamma_p_lo_bar),
+                                                 ("c", c)))
 
     def value(z0):
         return ga + c * (gp - _posterior_liftoff_angle(z0, L, l0)[0])
@@ -87,6 +91,8 @@ def symmetric_law(model, gamma_a_bar, gamma_p_lo_bar, c):
 
 
 def _params(model):
+    if not isinstance(model, _core.Bounding):
+        raise TypeError(f"model: expected a sm.models.Bounding, got {type(model).__name__}")
     p = dict(zip(model.parameter_names, model.parameter_values))
     return p["hip_to_com"], p["leg_length"], p["gravity"]
 
@@ -97,7 +103,9 @@ def flight_time(model, z0, gamma_a, t_max=10.0):
     from scipy.optimize import brentq
 
     L, l0, g = _params(model)
-    z0 = np.asarray(z0, dtype=float)
+    z0 = check.vector("z0", z0, 5)
+    gamma_a = check.finite("gamma_a", gamma_a)
+    t_max = check.positive("t_max", t_max)
 
     def h(t):
         return (z0[0] + z0[3] * t - 0.5 * g * t * t + L * np.sin(z0[1] + z0[4] * t)
@@ -119,12 +127,10 @@ def flight_map_determinant(model, z0, law):
     """det D_z F_f at z0 by (31) for the touchdown-angle ``law`` (a
     :class:`TouchdownLaw`, or a number for a constant angle). Returns
     ``(det, Delta_1, Delta_2, T)``."""
-    if not isinstance(law, TouchdownLaw):
-        law = constant_law(law)
     L, l0, g = _params(model)
-    z0 = np.asarray(z0, dtype=float)
-    if z0.shape != (5,):
-        raise ValueError(f"z0: expected shape (5,), got {z0.shape}")
+    z0 = check.vector("z0", z0, 5)
+    if not isinstance(law, TouchdownLaw):
+        law = constant_law(check.finite("law", law))
     gamma = law.value(z0)
     T = flight_time(model, z0, gamma)
     dg, dgT = law.derivatives(z0)

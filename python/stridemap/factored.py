@@ -25,6 +25,7 @@ step sequence.
 import numpy as np
 
 from . import _core
+from . import _validate as check
 from .determinant import TouchdownLaw, constant_law, symmetric_law
 from .gait import Gait
 from .policies import FixedTouchdown, SymmetricTouchdown
@@ -47,8 +48,14 @@ class FactoredMap:
     """
 
     def __init__(self, gait, c=0.0, *, posterior=None, law=None, rtol=1e-12, atol=1e-12, **options):
-        if not isinstance(gait, Gait) or not isinstance(gait.model, _core.Bounding):
-            raise TypeError("gait: expected a Gait of sm.models.Bounding")
+        if not isinstance(gait, Gait) or not isinstance(gait.model, _core.Bounding) \
+                or gait.return_map.section_name != "anterior_touchdown":
+            raise TypeError(f"gait: expected a Gait of sm.models.Bounding on the anterior_touchdown section, "
+                            f"got {gait!r}")
+        c = check.finite("c", c)
+        posterior = check.optional(check.finite, "posterior", posterior)
+        if law is not None and not isinstance(law, TouchdownLaw):
+            law = check.finite("law", law)
         self.gait = gait
         model = gait.model
         opts = dict(options, rtol=rtol, atol=atol)
@@ -72,7 +79,7 @@ class FactoredMap:
     _SEQUENCE = ["stance_anterior", "flight", "stance_posterior"]
 
     def _first(self, z, derivatives):
-        st = self.first.evaluate(z, derivatives=derivatives)
+        st = self.first.evaluate(check.vector("z", z, 5), derivatives=derivatives)
         if st.phases != self._SEQUENCE:
             raise _core.ConstraintViolationError(
                 f"P1: the stride from z = {np.asarray(z)} runs {' -> '.join(st.phases)}, not anterior "
@@ -99,12 +106,12 @@ class FactoredMap:
 
     def P2(self, w):
         """F_f(G w): the flight from the posterior liftoff state G w."""
-        w0 = G @ np.asarray(w, dtype=float)
+        w0 = G @ check.vector("w", w, 5)
         return self.flight(w0, self._flight_alpha(w0))
 
     def P2_jacobian(self, w):
         """(P2(w), DP2(w)): the exact flight Jacobian plus the law's gradient, times G."""
-        w0 = G @ np.asarray(w, dtype=float)
+        w0 = G @ check.vector("w", w, 5)
         z1, A, B = self.flight.parameter_jacobian(w0, self._flight_alpha(w0))
         dg, dgT = self.law.derivatives(w0)
         if dgT != 0.0:
@@ -125,7 +132,7 @@ class FactoredMap:
     def involution_residual(self, z):
         """max |P1(P1(z)) - z| (Theorem 2, eq. 24). Raises
         :class:`~stridemap.ConstraintViolationError` outside the theorem's domain."""
-        z = np.asarray(z, dtype=float)
+        z = check.vector("z", z, 5)
         return float(np.max(np.abs(self.P1(self.P1(z)) - z)))
 
 
@@ -139,6 +146,11 @@ def lemma1_residual(gait, x0=None, t=None, rtol=1e-12, atol=1e-12):
     """
     from scipy.integrate import solve_ivp
 
+    if not isinstance(gait, Gait) or not isinstance(gait.model, _core.Bounding):
+        raise TypeError(f"gait: expected a Gait of sm.models.Bounding, got {gait!r}")
+    x0 = check.optional(check.vector, "x0", x0, 6)
+    t = check.optional(check.positive, "t", t)
+    rtol, atol = check.positive("rtol", rtol), check.positive("atol", atol)
     m = gait.model
     ev = {e["guard"]: e for e in gait.events}
     ip = m.internal_index

@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _core
+from . import _validate as check
 from .policies import FixedTouchdown
 from .return_map import ReturnMap
 from .stability import stability
@@ -57,22 +58,13 @@ class FixedPoint:
     period: float
 
 
-def _number(name, value):
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise TypeError(f"{name}: expected a number, got {value!r}") from None
-    if not np.isfinite(v):
-        raise ValueError(f"{name}: must be finite, got {v}")
-    return v
-
-
 def _fixes(P, fix):
     eqs = []
     if fix is not None and not isinstance(fix, dict):
-        raise TypeError("fix: expected a dict {name: value}")
+        raise TypeError(f"fix: expected a dict {{name: value}}, got {fix!r}")
     for name, value in (fix or {}).items():
-        value = _number(f"fix[{name!r}]", value)
+        check.choice("fix", name, [*P.coordinates, *P.alpha_names])
+        value = check.finite(f"fix[{name!r}]", value)
         if name in P.coordinates:
             eqs.append(_core.fix_coordinate(P.coordinates.index(name), float(value)))
         elif name in P.alpha_names:
@@ -90,26 +82,27 @@ def fixed_point(P, z0, *, fix=None, free=(), alpha=None, bounds=None, tol=1e-8, 
     ``[z, alpha_free]`` the search runs NLopt SLSQP instead. Raises
     :class:`~stridemap.ConvergenceError` when no fixed point is found.
     """
-    try:
-        z0 = np.asarray(z0, dtype=float)
-    except (TypeError, ValueError):
-        raise TypeError(f"z0: expected a numeric array of length {P.dim}") from None
-    if z0.shape != (P.dim,):
-        raise ValueError(f"z0: expected shape ({P.dim},), got {z0.shape}")
-    idx = []
-    for name in free:
-        if name not in P.alpha_names:
-            raise ValueError(f"free: unknown parameter {name!r} (known: {P.alpha_names})")
-        idx.append(P.alpha_names.index(name))
-    a0 = P.alpha if alpha is None else np.asarray(alpha, dtype=float)
+    if not isinstance(P, ReturnMap):
+        raise TypeError(f"P: expected a stridemap ReturnMap, got {type(P).__name__}")
+    z0 = check.vector("z0", z0, P.dim)
+    if isinstance(free, str) or not isinstance(free, (list, tuple)):
+        raise TypeError(f"free: expected a list of parameter names, got {free!r}")
+    idx = [P.alpha_names.index(check.choice("free", name, P.alpha_names)) for name in free]
+    a0 = P.alpha if alpha is None else check.vector("alpha", alpha, len(P.alpha_names))
     opt = _core.FixedPointOptions()
-    opt.tolerance = float(tol)
-    opt.max_iterations = int(max_iterations)
+    opt.tolerance = check.positive("tol", tol)
+    opt.max_iterations = check.count("max_iterations", max_iterations)
     eqs = _fixes(P, fix)
     if bounds is None:
         r = _core.solve_fixed_point(P._map, z0, a0, idx, eqs, opt)
     else:
-        lo, hi = (np.asarray(b, dtype=float) for b in bounds)
+        n = P.dim + len(idx)
+        if not isinstance(bounds, (list, tuple)) or len(bounds) != 2:
+            raise TypeError(f"bounds: expected (lower, upper), got {bounds!r}")
+        lo = check.vector("lower", bounds[0], n, finite=False)
+        hi = check.vector("upper", bounds[1], n, finite=False)
+        if np.any(np.isnan(lo)) or np.any(np.isnan(hi)) or np.any(lo > hi):
+            raise ValueError(f"lower: bounds=(lower, upper) needs lower <= upper, got {lo} and {hi}")
         r = _core.solve_fixed_point_bounded(P._map, z0, a0, idx, eqs, lo, hi, opt)
     s = r.stride
     return FixedPoint(z=np.array(r.z), alpha=dict(zip(P.alpha_names, np.array(r.alpha))),
@@ -204,15 +197,14 @@ def find_gait(model, forward_speed, touchdown, *, guess=None, section=None, tol=
     if model.name not in _SEEDS:
         raise TypeError(f"model: find_gait does not support {model.name}")
     nt = 1 if model.name == "SLIP" else 2
-    try:
-        td = np.atleast_1d(np.asarray(touchdown, dtype=float))
-    except (TypeError, ValueError):
-        raise TypeError(f"touchdown: expected {nt} angle(s) in rad, got {touchdown!r}") from None
-    if td.shape != (nt,):
-        raise ValueError(f"touchdown: expected {nt} angle(s), got {td.shape}")
-    if not np.all(np.isfinite(td)) or np.any(np.abs(td) >= np.pi / 2):
-        raise ValueError(f"touchdown: angles must be finite and within (-pi/2, pi/2), got {td}")
-    v = _number("forward_speed", forward_speed)
+    td = check.vector("touchdown", np.atleast_1d(touchdown) if np.ndim(touchdown) == 0 else touchdown, nt)
+    if np.any(np.abs(td) >= np.pi / 2):
+        raise ValueError(f"touchdown: angles must be within (-pi/2, pi/2), got {td}")
+    v = check.finite("forward_speed", forward_speed)
+    tol = check.positive("tol", tol)
+    sections = ["apex"] if model.name == "SLIP" else ["anterior_touchdown", "apex"]
+    if section is not None:
+        check.choice("section", section, sections)
     seed = _nearest_seed(model, v, td)
     speed_index = 1 if model.name == "SLIP" else 2
     target_section = section or ("apex" if model.name == "SLIP" else "anterior_touchdown")
@@ -221,7 +213,7 @@ def find_gait(model, forward_speed, touchdown, *, guess=None, section=None, tol=
     fix = {P.coordinates[speed_index]: v}
 
     if guess is not None:
-        z0 = np.asarray(guess.z if isinstance(guess, Gait) else guess, dtype=float)
+        z0 = check.array("guess", guess.z if isinstance(guess, Gait) else guess, ndim=1)
         if target_section != base_section and z0.shape != (P.dim,):
             P_t = _map_for(model, td, target_section, options)
             fp = fixed_point(P_t, z0, fix={P_t.coordinates[2 if model.name != "SLIP" else 1]: v}, tol=tol)

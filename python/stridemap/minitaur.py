@@ -24,9 +24,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _core
-
-
-from ._validate import finite as _finite  # noqa: E402
+from . import _validate as check
+from ._validate import finite as _finite
 
 __all__ = [
     "Minitaur", "VirtualPivot", "FiveBarLeg", "Terrain", "MotorLimits", "MOTOR_LIMITS",
@@ -35,8 +34,9 @@ __all__ = [
 ]
 
 def thesis_tables():
-    """The clean tables of seed 002 (a copy of shared/data/minitaur_fixed_points.json):
-    Tables 4.1-4.4, the fixed points (4.1) and the eigenvalues (4.2), (4.5), (4.6), (4.9)."""
+    """The tables of seed 002 (the thesis), transcribed into ``data/minitaur_fixed_points.json``
+    (its ``source`` field cites them): Tables 4.1-4.4, the fixed points (4.1) and the
+    eigenvalues (4.2), (4.5), (4.6), (4.9)."""
     import json
     import pathlib
     return json.loads((pathlib.Path(__file__).parent / "data" / "minitaur_fixed_points.json").read_text())
@@ -57,10 +57,9 @@ class Minitaur(_core.Minitaur):
 
     def __init__(self, mass=2.3, inertia=0.027232, hip_spacing=0.4344, gravity=9.8, start_x=0.0,
                  *, leg=None, terrain=None):
-        args = {}
-        for name, v in (("mass", mass), ("inertia", inertia), ("hip_spacing", hip_spacing),
-                        ("gravity", gravity), ("start_x", start_x)):
-            args[name] = _finite(name, v)
+        args = {name: check.positive(name, v) for name, v in (
+            ("mass", mass), ("inertia", inertia), ("hip_spacing", hip_spacing), ("gravity", gravity))}
+        args["start_x"] = _finite("start_x", start_x)
         if leg is not None and not isinstance(leg, _core.FiveBarLeg):
             raise TypeError("leg: expected sm.models.FiveBarLeg")
         if terrain is not None and not isinstance(terrain, _core.Terrain):
@@ -106,8 +105,8 @@ class VirtualPivot:
 
     def __init__(self, k_p=2300.0, k_a=2300.0, d_p=0.0, d_a=0.0, l_p=0.2, theta_td_p=1.8294,
                  l_a=None, theta_td_a=None, symmetric=True, *, thrust=False, p_p=1.0, p_a=1.0):
-        self.symmetric = bool(symmetric)
-        self.thrust = bool(thrust)
+        self.symmetric = check.flag("symmetric", symmetric)
+        self.thrust = check.flag("thrust", thrust)
         self.values = {n: _finite(n, v) for n, v in (("k_p", k_p), ("k_a", k_a), ("d_p", d_p),
                                                      ("d_a", d_a), ("l_p", l_p),
                                                      ("theta_td_p", theta_td_p))}
@@ -122,8 +121,8 @@ class VirtualPivot:
         if self.thrust:
             self.values["p_p"] = _finite("p_p", p_p)
             self.values["p_a"] = _finite("p_a", p_a)
-        elif p_p != 1.0 or p_a != 1.0:
-            raise ValueError("p_p, p_a: need thrust=True")
+        elif _finite("p_p", p_p) != 1.0 or _finite("p_a", p_a) != 1.0:
+            raise ValueError(f"p_p, p_a: need thrust=True, got p_p={p_p!r}, p_a={p_a!r}")
         for n in ("k_p", "k_a", "l_p", "l_a", "p_p", "p_a"):
             if n in self.values and not self.values[n] > 0:
                 raise ValueError(f"{n}: must be > 0, got {self.values[n]}")
@@ -231,21 +230,28 @@ def stride_diagnostics(P, z0, strides=1, alphas=None, dense_dt=5e-4):
     None for the map's own alpha); on a terrain the stride's ``start_x`` is set to the
     posterior toe of the previous stride.
     """
-    m = P.model
+    m = getattr(P, "model", None)
     if not isinstance(m, _core.Minitaur):
-        raise TypeError("stride_diagnostics: needs a ReturnMap of a Minitaur model")
+        raise TypeError(f"P: expected a ReturnMap of a Minitaur model, got {P!r}")
+    z0 = check.vector("z0", z0, P.dim)
+    strides = check.count("strides", strides)
+    if alphas is not None and not callable(alphas):
+        raise TypeError(f"alphas: expected a callable k, z -> alpha or None, got {alphas!r}")
+    dense_dt = check.nonnegative("dense_dt", dense_dt)
+    if 0.0 < dense_dt < 1e-6:
+        raise ValueError(f"dense_dt: must be 0 (integrator steps only) or >= 1e-6 s, got {dense_dt:g}")
     names = P.alpha_names
     i_start = names.index("start_x")
     phase_names = list(m.phase_names)
     ii = {n: m.internal_index(n) for n in m.internal_names}
     T, X, PH, LEG, TAU, DQ, GRF, FR, E, Q, TOE = [], [], [], [], [], [], [], [], [], [], []
-    zs, seq, prog = [np.asarray(z0, float)], [], []
-    z = np.asarray(z0, float)
+    zs, seq, prog = [z0.copy()], [], []
+    z = z0.copy()
     start_x, t_off = float(P.alpha[i_start]), 0.0
-    for k in range(int(strides)):
-        alpha = np.array(P.alpha if alphas is None else alphas(k, z), float)
+    for k in range(strides):
+        alpha = P.alpha if alphas is None else check.vector("alphas(k, z)", alphas(k, z), len(names))
         alpha[i_start] = start_x
-        ev, (t, x, ph) = P._map.trajectory(z, alpha, float(dense_dt))
+        ev, (t, x, ph) = P._map.trajectory(z, alpha, dense_dt)
         x = np.array(x)
         t = np.asarray(t)
         # The stance parameters of this stride (written by the policy at its start) are
@@ -310,16 +316,24 @@ class VppDlqr:
     """
 
     def __init__(self, P, z_star, inputs=None, Q=None, R=None):
+        if not isinstance(getattr(P, "model", None), _core.Minitaur) or not isinstance(P.policy, VirtualPivot):
+            raise TypeError(f"P: expected a ReturnMap of a Minitaur under VirtualPivot, got {P!r}")
         self.P = P
-        self.z_star = np.asarray(z_star, float)
+        self.z_star = check.vector("z_star", z_star, P.dim)
         pol_names = P.policy.names
-        self.inputs = list(inputs) if inputs is not None else list(pol_names)
+        if isinstance(inputs, str):
+            raise TypeError(f"inputs: expected a list of policy parameter names, got {inputs!r}")
+        self.inputs = [check.choice("inputs", n, pol_names) for n in inputs] if inputs is not None \
+            else list(pol_names)
+        if not self.inputs or len(set(self.inputs)) != len(self.inputs):
+            raise ValueError(f"inputs: expected distinct policy parameter names, got {self.inputs}")
         names = P.alpha_names
         self.columns = [names.index(n) for n in self.inputs]
         _, self.A, Ball = P.parameter_jacobian(self.z_star)
         self.B = Ball[:, self.columns]
-        self.Q = DLQR_Q_4_4 if Q is None else np.asarray(Q, float)
-        self.R = DLQR_R_4_4(self.inputs) if R is None else np.asarray(R, float)
+        n, m = P.dim, len(self.inputs)
+        self.Q = DLQR_Q_4_4 if Q is None else check.array("Q", Q, (n, n))
+        self.R = DLQR_R_4_4(self.inputs) if R is None else check.array("R", R, (m, m))
         self.r = np.array(P.alpha)
         self.K, self.S, self.closed_loop_eigenvalues = _core_dlqr(self.A, self.B, self.Q, self.R)
 
@@ -334,13 +348,15 @@ class VppDlqr:
     def alpha(self, k, z):
         """The map's alpha for stride k at the section state z: r - K (z - p)."""
         a = self.r.copy()
-        a[self.columns] -= self.K @ (np.asarray(z, float) - self.z_star)
+        a[self.columns] -= self.K @ (check.vector("z", z, self.P.dim, finite=False) - self.z_star)
         return a
 
     def run(self, z0, strides, P=None):
         """Closed-loop section states z_0 .. z_strides on the map ``P`` (default: the
         linearisation's map; pass a map of the same model on another terrain), with the
         posterior toe of each stride carried over as the next ``start_x``."""
+        if P is not None and P.alpha_names != self.P.alpha_names:
+            raise ValueError(f"P: expected a map with the parameters {self.P.alpha_names}, got {P.alpha_names}")
         d = stride_diagnostics(P or self.P, z0, strides, alphas=self.alpha, dense_dt=0.0)
         return np.array(d.z)
 
@@ -350,14 +366,40 @@ def _core_dlqr(A, B, Q, R):
     return dlqr(A, B, Q, R)
 
 
+def _on_terrain(P, terrain):
+    """The map P of a Minitaur (same parameters, leg, policy, section and integration
+    options) on another terrain."""
+    from .return_map import ReturnMap
+    m = P.model
+    q = dict(zip(m.parameter_names, m.parameter_values))
+    model = Minitaur(q["mass"], q["inertia"], q["hip_spacing"], q["gravity"], q["start_x"],
+                     leg=m.leg, terrain=terrain)
+    o = P._map.options
+    return ReturnMap(model, P.policy, P.section_name, integrator=P.integrator, rtol=o.rtol, atol=o.atol,
+                     max_phase_time=o.max_phase_time, max_steps=o.max_steps, max_step=o.max_step,
+                     max_events=o.max_events)
+
+
+def _controller(controller):
+    if not isinstance(controller, VppDlqr):
+        raise TypeError(f"controller: expected a minitaur.VppDlqr, got {type(controller).__name__}")
+    return controller
+
+
 def recovers(controller, depth, *, at=0.2, strides=100, tol=1e-3):
     """Whether the closed loop ``controller`` (a :class:`VppDlqr`) returns to within
     ``tol`` of its fixed point after ``strides`` strides when the ground steps down by
-    ``depth`` (m) at x = ``at`` (m) during the first stride (section 4.1.3). A stride
-    that fails (fall, double stance, phase order) counts as not recovering."""
-    P = controller.P
-    model = Minitaur.step_down(depth, at=at) if depth > 0 else Minitaur()
-    Ps = type(P)(model, P.policy)
+    ``depth`` (m, >= 0) at x = ``at`` (m) during the first stride (section 4.1.3). The
+    stride runs on the controller's own model (its parameters, leg and integration
+    options) with the step added. A stride that fails (fall, double stance, phase
+    order) counts as not recovering."""
+    _controller(controller)
+    depth = check.nonnegative("depth", depth)
+    at = check.finite("at", at)
+    strides = check.count("strides", strides)
+    tol = check.positive("tol", tol)
+    terrain = _core.Terrain.step(at, depth) if depth > 0 else _core.Terrain()
+    Ps = _on_terrain(controller.P, terrain)
     try:
         z = controller.run(controller.z_star, strides, P=Ps)
     except _core.StrideError:
@@ -368,8 +410,15 @@ def recovers(controller, depth, *, at=0.2, strides=100, tol=1e-3):
 def max_step_down(controller, *, upper=0.06, resolution=1e-3, **kwargs):
     """The largest step down (m) that ``controller`` recovers from (Table 4.1), by
     bisection on the depth in [0, ``upper``] to ``resolution``; assumes recovery is
-    monotone in the depth (the bisection keeps the largest recovering depth seen)."""
-    lo, hi = 0.0, float(upper)
+    monotone in the depth (the bisection keeps the largest recovering depth seen).
+    ``kwargs`` (``at``, ``strides``, ``tol``) go to :func:`recovers`."""
+    _controller(controller)
+    unknown = set(kwargs) - {"at", "strides", "tol"}
+    if unknown:
+        raise TypeError(f"max_step_down: unknown arguments {sorted(unknown)} (known: at, strides, tol)")
+    upper = check.positive("upper", upper)
+    resolution = check.positive("resolution", resolution)
+    lo, hi = 0.0, upper
     if not recovers(controller, 0.0, **kwargs):
         return 0.0
     if recovers(controller, hi, **kwargs):

@@ -17,6 +17,8 @@ Both return the matplotlib :class:`~matplotlib.figure.Figure` they drew on.
 """
 import numpy as np
 
+from . import _validate as check
+
 __all__ = ["plot_trajectory", "plot_eigenvalues", "plot_root_locus", "plot_family", "state_label",
            "EVENT_STYLES"]
 
@@ -33,6 +35,10 @@ _PARAMETER_LABELS = {
     "leg_length": "leg length $l_0$ (m)",
     "gravity": "gravity $g$ (m/s$^2$)",
 }
+
+#: The per-point quantities of a Family that :func:`plot_family` can draw.
+FAMILY_QUANTITIES = ("spectral_radius", "values", "speed", "energy", "period", "abs_det",
+                     "symmetry_residual", "residual", "arclength", "slope")
 
 #: Axis labels (mathtext symbol, SI unit) of the state names of the built-in models.
 _STATE_LABELS = {
@@ -117,11 +123,21 @@ def plot_trajectory(traj, ax=None, states=None, *, events=True, event_tags=True,
     from matplotlib.lines import Line2D
     from matplotlib.transforms import blended_transform_factory
 
+    from .return_map import Trajectory
+    if not isinstance(traj, Trajectory):
+        raise TypeError(f"traj: expected a stridemap Trajectory (ReturnMap.simulate), got {type(traj).__name__}")
+    events, event_tags, apex, legend = (check.flag(n, v) for n, v in (
+        ("events", events), ("event_tags", event_tags), ("apex", apex), ("legend", legend)))
+    _title(title)
     names = list(traj.state_names)
     if states is None:
         states = [n for n in names if n != "x"] or names
     cols = []
+    if isinstance(states, str):
+        states = [states]
     for s in states:
+        if isinstance(s, (bool, np.bool_)):
+            raise TypeError(f"states: expected state names or column indices, got {s!r}")
         if isinstance(s, (int, np.integer)):
             if not 0 <= s < len(names):
                 raise ValueError(f"states: index {s} out of range for {len(names)} states")
@@ -201,6 +217,24 @@ def plot_trajectory(traj, ax=None, states=None, *, events=True, event_tags=True,
     return fig
 
 
+def _title(title):
+    if title is not None and not isinstance(title, str):
+        raise TypeError(f"title: expected a string or None, got {title!r}")
+
+
+def _eigenvalues(name, eigs):
+    """Eigenvalues as a complex array (real and complex numbers; not strings or bools)."""
+    try:
+        a = np.asarray(eigs)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name}: expected an array of eigenvalues, got {eigs!r}") from None
+    if a.dtype.kind not in "fciu":
+        raise TypeError(f"{name}: expected an array of (complex) numbers, got {a.dtype} values")
+    if a.ndim > 2:
+        raise ValueError(f"{name}: expected a 1-D or 2-D array, got shape {a.shape}")
+    return a.astype(complex)
+
+
 def plot_eigenvalues(eigs, ax=None, *, label=None, values=None, values_label=None, cmap="viridis",
                      marker="x", circle=True, title=None, **scatter_kwargs):
     """Plots eigenvalues in the complex plane with the unit circle |lambda| = 1.
@@ -233,6 +267,14 @@ def plot_eigenvalues(eigs, ax=None, *, label=None, values=None, values_label=Non
     """
     import matplotlib.pyplot as plt
 
+    if isinstance(eigs, dict):
+        eigs = {lab: _eigenvalues(f"eigs[{lab!r}]", ev) for lab, ev in eigs.items()}
+    else:
+        eigs = _eigenvalues("eigs", eigs)
+    if values is not None:
+        values = check.array("values", values, ndim=1)
+    circle = check.flag("circle", circle)
+    _title(title)
     if ax is None:
         fig, ax = plt.subplots(figsize=(5.0, 4.6), layout="constrained")
     fig = ax.figure
@@ -292,7 +334,10 @@ def plot_root_locus(locus, ax=None, *, nontrivial=True, title=None):
     for every gain of a :class:`~stridemap.closed_loop.RootLocus`, coloured by c, with
     the unit circle; c = -1, 0, 1 are ringed. ``nontrivial=False`` also draws the two
     structural unit eigenvalues."""
-    ev = locus.nontrivial if nontrivial else locus.eigenvalues
+    from .closed_loop import RootLocus
+    if not isinstance(locus, RootLocus):
+        raise TypeError(f"locus: expected a RootLocus (sm.root_locus), got {type(locus).__name__}")
+    ev = locus.nontrivial if check.flag("nontrivial", nontrivial) else locus.eigenvalues
     fig = plot_eigenvalues(ev, ax, values=locus.c, values_label="gain $c$ (dimensionless)",
                            cmap="coolwarm", marker=".", title=title)
     ax = fig.axes[0] if ax is None else ax
@@ -312,6 +357,11 @@ def plot_family(family, ax=None, *, quantity="spectral_radius", title=None):
     parameter; folds are marked by triangles and stability changes by circles."""
     import matplotlib.pyplot as plt
 
+    from .continuation import Family
+    if not isinstance(family, Family):
+        raise TypeError(f"family: expected a Family (sm.continue_family), got {type(family).__name__}")
+    check.choice("quantity", quantity, FAMILY_QUANTITIES)
+    _title(title)
     if ax is None:
         fig, ax = plt.subplots(figsize=(6.0, 3.8), layout="constrained")
     fig = ax.figure

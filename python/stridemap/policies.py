@@ -18,13 +18,11 @@ model (``policy.build(model)`` returns the C++ policy).
 """
 
 from . import _core
+from ._validate import finite as _finite
 from .pronk_control import PronkPitchControl
 
 __all__ = ["FixedTouchdown", "SymmetricTouchdown", "BoundingController", "VirtualPivot",
            "PronkPitchControl"]
-
-
-from ._validate import finite as _finite  # noqa: E402
 
 
 class FixedTouchdown:
@@ -83,12 +81,17 @@ class BoundingController:
     ``K`` in [0, 1] and velocity feedback (36) with gain ``K_vel``, about ``gait``."""
 
     def __init__(self, gait, c, K=0.0, K_vel=0.0):
-        self.gait = gait
+        from .gait import Gait
         self.c = _finite("c", c)
         self.K = _finite("K", K)
         self.K_vel = _finite("K_vel", K_vel)
         if self.K < 0:
             raise ValueError(f"K: must be >= 0, got {self.K}")
+        if not isinstance(gait, Gait) or not isinstance(gait.model, _core.Bounding) \
+                or gait.return_map.section_name != "anterior_touchdown":
+            raise TypeError(f"gait: expected a Gait of sm.models.Bounding on the anterior_touchdown section, "
+                            f"got {gait!r}")
+        self.gait = gait
 
     def build(self, model):
         if not isinstance(model, _core.Bounding):

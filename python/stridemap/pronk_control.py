@@ -4,11 +4,10 @@ See ``cpp/include/stridemap/control/pronk_pitch_control.hpp`` for the equations.
 import math
 
 from . import _core
+from . import _validate as check
+from ._validate import finite as _finite
 
 __all__ = ["PronkPitchControl"]
-
-
-from ._validate import finite as _finite  # noqa: E402
 
 
 class PronkPitchControl:
@@ -30,11 +29,15 @@ class PronkPitchControl:
                  energy_gain=0.5, max_gamma_dif=math.radians(10.0), pitch_control=True,
                  controller_model=None):
         self.forward_speed = _finite("forward_speed", forward_speed)
-        self.apex_height = _finite("apex_height", apex_height)
+        self.apex_height = check.positive("apex_height", apex_height)
         self.speed_gain = _finite("speed_gain", speed_gain)
         self.energy_gain = _finite("energy_gain", energy_gain)
-        self.max_gamma_dif = _finite("max_gamma_dif", max_gamma_dif)
-        self.pitch_control = bool(pitch_control)
+        self.max_gamma_dif = check.number("max_gamma_dif", max_gamma_dif, minimum=0.0, maximum=math.pi / 2,
+                                          exclusive=True)
+        self.pitch_control = check.flag("pitch_control", pitch_control)
+        if controller_model is not None and not isinstance(controller_model, (_core.Pronking, dict)):
+            raise TypeError("controller_model: expected a dict of parameter overrides or a Pronking model, "
+                            f"got {type(controller_model).__name__}")
         self.controller_model = controller_model
 
     def _controller_parameters(self, model):

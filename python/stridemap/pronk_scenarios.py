@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _core
+from . import _validate as check
 from .pronk_control import PronkPitchControl
 from .return_map import ReturnMap
 
@@ -66,6 +67,10 @@ class ScenarioResult:
 def speed_profile(low=0.35, high=1.3, hold=12, ramp_strides=40, steps=5):
     """A staircase from ``low`` to ``high`` m/s in ``steps`` steps over ``ramp_strides``
     strides, with ``hold`` strides at each end: the command of Fig 4 (0.35 to 1.3 m/s)."""
+    low, high = check.finite("low", low), check.finite("high", high)
+    hold = check.count("hold", hold, minimum=0)
+    ramp_strides = check.count("ramp_strides", ramp_strides)
+    steps = check.count("steps", steps)
     levels = np.linspace(low, high, steps + 1)
     per = max(1, ramp_strides // steps)
     out = [low] * hold
@@ -73,6 +78,11 @@ def speed_profile(low=0.35, high=1.3, hold=12, ramp_strides=40, steps=5):
         out += [float(v)] * per
     out += [high] * hold
     return np.array(out)
+
+
+def _pronking(model):
+    if not isinstance(model, _core.Pronking):
+        raise TypeError(f"model: expected a sm.models.Pronking, got {type(model).__name__}")
 
 
 def _alpha_index(P, name):
@@ -84,8 +94,13 @@ def _alpha_index(P, name):
 def steady_gait(model, policy, z0, strides=60, tol=1e-9):
     """Iterates the controlled map from z0 until the apex state stops changing; returns
     (z, eigenvalues of the exact Jacobian there, ReturnMap)."""
+    _pronking(model)
+    if not isinstance(policy, PronkPitchControl):
+        raise TypeError(f"policy: expected a PronkPitchControl, got {type(policy).__name__}")
+    strides = check.count("strides", strides)
+    tol = check.positive("tol", tol)
     P = ReturnMap(model, policy, rtol=1e-11, atol=1e-11)
-    z = np.asarray(z0, float)
+    z = check.vector("z0", z0, P.dim)
     for _ in range(strides):
         z1 = P(z)
         if np.max(np.abs(z1 - z)) < tol:
@@ -101,7 +116,11 @@ def run_scenario(model, speeds, z0=None, *, apex_height=0.29, speed_integral_gai
     """Runs ``len(speeds)`` strides of ``model`` under :class:`PronkPitchControl` with the
     commanded speed ``speeds[n]`` at stride n. Stops at the first failed stride
     (``fell=True``)."""
-    speeds = np.asarray(speeds, float)
+    _pronking(model)
+    speeds = check.vector("speeds", speeds)
+    if len(speeds) == 0:
+        raise ValueError("speeds: expected at least one commanded speed")
+    speed_integral_gain = check.finite("speed_integral_gain", speed_integral_gain)
     policy = PronkPitchControl(speeds[0], apex_height, speed_gain=speed_gain,
                                energy_gain=energy_gain, pitch_control=pitch_control,
                                controller_model=controller_model)
@@ -109,10 +128,11 @@ def run_scenario(model, speeds, z0=None, *, apex_height=0.29, speed_integral_gai
     iv = _alpha_index(P, "forward_speed")
     alpha = P.alpha
     if z0 is None:
-        g = float(np.arcsin(min(0.9, speeds[0] * np.pi * np.sqrt(model.parameters["body_mass"]
-                                                                  / (2 * model.parameters["stiffness"])) / (2 * model.parameters["leg_length"]))))
+        q = dict(zip(model.parameter_names, model.parameter_values))
+        g = float(np.arcsin(min(0.9, speeds[0] * np.pi * np.sqrt(q["body_mass"] / (2 * q["stiffness"]))
+                                / (2 * q["leg_length"]))))
         z0 = [apex_height, 0.0, speeds[0], 0.0, g, g]
-    z = np.asarray(z0, float)
+    z = check.vector("z0", z0, P.dim)
     rec = dict(cmd=[], z=[], gb=[], gf=[], tau=[], phases=[])
     integral = 0.0
     fell, failure = False, ""

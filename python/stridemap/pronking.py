@@ -6,9 +6,8 @@ are absolute, from the vertical, toe ahead positive. Section ``"apex"``:
 ``z = (y, theta, xd, thetad, gamma_b_td, gamma_f_td)``. The conventions are written
 once in ``cpp/include/stridemap/models/pronking.hpp``.
 """
-import math
-
 from . import _core
+from . import _validate as check
 
 __all__ = ["Pronking", "PRONKING_DEFAULTS"]
 
@@ -23,15 +22,9 @@ PRONKING_DEFAULTS = dict(
 def _parameters(values):
     q = _core.PronkingParameters()
     for name, v in values.items():
-        if not hasattr(q, name):
+        if name not in PRONKING_DEFAULTS:
             raise TypeError(f"unknown pronking parameter {name!r} (known: {', '.join(PRONKING_DEFAULTS)})")
-        try:
-            v = float(v)
-        except (TypeError, ValueError):
-            raise TypeError(f"{name}: expected a number, got {type(v).__name__}") from None
-        if not math.isfinite(v):
-            raise ValueError(f"{name}: must be finite, got {v}")
-        setattr(q, name, v)
+        setattr(q, name, check.finite(name, v))
     return q
 
 
@@ -46,7 +39,7 @@ class Pronking(_core.Pronking):
     def __init__(self, seed_mass_form=True, **parameters):
         values = dict(PRONKING_DEFAULTS)
         values.update(parameters)
-        super().__init__(_parameters(values), bool(seed_mass_form))
+        super().__init__(_parameters(values), check.flag("seed_mass_form", seed_mass_form))
 
     @property
     def parameters(self):
@@ -67,8 +60,9 @@ class Pronking(_core.Pronking):
         ``pi m / (2k)``, is dimensionally garbled); the larger root equals (28),
         ``(1 + sqrt(1 - 2 b^2 / (m k))) m d^2 / 2``.
         """
-        return _core.Pronking.design_inertia(float(stiffness), float(mass), float(damping),
-                                             float(half_hip_spacing))
+        return _core.Pronking.design_inertia(check.positive("stiffness", stiffness), check.positive("mass", mass),
+                                             check.nonnegative("damping", damping),
+                                             check.positive("half_hip_spacing", half_hip_spacing))
 
     def __repr__(self):
         return f"Pronking({', '.join(f'{k}={v:g}' for k, v in self.parameters.items())})"

@@ -5,6 +5,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _core
+from . import _validate as check
 
 __all__ = ["ReturnMap", "Stride", "Trajectory", "STATUS"]
 
@@ -41,13 +42,7 @@ class Trajectory:
 
 
 def _as_vector(name, value, n):
-    try:
-        v = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise TypeError(f"{name}: expected a numeric array of length {n}") from None
-    if v.shape != (n,):
-        raise ValueError(f"{name}: expected shape ({n},), got {v.shape}")
-    return v
+    return check.vector(name, value, n, finite=False)
 
 
 class ReturnMap:
@@ -71,21 +66,15 @@ class ReturnMap:
         if section is None:
             section = _DEFAULT_SECTION.get(model.name)
         if not isinstance(section, str):
-            raise TypeError("section: expected a section name")
+            raise TypeError(f"section: expected a section name, got {section!r}")
         opt = _core.SimulationOptions()
-        if integrator not in ("cvodes", "arkode"):
-            raise ValueError(f"integrator: must be 'cvodes' or 'arkode', got {integrator!r}")
+        check.choice("integrator", integrator, ("cvodes", "arkode"))
         opt.integrator = getattr(_core.IntegratorKind, integrator)
-        for name, v in (("rtol", rtol), ("atol", atol), ("max_phase_time", max_phase_time),
-                        ("max_step", max_step)):
-            try:
-                setattr(opt, name, float(v))
-            except (TypeError, ValueError):
-                raise TypeError(f"{name}: expected a number, got {v!r}") from None
-        for name, v in (("max_steps", max_steps), ("max_events", max_events)):
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
-                raise TypeError(f"{name}: expected an integer, got {v!r}")
-            setattr(opt, name, int(v))
+        for name, v in (("rtol", rtol), ("atol", atol), ("max_phase_time", max_phase_time)):
+            setattr(opt, name, check.positive(name, v))
+        opt.max_step = check.nonnegative("max_step", max_step)
+        opt.max_steps = check.count("max_steps", max_steps, maximum=check.LONG_MAX)
+        opt.max_events = check.count("max_events", max_events)
         opt.validate()
         self.model = model
         self.policy = policy
@@ -140,6 +129,7 @@ class ReturnMap:
 
     def evaluate(self, z, alpha=None, derivatives="none"):
         """One stride as a :class:`Stride`; ``derivatives`` in {"none", "state", "all"}."""
+        check.choice("derivatives", derivatives, ("none", "state", "all"))
         ev = self._map.evaluate(_as_vector("z", z, self.dim), self._alpha(alpha), derivatives)
         return self._stride(ev)
 
@@ -176,43 +166,51 @@ class ReturnMap:
         Returns ``(Z1, status)`` or, with ``jacobian=True``, ``(Z1, J, status)`` with J of
         shape (N, dim, dim). ``status[i]`` is 0 for a completed stride, else a code of
         :data:`STATUS` (the row of Z1 is then NaN). ``alphas`` (N, nalpha) gives each
-        sample its own parameters. ``threads`` defaults to all cores.
+        sample its own parameters; a row with invalid parameters gets the status
+        ``invalid_parameter``. ``threads`` defaults to all cores; more threads than cores
+        or rows are not started.
         """
-        try:
-            Z = np.asarray(Z, dtype=float)
-        except (TypeError, ValueError):
-            raise TypeError("Z: expected a numeric array of shape (N, dim)") from None
-        if Z.ndim != 2 or Z.shape[1] != self.dim:
-            raise ValueError(f"Z: expected shape (N, {self.dim}), got {Z.shape}")
+        Z = check.array("Z", Z, (None, self.dim), finite=False)
         if alphas is not None:
-            alphas = np.asarray(alphas, dtype=float)
-            if alphas.shape != (Z.shape[0], len(self.alpha_names)):
-                raise ValueError(f"alphas: expected shape ({Z.shape[0]}, {len(self.alpha_names)}), got {alphas.shape}")
-        if threads is None:
-            threads = 0
-        if not isinstance(threads, (int, np.integer)) or threads < 0:
-            raise ValueError(f"threads: must be a non-negative integer, got {threads!r}")
-        out = self._map.batch(Z, alphas, bool(jacobian), int(threads))
+            alphas = check.array("alphas", alphas, (len(Z), len(self.alpha_names)), finite=False)
+        threads = 0 if threads is None else check.count("threads", threads, minimum=0)
+        jacobian = check.flag("jacobian", jacobian)
+        out = self._map.batch(Z, alphas, jacobian, threads)
         status = np.asarray(out["status"], dtype=int)
         if jacobian:
             J = np.asarray(out["jacobians"]).reshape(Z.shape[0], self.dim, self.dim)
             return np.asarray(out["z"]), J, status
         return np.asarray(out["z"]), status
 
-    def simulate(self, z0, strides=1, *, dense_dt=1e-3, alpha=None):
+    def simulate(self, z0, strides=1, *, dense_dt=1e-3, alpha=None, max_samples=10 ** 6):
         """Dense trajectory over ``strides`` consecutive strides from ``z0`` (for plots).
 
         The horizontal position is made continuous across strides. Raises a
         :class:`~stridemap.StrideError` subclass if a stride fails.
+
+        Every sample is kept: one every ``dense_dt`` s (0: none), one at each integrator
+        step and two at each event, 8 (n + 2) bytes each for n states. A bounding stride
+        at 1.2 m/s keeps about 540 samples (37 KiB) at the default dense_dt, a pronking
+        stride about 590 (49 KiB); the arrays are joined at the end, which takes as much
+        again. More than ``max_samples`` samples in all raise ``ValueError``; ``dense_dt``
+        is 0 or at least 1e-6 s. Ctrl-C stops the call.
         """
-        if not isinstance(strides, (int, np.integer)) or strides < 1:
-            raise ValueError(f"strides: must be a positive integer, got {strides!r}")
-        z = _as_vector("z0", z0, self.dim)
+        strides = check.count("strides", strides)
+        dense_dt = check.nonnegative("dense_dt", dense_dt)
+        if 0.0 < dense_dt < 1e-6:
+            raise ValueError(f"dense_dt: must be 0 (integrator steps only) or >= 1e-6 s, got {dense_dt:g}")
+        max_samples = check.count("max_samples", max_samples, maximum=check.LONG_MAX)
+        z = check.vector("z0", z0, self.dim)
         alpha = self._alpha(alpha)
+        samples = 0
         ts, xs, phs, events, zs = [], [], [], [], [z.copy()]
         t_off, x_off, x_end = 0.0, 0.0, None
         for _ in range(int(strides)):
-            ev, (t, x, ph) = self._map.trajectory(z, alpha, float(dense_dt))
+            if samples >= max_samples:
+                raise ValueError(f"max_samples: {strides} strides from z0 need more than "
+                                 f"max_samples = {max_samples} samples at dense_dt = {dense_dt:g} s")
+            ev, (t, x, ph) = self._map.trajectory(z, alpha, dense_dt, max_samples - samples)
+            samples += len(t)
             t = np.asarray(t) + t_off
             x = np.array(x)
             if x_end is not None:

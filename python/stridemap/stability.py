@@ -4,6 +4,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _core
+from . import _validate as check
 
 __all__ = ["stability", "dlqr", "Stability"]
 
@@ -16,13 +17,8 @@ class Stability:
 
 
 def _matrix(name, A):
-    try:
-        A = np.asarray(A, dtype=float)
-    except (TypeError, ValueError):
-        raise TypeError(f"{name}: expected a numeric matrix") from None
-    if A.ndim != 2:
-        raise ValueError(f"{name}: expected a 2-D array, got shape {A.shape}")
-    return A
+    # Non-finite entries are left to the core, which names the matrix.
+    return check.array(name, A, ndim=2, finite=False)
 
 
 def stability(A):

@@ -17,12 +17,17 @@ def call_accelerations(A, C, u, g, E, h):
     # Returned: finite, and the constraint (A5) holds to a scale-aware rounding bound. The
     # range-space form (A8)-(A10) subtracts E^T f from the free acceleration A^-1 (C u + g),
     # so its rounding error scales with that term too.
+    # Max-norms, since a 2-norm squares its entries and overflows beyond 1e154 (hostile
+    # entries reach 1e150). A bound that overflows to inf leaves nothing to check.
     assert np.all(np.isfinite(xdd)) and np.all(np.isfinite(f)), "non-finite result"
     A, C = np.asarray(A, dtype=float), np.asarray(C, dtype=float).reshape(len(A), -1)
+    h = np.asarray(h, dtype=float)
+    amax = lambda v: float(np.max(np.abs(v), initial=0.0))
     with np.errstate(all="ignore"):
         free = np.linalg.solve(A, C @ np.asarray(u, dtype=float) + np.asarray(g, dtype=float))
-    scale = 1.0 + np.linalg.norm(E) * (np.linalg.norm(xdd) + np.linalg.norm(free)) + np.linalg.norm(h)
-    assert np.linalg.norm(E @ xdd + np.asarray(h)) <= 1e-6 * scale, "constraint violated"
+        scale = 1.0 + E.shape[1] * amax(E) * (amax(xdd) + amax(free)) + amax(h)
+        residual = amax(E @ xdd + h)
+    assert residual <= 1e-6 * scale, f"constraint violated: max |E xdd + h| = {residual:.3g}, scale {scale:.3g}"
     return True
 
 

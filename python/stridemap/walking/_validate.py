@@ -1,39 +1,24 @@
-"""Argument checks shared by the walking modules: ValueError naming the argument."""
-import math
-
+"""Argument checks of the walking modules: the package's shared checks
+(:mod:`stridemap._validate`) and the wrapper that turns arithmetic overflow into a
+ValueError naming the arguments."""
 import numpy as np
 
+from .._validate import array, choice, count, flag, nonnegative, number, positive
 
-def positive(name, value):
-    """A finite scalar > 0 as float."""
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise TypeError(f"{name}: expected a real number, got {value!r}") from None
-    if not (math.isfinite(v) and v > 0.0):
-        raise ValueError(f"{name}: must be finite and > 0, got {value!r}")
-    return v
+__all__ = ["positive", "nonnegative", "number", "count", "flag", "choice", "positive_array",
+           "real_array", "arithmetic_errors_as_value_errors"]
 
 
-def nonnegative(name, value):
-    """A finite scalar >= 0 as float."""
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise TypeError(f"{name}: expected a real number, got {value!r}") from None
-    if not (math.isfinite(v) and v >= 0.0):
-        raise ValueError(f"{name}: must be finite and >= 0, got {value!r}")
-    return v
+def real_array(name, value):
+    """A float array (any shape) of finite real numbers."""
+    return array(name, value)
 
 
 def positive_array(name, value):
     """A float array (any shape) whose entries are finite and > 0."""
-    try:
-        a = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise TypeError(f"{name}: expected real numbers, got {value!r}") from None
-    if not np.all(np.isfinite(a)) or not np.all(a > 0.0):
-        raise ValueError(f"{name}: every entry must be finite and > 0")
+    a = array(name, value)
+    if not np.all(a > 0.0):
+        raise ValueError(f"{name}: every entry must be > 0, got {a.tolist()}")
     return a
 
 

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._validate import arithmetic_errors_as_value_errors, positive
+from ._validate import arithmetic_errors_as_value_errors, choice, number, positive, real_array
 from .energy import energy_per_distance, optimal_period
 
 __all__ = ["StabilityLimit", "COLLIE2_LIMITS", "COLLIE2_SWING", "feasible_periods", "best_period",
@@ -35,15 +35,15 @@ class StabilityLimit:
 
     def __post_init__(self):
         positive("T_max0", self.T_max0)
-        if not (np.isfinite(self.slope) and self.slope <= 0.0):
-            raise ValueError("slope: must be finite and <= 0 (longer strides are not more stable)")
+        if number("slope", self.slope) > 0.0:
+            raise ValueError(f"slope: must be <= 0 (longer strides are not more stable), got {self.slope}")
 
     def __call__(self, S):
-        return np.maximum(self.T_max0 + self.slope * np.asarray(S, dtype=float), 0.0)
+        return np.maximum(self.T_max0 + self.slope * real_array("S", S), 0.0)
 
     def period_bound(self, V):
         """The largest T with T <= T_max(V T / 2): T = T_max0 / (1 - slope V / 2)."""
-        return self.T_max0 / (1.0 - 0.5 * self.slope * V)
+        return self.T_max0 / (1.0 - 0.5 * self.slope * positive("V", V))
 
 
 #: Collie-2: trot 0.8 s at S = 0, 0.6 s at S = 0.06 m (section 4.2); pace 0.85 s (section 4.3).
@@ -58,8 +58,11 @@ def feasible_periods(gait, V, limits=None, swing=None):
     V = positive("V", V)
     limits = COLLIE2_LIMITS if limits is None else limits
     swing = COLLIE2_SWING if swing is None else swing
-    if gait not in limits:
-        raise ValueError(f"gait: no stability limit for {gait!r} (have {sorted(limits)})")
+    if not isinstance(limits, dict) or not all(isinstance(v, StabilityLimit) for v in limits.values()):
+        raise TypeError(f"limits: expected a dict gait -> StabilityLimit, got {limits!r}")
+    choice("gait", gait, sorted(limits))
+    if not isinstance(swing, dict) or not {"U_limit", "J", "l"} <= set(swing):
+        raise TypeError(f"swing: expected a dict with U_limit, J and l, got {swing!r}")
     U, J, l = (positive(k, swing[k]) for k in ("U_limit", "J", "l"))
     lo = 24.0 * J * V / (U * l)                               # torque (13) with (11)
     hi = min(limits[gait].period_bound(V), 4.0 * l / V)      # stability, structure (16)

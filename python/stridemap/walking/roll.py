@@ -41,7 +41,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from ._validate import arithmetic_errors_as_value_errors, nonnegative, positive
+from ._validate import arithmetic_errors_as_value_errors, count, nonnegative, number, positive, real_array
 
 __all__ = ["PaceRoll", "body_roll", "SupportPhase", "simulate_support", "steady_residual", "SteadyWalk",
            "steady_walk", "linear_steady_motion", "max_period_pace", "max_period_pace_linear",
@@ -162,7 +162,7 @@ def body_roll(t, T, xi2_max=0.0):
     if xi2_max > 0.1:
         raise ValueError("xi2_max: (A16) requires xi2_max < 0.1 rad")
     w = np.pi / (0.5 * T)
-    t = np.asarray(t, dtype=float)
+    t = real_array("t", t)
     # sin^2(w t) = (1 - cos 2 w t) / 2
     return (xi2_max * np.sin(w * t) ** 2 + 1.5 * np.pi,
             xi2_max * w * np.sin(2.0 * w * t),
@@ -212,11 +212,9 @@ def simulate_support(model, xi0, xid0, T, xi2_max=0.0, duration=None, fall_angle
     T = positive("T", T)
     tf = 0.5 * T if duration is None else positive("duration", duration)
     fall_angle = positive("fall_angle", fall_angle)
-    if not (isinstance(n, (int, np.integer)) and n >= 2):
-        raise ValueError(f"n: the number of samples must be an integer >= 2, got {n!r}")
-    xi0, xid0 = float(xi0), float(xid0)
-    if not (np.isfinite(xi0) and np.isfinite(xid0)):
-        raise ValueError("xi0, xid0: the initial state must be finite")
+    n = count("n", n, minimum=2)
+    xi0, xid0 = number("xi0", xi0), number("xid0", xid0)
+    xi2_max = nonnegative("xi2_max", xi2_max)
     if isinstance(model, PaceRoll):
         rhs = _nonlinear_rhs(model, T, xi2_max)
     else:
@@ -255,7 +253,7 @@ def linear_steady_motion(a, b, T, t):
     """
     a, b, T = nonnegative("a", a), positive("b", b), positive("T", T)
     T0 = 0.5 * T
-    t = np.asarray(t, dtype=float)
+    t = real_array("t", t)
     if a * T0**2 < 1e-8:
         return 0.5 * b * t * (T0 - t), b * (0.5 * T0 - t)
     k = np.sqrt(a)
@@ -352,7 +350,12 @@ def max_period_pace_simulated(model, xi_limit, xi2_max=0.0, T_bracket=(0.05, 2.5
 
     def f(T):
         return steady_walk(model, T, xi2_max).xi_max - xi_limit
-    lo, hi = T_bracket
+    try:
+        lo, hi = (positive("T_bracket", T) for T in T_bracket)
+    except TypeError:
+        raise TypeError(f"T_bracket: expected two periods (lo, hi) in s, got {T_bracket!r}") from None
+    if not lo < hi:
+        raise ValueError(f"T_bracket: expected lo < hi, got {T_bracket!r}")
     try:
         flo, fhi = f(lo), f(hi)
     except ValueError as e:

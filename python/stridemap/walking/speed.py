@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validate import arithmetic_errors_as_value_errors, positive
+from ._validate import arithmetic_errors_as_value_errors, positive, positive_array, real_array
 
 __all__ = [
     "walking_speed", "swing_trajectory", "SwingTrajectory", "peak_swing_acceleration", "swing_torque",
@@ -22,7 +22,7 @@ __all__ = [
 @arithmetic_errors_as_value_errors
 def walking_speed(S, T):
     """Speed V_G = 2 S / T (11) for the duty factor 0.5 (m/s)."""
-    return 2.0 * np.asarray(S, dtype=float) / np.asarray(T, dtype=float)
+    return 2.0 * real_array("S", S) / positive_array("T", T)
 
 
 @dataclass(frozen=True)
@@ -33,17 +33,17 @@ class SwingTrajectory:
 
     def angle(self, t):
         c0, c1, c2, c3 = self.coefficients
-        t = np.asarray(t, dtype=float)
+        t = real_array("t", t)
         return c0 + t * (c1 + t * (c2 + t * c3))
 
     def velocity(self, t):
         _, c1, c2, c3 = self.coefficients
-        t = np.asarray(t, dtype=float)
+        t = real_array("t", t)
         return c1 + t * (2.0 * c2 + 3.0 * t * c3)
 
     def acceleration(self, t):
         _, _, c2, c3 = self.coefficients
-        return 2.0 * c2 + 6.0 * c3 * np.asarray(t, dtype=float)
+        return 2.0 * c2 + 6.0 * c3 * real_array("t", t)
 
 
 @arithmetic_errors_as_value_errors
@@ -86,9 +86,7 @@ def swing_torque(J, S, l, T):
 def max_stride(U_limit, J, l, T):
     """Largest stride the swing actuator allows: S <= U_limit l T^2 / (48 J) (13); at T = T_max, (14)."""
     U, J, l = positive("U_limit", U_limit), positive("J", J), positive("l", l)
-    T = np.asarray(T, dtype=float)
-    if not (np.all(np.isfinite(T)) and np.all(T > 0)):
-        raise ValueError("T: every period must be finite and > 0")
+    T = positive_array("T", T)
     with np.errstate(over="ignore"):
         out = U * l * T**2 / (48.0 * J)
     if not np.all(np.isfinite(out)):
@@ -99,7 +97,7 @@ def max_stride(U_limit, J, l, T):
 @arithmetic_errors_as_value_errors
 def speed_bound(U_limit, J, l, T):
     """Largest speed at period T set by the torque limit: V_G <= U_limit l T / (24 J) (15)."""
-    return 2.0 * max_stride(U_limit, J, l, T) / np.asarray(T, dtype=float)
+    return 2.0 * max_stride(U_limit, J, l, T) / positive_array("T", T)
 
 
 @arithmetic_errors_as_value_errors
