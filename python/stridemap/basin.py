@@ -736,7 +736,7 @@ def transition_matrix(z_stars, estimates):
             raise TypeError(f"estimates[{j}]: expected (z_star, S, rho) or an estimate, got {e!r}") from None
         zj = check.vector(f"estimates[{j}].z_star", zj, n)
         Sj = check.array(f"estimates[{j}].S", Sj, (n, n))
-        rj = check.nonnegative(f"estimates[{j}].rho", rj)
+        rj = check.number(f"estimates[{j}].rho", rj, finite=False)   # -inf: an empty estimate
         d = Z - zj
         T[:, j] = np.einsum("...i,ij,...j->...", d, Sj, d) <= rj
     return T

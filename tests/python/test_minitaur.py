@@ -203,6 +203,65 @@ def test_diagnostics_of_three_passive_strides():
     assert np.all(d.tau[~st] == 0) and np.max(np.abs(d.tau[st])) > 0.1
 
 
+def test_passive_stride_peaks_match_the_thesis():
+    # Figs 4.1-4.3, to the agreement docs/minitaur.md and the README state: the thesis'
+    # numbers are rounded to 4 decimals (a half unit: 5e-5). Ours: torque 2.18975 N m
+    # against 2.1896 (1.5e-4 above), motor speed 24.5221 against 24.5164 rad/s (the same to
+    # 2 decimals), friction ratio 0.26452 against 0.2642 (3e-4), progress 0.42626 against
+    # 0.4263 m (the same to 4 decimals). The strides are integrated at rtol 1e-12, the peaks
+    # sampled every 5e-4 s and at every integrator step and event (the same peaks at 1e-4 s):
+    # errors far below these margins.
+    P = passive_map(rtol=1e-12, atol=1e-12)
+    fp = sm.fixed_point(P, Z41, tol=1e-10)
+    d = stride_diagnostics(P, fp.z, strides=3, dense_dt=5e-4)
+    assert d.phases == [PHASE_ORDER] * 3
+    assert abs(d.peak_torque - 2.1896) < 2e-4
+    assert abs(d.peak_speed - 24.5164) < 1e-2
+    assert abs(d.peak_friction_ratio - 0.2642) < 5e-4
+    assert abs(d.x[-1, 0] - d.x[0, 0] - 0.4263) < 5e-5     # the three strides of the figures
+
+
+@pytest.fixture(scope="module")
+def alpha3_controller():
+    P = alpha3_map([2300, 2300, 0, 0, 0.2, 1.8294], rtol=1e-12, atol=1e-12)
+    fp = sm.fixed_point(P, Z41, tol=1e-10)
+    return VppDlqr(P, fp.z, inputs=ALPHA_SETS["alpha_3"])
+
+
+def test_recovers_runs_the_controllers_own_map_on_the_step(alpha3_controller):
+    # recovers(C, depth) is: the closed loop from z* on the controller's model and options
+    # with the step added, |z_100 - z*| < 1e-3. Against that computation written out, at
+    # no step, at the thesis' 4.1 cm and beyond the limit.
+    C = alpha3_controller
+    for depth, expected in ((0.0, True), (0.041, True), (0.05, False)):
+        P = C.P
+        ground = sm.models.Terrain.step(0.2, depth) if depth else sm.models.Terrain()
+        Ps = sm.ReturnMap(sm.models.Minitaur(terrain=ground), P.policy, rtol=1e-12, atol=1e-12)
+        try:
+            z = C.run(C.z_star, 100, P=Ps)
+            independent = bool(np.linalg.norm(z[-1] - C.z_star) < 1e-3)
+        except sm.StrideError:
+            independent = False
+        assert sm.minitaur.recovers(C, depth) is independent is expected, depth
+    with pytest.raises(ValueError, match="depth"):
+        sm.minitaur.recovers(C, -0.01)
+    with pytest.raises(TypeError, match="controller"):
+        sm.minitaur.recovers(C.P, 0.01)
+
+
+def test_max_step_down_brackets_the_limit(alpha3_controller):
+    # Table 4.1, ours for alpha_3: 4.2 cm (thesis 4.1). The bisection returns a depth the
+    # loop recovers from, with a failing depth within its resolution (1 mm) above it.
+    C = alpha3_controller
+    depth = sm.minitaur.max_step_down(C)
+    assert round(100 * depth, 1) == 4.2
+    assert sm.minitaur.recovers(C, depth) and not sm.minitaur.recovers(C, depth + 1e-3)
+    with pytest.raises(ValueError, match="resolution"):
+        sm.minitaur.max_step_down(C, resolution=0.0)
+    with pytest.raises(TypeError, match="unknown"):
+        sm.minitaur.max_step_down(C, strdies=10)
+
+
 def test_dlqr_on_the_vpp_map_is_stabilising():
     # (3.23)-(3.26) with the weights (4.4), inputs alpha_2 (VPP). The thesis reports
     # max |eig| = 0.48602 (4.6); see docs/minitaur.md for ours.
@@ -231,10 +290,8 @@ def test_passive_inputs_cannot_regulate_energy():
     for n in ("d_p", "d_a"):
         b = B[:, names.index(n)]
         assert abs(w @ b) >= 1e-3 * np.linalg.norm(w) * np.linalg.norm(b), n
-    try:
-        C = VppDlqr(P, fp.z, inputs=["k_p", "k_a", "l_p", "theta_td_p", "l_a", "theta_td_a"])
-    except sm.ConvergenceError:
-        return
+    # The Riccati iteration converges, and the closed loop keeps the eigenvalue 1.
+    C = VppDlqr(P, fp.z, inputs=["k_p", "k_a", "l_p", "theta_td_p", "l_a", "theta_td_a"])
     assert np.min(np.abs(C.closed_loop_eigenvalues - 1.0)) < 1e-6
 
 
@@ -250,11 +307,9 @@ def test_step_down_vpp_dlqr_recovers_and_passive_does_not():
     assert np.linalg.norm(d.z[-1] - fp.z) < 1e-3
     # Fig 4.7: torques, speeds and friction stay inside the limits (MOTOR_LIMITS).
     assert d.within(), (d.peak_torque, d.peak_speed, d.peak_friction_ratio)
-    try:
-        dp = stride_diagnostics(Ps, fp.z, 20, dense_dt=0.0)
-        assert np.linalg.norm(dp.z[-1] - fp.z) > 1e-2
-    except sm.StrideError:
-        pass
+    # The passive gait completes the 20 strides and drifts away (15.7 after 20 strides).
+    dp = stride_diagnostics(Ps, fp.z, 20, dense_dt=0.0)
+    assert np.linalg.norm(dp.z[-1] - fp.z) > 1.0
 
 
 def test_thrust_ratio_energy_balance():
