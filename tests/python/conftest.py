@@ -100,3 +100,15 @@ def bounding_map(bounding):
 @pytest.fixture(scope="session")
 def slip_map(slip):
     return sm.ReturnMap(slip, sm.policies.FixedTouchdown(angle=0.3))
+
+
+def pytest_terminal_summary(terminalreporter):
+    """For each fuzz target: how many drawn inputs reached the computation (see
+    test_robustness.check)."""
+    mod = sys.modules.get("test_robustness")
+    reached = getattr(mod, "REACHED", None)
+    if not reached:
+        return
+    terminalreporter.section("fuzz targets: inputs past the argument checks")
+    for name, v in sorted(reached.items()):
+        terminalreporter.write_line(f"{sum(v):5d}/{len(v):<5d} {100 * sum(v) / len(v):5.1f} %  {name}")

@@ -691,6 +691,16 @@ def test_find_gait_from_a_guess_and_repr(bounding, bounding_map):
     np.testing.assert_allclose(again.z, g.z, atol=1e-8)
     np.testing.assert_allclose(again.z, BOUNDING_Z, atol=1e-6)
     assert "Bounding" in repr(g) and "xd=1.2" in repr(g)
-    np.testing.assert_allclose(g.eigenvalues, sm.stability(g.jacobian).eigenvalues)
-    assert g.spectral_radius == pytest.approx(np.abs(g.eigenvalues).max())
-    assert g.energy == pytest.approx(bounding_map.energy(g.z), rel=1e-14)
+    # The eigenvalues are those of the exact Jacobian by LAPACK (numpy; the core uses Eigen),
+    # by decreasing modulus, with the structural 1 (energy) and 0 (the touchdown surface).
+    w = np.linalg.eigvals(g.jacobian)
+    np.testing.assert_allclose(np.sort_complex(g.eigenvalues), np.sort_complex(w), rtol=0, atol=1e-9)
+    assert np.all(np.diff(np.abs(g.eigenvalues)) <= 1e-12)
+    assert np.min(np.abs(g.eigenvalues - 1)) < 1e-6 and np.min(np.abs(g.eigenvalues)) < 1e-9
+    assert g.spectral_radius == pytest.approx(np.abs(w).max(), rel=1e-12)
+    # The energy at anterior touchdown in closed form: the anterior leg is at its rest
+    # length and the posterior leg in the air, so E = m g y + m (xd^2 + yd^2) / 2 + J thetad^2 / 2.
+    q = sm.models.parameters(bounding)
+    y, _, xd, yd, thd = g.z
+    E = q["mass"] * q["gravity"] * y + 0.5 * q["mass"] * (xd * xd + yd * yd) + 0.5 * q["inertia"] * thd * thd
+    assert g.energy == pytest.approx(E, rel=1e-14)

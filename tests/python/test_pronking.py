@@ -230,13 +230,29 @@ def test_scenario_k14_reduced_speed_range_meets_the_seed_bounds():
     assert s["max_steady_speed_error_m_s"] <= 0.05
 
 
-@pytest.mark.xfail(strict=True, reason="seed disagreement: over the full 0.35-1.3 m/s range our model and "
-                   "controller exceed 2 deg of apex pitch (k = 14 kN/m) or fall (k = 7 kN/m); see docs/pronking.md")
+class SeedBoundNotMet(AssertionError):
+    """The seed's bound is not met (the expected failure of a strict xfail); any other
+    failed assertion in the same test is a real failure."""
+
+
+@pytest.mark.xfail(strict=True, raises=SeedBoundNotMet,
+                   reason="seed disagreement: over the full 0.35-1.3 m/s range our model and controller exceed "
+                          "2 deg of apex pitch (k = 14 kN/m) or fall (k = 7 kN/m); see docs/pronking.md")
 @pytest.mark.parametrize("k", [14000.0, 7000.0])
 def test_scenario_full_speed_range_meets_the_seed_bounds(k):
-    r = ps.run_scenario(sm.models.Pronking(stiffness=k), ps.speed_profile(0.35, 1.3), speed_integral_gain=0.3)
+    full = ps.speed_profile(0.35, 1.3)
+    r = ps.run_scenario(sm.models.Pronking(stiffness=k), full, speed_integral_gain=0.3)
     s = r.summary()
-    assert not s["fell"] and s["max_abs_apex_pitch_deg"] <= 2.0 and s["max_steady_speed_error_m_s"] <= 0.05
+    # How far from the seed we are (docs/pronking.md), so that a further degradation fails:
+    # k = 14 kN/m runs all 64 strides with 10.4 deg of apex pitch; k = 7 kN/m falls when the
+    # command reaches 1.3 m/s (stride 55). The margins cover changes of the integrator's
+    # rounding, not of the dynamics.
+    if k == 14000.0:
+        assert not s["fell"] and s["strides"] == len(full) and s["max_abs_apex_pitch_deg"] < 11.0
+    else:
+        assert s["fell"] and full[s["strides"]] == 1.3 and s["max_abs_apex_pitch_deg"] < 4.0
+    if s["fell"] or s["max_abs_apex_pitch_deg"] > 2.0 or s["max_steady_speed_error_m_s"] > 0.05:
+        raise SeedBoundNotMet(f"k = {k}: {s}")
 
 
 def test_without_pitch_control_the_pronk_fails():

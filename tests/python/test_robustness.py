@@ -18,6 +18,7 @@ because each shrink step of a hang would cost a full limit. The "ci" profile
 the limit of each call that hangs; HYPOTHESIS_PROFILE=fuzz draws new ones.
 """
 import math
+import os
 
 import numpy as np
 import pytest
@@ -36,13 +37,38 @@ LIMIT = 10.0
 GAIT_LIMIT = 40.0
 
 
+#: Per fuzz target (test id): for each drawn input, whether the call got past argument
+#: validation into the computation (it returned, or failed there with a StrideError or
+#: ConvergenceError) rather than being rejected (ValueError or TypeError). The session's
+#: summary prints the fractions (conftest.py) and assert_reaches_computation checks them.
+REACHED = {}
+
+
+def _test_id():
+    return os.environ.get("PYTEST_CURRENT_TEST", "?").rsplit(" ", 1)[0]
+
+
 def check(sandbox, fn, *args, limit=LIMIT):
     out = sandbox.run(fn, *args, timeout=limit)
     # Statistics (pytest --hypothesis-show-statistics): how many examples got how far.
+    reached = out[0] == "returned" or (out[0] == "raised" and out[1] not in ("ValueError", "TypeError"))
     if currently_in_test_context():
         event(out[0] if out[0] != "raised" else out[1] + ": " + out[2][:50])
+        event("reached the computation" if reached else "rejected by argument checks")
+        REACHED.setdefault(_test_id().split("[")[0], []).append(reached)
     assert out[0] in ("returned", "raised"), f"{fn.__name__}{args!r}: {describe(out)}"
     return out
+
+
+def assert_reaches_computation(module, minimum=0.5):
+    """Every fuzz target of ``module`` that ran sent more than ``minimum`` of its drawn
+    inputs past the argument checks (a property whose inputs are all rejected tests only
+    the checks)."""
+    ran = {k: v for k, v in REACHED.items() if k.startswith(module + "::")}
+    if not ran:
+        pytest.skip(f"no fuzz target of {module} ran in this session")
+    low = {k: f"{sum(v)}/{len(v)}" for k, v in ran.items() if not sum(v) > minimum * len(v)}
+    assert not low, f"fuzz targets whose inputs mostly stop at the argument checks: {low}"
 
 
 # -- strategies -------------------------------------------------------------------------------
@@ -110,6 +136,23 @@ def vector(draw, nominal, scale, hostile):
     elif mode == "wild":
         z = [draw(st.one_of(hostile, st.floats(v - 20 * s, v + 20 * s))) for v, s in zip(nominal, scale)]
     return tuple(z)
+
+
+def near(nominal, scale):
+    """A tuple within +- ``scale`` of ``nominal`` (no hostile entries)."""
+    return st.tuples(*(st.floats(v - s, v + s) for v, s in zip(nominal, scale)))
+
+
+@st.composite
+def arguments(draw, valid, hostile):
+    """kwargs: a valid value for every argument (the strategies of ``valid``), then, about
+    one time in four, one argument replaced by a hostile value (from ``hostile``), so that
+    most drawn calls get past the argument checks into the computation."""
+    kw = {k: draw(v) for k, v in valid.items()}
+    if hostile and draw(RARELY):
+        k = draw(st.sampled_from(sorted(hostile)))
+        kw[k] = draw(hostile[k])
+    return kw
 
 
 #: A coordinate far off: below the ground, huge, non-finite.

@@ -316,7 +316,13 @@ def test_speed_continuation_in_energy_agrees(gaits):
     fe = sm.continue_family(g, "energy", direction=1, max_points=8, step=0.01)
     # the same slice (angles held), parametrised differently: energy grows with speed
     assert np.all(np.diff(fs.energy) > 0) and np.all(np.diff(fe.speed) > 0)
-    assert np.all(np.abs(fe.values - fe.energy) < 1e-9)
+    # the parameter of the energy trace is the total energy at anterior touchdown, in closed
+    # form m g y + m (xd^2 + yd^2) / 2 + J thetad^2 / 2 (anterior leg at rest length, posterior
+    # leg in the air), to rounding
+    q = sm.models.parameters(g.model)
+    y, xd, yd, thd = fe.z[:, 0], fe.z[:, 2], fe.z[:, 3], fe.z[:, 4]
+    E = q["mass"] * q["gravity"] * y + 0.5 * q["mass"] * (xd**2 + yd**2) + 0.5 * q["inertia"] * thd**2
+    np.testing.assert_allclose(fe.values, E, rtol=1e-13)
 
 
 def test_stiffness_continuation(gaits):

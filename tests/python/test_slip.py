@@ -71,7 +71,9 @@ def test_find_gait_is_a_fixed_point_at_the_requested_speed(gaits, slip_map, v):
     # 1e-8 residual of the fixed point moves it by O(1e-8).
     assert g.liftoff[0] == pytest.approx(-GAMMA, abs=1e-7)
     assert g.phases == ["flight", "stance", "flight"]
-    assert g.energy == pytest.approx(slip_map.energy(g.z), rel=1e-14)
+    # At the apex the energy is m g y + m xd^2 / 2 (no vertical speed, no spring energy).
+    q = sm.models.parameters(slip_map.model)
+    assert g.energy == pytest.approx(q["mass"] * q["gravity"] * g.z[0] + 0.5 * q["mass"] * g.z[1] ** 2, rel=1e-14)
 
 
 @pytest.mark.parametrize("v", SPEEDS)
