@@ -98,7 +98,9 @@ class ClosedLoop:
         if z.ndim not in (1, 2) or z.shape[-1] != self.dim:
             raise ValueError(f"z: expected shape ({self.dim},) or (N, {self.dim}), got {z.shape}")
         a = np.broadcast_to(self.r, z.shape[:-1] + self.r.shape).copy()
-        a[..., self.columns] -= (z - self.z_star) @ self.K.T
+        # einsum sums each row in the same order whatever the number of rows (a matrix
+        # product may not), so batch rows are bitwise the single evaluations
+        a[..., self.columns] -= np.einsum("...j,ij->...i", z - self.z_star, self.K)
         return a
 
     def __call__(self, z):
@@ -501,6 +503,21 @@ def _taylor_upper_bound(taylor, S, eps, rng, samples=20000):
     return best
 
 
+def _sampled_level(taylor, S, rho, eps, constraints, rng, samples=4000):
+    """The largest level <= rho below which no sampled point of {V <= rho} violates the
+    decrease of the Taylor model or a constraint. The solver accepts programs to its own
+    tolerance; where the certified polynomial's coefficients fall below it (a nearly
+    linear model over a huge set), the certificate can cover points that violate the
+    decrease, which this check finds."""
+    dx = np.vstack([sample_ellipsoid(S, rho, samples // 2, rng, distribution=d) for d in ("volume", "level")])
+    v = np.einsum("...i,ij,...j->...", dx, S, dx)
+    fx = taylor(dx)
+    bad = (np.einsum("...i,ij,...j->...", fx, S, fx) - v + eps * np.sum(dx * dx, axis=1)) > 0
+    for c in constraints:
+        bad |= c(dx) < 0
+    return float(min(rho, np.min(v[bad]) * (1 - 1e-9))) if np.any(bad) else float(rho)
+
+
 def sos_estimate(taylor, S0=None, *, eps=None, constraints=(), iterations=4, objective="trace",
                  solver="CLARABEL", rho_rtol=1e-3, seed=0, progress=False):
     """SOS estimate (3.22) of the basin of the Taylor model ``taylor``.
@@ -513,7 +530,10 @@ def sos_estimate(taylor, S0=None, *, eps=None, constraints=(), iterations=4, obj
     ``rho_rtol``, started from a sampled upper bound) and a V-step (multiplier and rho
     fixed, S re-optimised to minimise trace(D S D)/rho or its largest eigenvalue,
     ``objective`` "trace" or "ball"; the previous S is feasible, so the estimate never
-    gets worse in that measure). The certificate is re-checked numerically at the end.
+    gets worse in that measure). The certificate is re-checked numerically at the end, and
+    the decrease (and the constraints) are sampled on the set: a sampled violation, which
+    means the solver accepted the program beyond its accuracy, lowers rho below it
+    (``history`` then ends with a "sampled" step).
 
     ``constraints``: :class:`QuadraticConstraint` s that must hold on the whole set
     (the stride's domain, e.g. :func:`touchdown_clearance`), each certified by the
@@ -615,7 +635,12 @@ def sos_estimate(taylor, S0=None, *, eps=None, constraints=(), iterations=4, obj
     res, mineig = prog.check(St, M, G, rho)
     S_raw = np.diag(1 / D) @ St @ np.diag(1 / D)
     M_raw = np.diag(1 / D) @ M @ np.diag(1 / D)
-    return SosEstimate(S=0.5 * (S_raw + S_raw.T), rho=float(rho), eps=eps, M=M_raw, gram=G,
+    S_raw = 0.5 * (S_raw + S_raw.T)
+    sampled = _sampled_level(taylor, S_raw, rho, eps, constraints, rng)
+    if sampled < rho:
+        rho = sampled
+        history.append(("sampled", rho, float(np.trace(St) / rho) if rho > 0 else float("inf")))
+    return SosEstimate(S=S_raw, rho=float(rho), eps=eps, M=M_raw, gram=G,
                        taylor=taylor, history=history, certificate_residual=res,
                        gram_min_eigenvalue=mineig, scale=D, constraints=constraints,
                        sigma=None if sig is None else np.asarray(sig))

@@ -348,7 +348,8 @@ class VppDlqr:
     def alpha(self, k, z):
         """The map's alpha for stride k at the section state z: r - K (z - p)."""
         a = self.r.copy()
-        a[self.columns] -= self.K @ (check.vector("z", z, self.P.dim, finite=False) - self.z_star)
+        a[self.columns] -= np.einsum("...j,ij->...i", check.vector("z", z, self.P.dim, finite=False) - self.z_star,
+                                     self.K)   # the summation order of basin.ClosedLoop.alpha
         return a
 
     def run(self, z0, strides, P=None):
