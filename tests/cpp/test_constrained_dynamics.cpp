@@ -325,6 +325,28 @@ TEST(ConstrainedErrors, RankDeficientAndInconsistentInputs) {
 
 // --- Floor conditions (b.1)-(b.2) -------------------------------------------------
 
+TEST(ConstrainedErrors, ExtremeScalesAreRejectedOrHandled) {
+  // Found by the Python fuzz tests. A constraint row of 1e-270 is of full rank, but
+  // E A^-1 E^T underflows to 0: every function that factors it must reject E, not return
+  // inf or NaN.
+  const Mat A = (Mat(2, 2) << 10.2, -1.16, -1.16, 6.2).finished();
+  const Mat tiny = (Mat(1, 2) << 0.0, 8.8e-270).finished();
+  expect_invalid("E", [&] { constrained_projector(A, tiny); });
+  expect_invalid("E", [&] {
+    constrained_accelerations(A, Mat::Zero(2, 0), Vec(0), vec({0.0, -1.0}), tiny, vec({0.0}));
+  });
+  // A row with entries from 1e-300 to 1e300: the completing basis is orthonormal and
+  // orthogonal to E (its squared norm would overflow without the row scaling).
+  const Mat wide = (Mat(1, 3) << 1e-300, 4.3e-26, 1e300).finished();
+  const Mat Ep = complement_basis(wide);
+  ASSERT_EQ(Ep.rows(), 2);
+  EXPECT_LT((Ep * Ep.transpose() - Mat::Identity(2, 2)).cwiseAbs().maxCoeff(), 1e-14);
+  EXPECT_LT((Ep * (wide / 1e300).transpose()).cwiseAbs().maxCoeff(), 1e-14);
+  // A ~ 1e-150 and C ~ 1e300: Q C overflows; (3) is not returned with infinities.
+  const Mat A1 = (Mat(1, 1) << 1e-150).finished(), C1 = (Mat(1, 2) << 1e300, -1e300).finished();
+  expect_invalid("C", [&] { reduced_equation(A1, C1, vec({1e150}), Mat::Zero(0, 1), vec({0.5}), Mat()); });
+}
+
 TEST(FloorConditions, UnilateralForceAndFrictionCone) {
   // Two contacts: (fx, fy, fz) = (3, 4, 10) -> |ft| = 5; (1, 0, -2).
   const Vec f = vec({3.0, 4.0, 10.0, 1.0, 0.0, -2.0});

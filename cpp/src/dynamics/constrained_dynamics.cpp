@@ -82,7 +82,14 @@ Factored factor(const Mat& A, const Mat& E) {
     return F;
   }
   F.Ainv_Et = F.A_llt.solve(Mat(E.transpose()));
-  F.S_llt.compute(E * F.Ainv_Et);
+  const Mat S = E * F.Ainv_Et;
+  F.S_llt.compute(S);
+  // Found by hypothesis: with E ~ 1e-270 the entries of E A^-1 E^T underflow to 0 (or
+  // overflow for huge E), and every result of (A10)-(A13) would be inf or NaN.
+  if (!F.Ainv_Et.allFinite() || !S.allFinite() || F.S_llt.info() != Eigen::Success ||
+      !(S.diagonal().minCoeff() > 0.0))
+    throw InvalidArgument("E", "E A^-1 E^T of (A10) underflows or overflows in floating point for these "
+                               "inputs (rescale the constraints)");
   return F;
 }
 
@@ -93,10 +100,22 @@ Mat projector(const Factored& F) {
   return 0.5 * (P + P.transpose());
 }
 
+/// E with each row divided by its largest |entry|: the same null space and row rank,
+/// without the overflow of squared norms when entries are huge (found by hypothesis:
+/// a row (1e-300, 4e-26, 1e300) gave a basis that was not orthonormal).
+Mat row_scaled(const Mat& E) {
+  Mat Es = E;
+  for (Eigen::Index i = 0; i < E.rows(); ++i) {
+    const double s = E.row(i).cwiseAbs().maxCoeff();
+    if (s > 0.0) Es.row(i) /= s;
+  }
+  return Es;
+}
+
 Mat null_space_basis(const Mat& E, Eigen::Index n) {
   const Eigen::Index m = E.rows();
   if (m == 0) return Mat::Identity(n, n);
-  const Eigen::HouseholderQR<Mat> qr(E.transpose());
+  const Eigen::HouseholderQR<Mat> qr(Mat(row_scaled(E).transpose()));
   const Mat Qfull = qr.householderQ() * Mat::Identity(n, n);
   return Qfull.rightCols(n - m).transpose();
 }
@@ -124,6 +143,9 @@ ReducedEquation reduce(const Factored& F, const Mat& A, const Mat& C, const Vec&
   R.Q = R.Ep * R.P;
   R.QC = R.Q * C;
   R.rhs = R.Q * (A * xdd - g);
+  // Found by hypothesis: A ~ 1e-150 with C ~ 1e300 overflows Q C.
+  if (!R.P.allFinite() || !R.QC.allFinite() || !R.rhs.allFinite())
+    throw InvalidArgument("C", "Q C or Q (A xdd - g) of (3) overflows for these inputs (rescale A, C, g)");
   return R;
 }
 
@@ -166,7 +188,7 @@ Mat complement_basis(const Mat& E) {
     throw InvalidArgument("E", "more constraints (" + std::to_string(E.rows()) + ") than coordinates (" +
                                    std::to_string(n) + ")");
   require_finite("E", E);
-  if (E.rows() > 0 && numerical_rank(E) < E.rows())
+  if (E.rows() > 0 && numerical_rank(row_scaled(E)) < E.rows())
     throw InvalidArgument("E", "the constraint Jacobian must have full row rank to be completed (A6)");
   return null_space_basis(E, n);
 }
