@@ -22,4 +22,9 @@ void init_constrained(py::module_& m);
 /// One Workspace per OS thread for calls made from Python.
 Workspace& thread_workspace();
 
+/// Argument checks of the raw bindings (InvalidArgument, i.e. ValueError, naming the
+/// argument): a vector of @p n finite entries; an index in [0, n).
+void require_vector(const char* name, const Vec& v, Eigen::Index n);
+void require_index(const char* name, int i, int n);
+
 }  // namespace stridemap::bindings

@@ -51,17 +51,17 @@ void init_hybrid(py::module_& m) {
       .def("internal_index", &HybridSystem::internal_index, py::arg("name"))
       .def("energy",
            [](const HybridSystem& s, int phase, const Vec& x, const Vec& p) {
-             if (phase < 0 || phase >= s.num_phases()) throw InvalidArgument("phase", "out of range");
-             if (x.size() != s.num_states()) throw InvalidArgument("x", "wrong size");
-             if (p.size() != s.num_p()) throw InvalidArgument("p", "wrong size");
+             require_index("phase", phase, s.num_phases());
+             require_vector("x", x, s.num_states());
+             require_vector("p", p, s.num_p());
              return s.energy(phase, x, p);
            },
            py::arg("phase"), py::arg("x"), py::arg("p"), "Total mechanical energy, J.")
       .def("vector_field",
            [](const HybridSystem& s, int phase, const Vec& x, const Vec& p) {
-             if (phase < 0 || phase >= s.num_phases()) throw InvalidArgument("phase", "out of range");
-             if (x.size() != s.num_states()) throw InvalidArgument("x", "wrong size");
-             if (p.size() != s.num_p()) throw InvalidArgument("p", "wrong size");
+             require_index("phase", phase, s.num_phases());
+             require_vector("x", x, s.num_states());
+             require_vector("p", p, s.num_p());
              Vec f(s.num_states());
              s.phase(phase).vector_field(x, p, f);
              return f;
@@ -69,9 +69,9 @@ void init_hybrid(py::module_& m) {
            py::arg("phase"), py::arg("x"), py::arg("p"))
       .def("guard_value",
            [](const HybridSystem& s, int guard, const Vec& x, const Vec& p) {
-             if (guard < 0 || guard >= s.num_guards()) throw InvalidArgument("guard", "out of range");
-             if (x.size() != s.num_states()) throw InvalidArgument("x", "wrong size");
-             if (p.size() != s.num_p()) throw InvalidArgument("p", "wrong size");
+             require_index("guard", guard, s.num_guards());
+             require_vector("x", x, s.num_states());
+             require_vector("p", p, s.num_p());
              return s.guard(guard).value(x, p);
            },
            py::arg("guard"), py::arg("x"), py::arg("p"));
@@ -118,8 +118,16 @@ void init_hybrid(py::module_& m) {
       py::arg("options") = SimulationOptions(),
       "Simulates a model without policy or section until t_final; returns (result, t, x, phase).");
 
-  m.def("saltation_matrix", &saltation_matrix, py::arg("system"), py::arg("guard"),
-        py::arg("phase"), py::arg("x"), py::arg("p"),
+  m.def(
+      "saltation_matrix",
+      [](const HybridSystem& s, int guard, int phase, const Vec& x, const Vec& p) {
+        require_index("guard", guard, s.num_guards());
+        require_index("phase", phase, s.num_phases());
+        require_vector("x", x, s.num_states());
+        require_vector("p", p, s.num_p());
+        return saltation_matrix(s, guard, phase, x, p);
+      },
+      py::arg("system"), py::arg("guard"), py::arg("phase"), py::arg("x"), py::arg("p"),
         "Saltation matrix of a guard for the combined variation of [x; p].");
 }
 

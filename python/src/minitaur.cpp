@@ -14,11 +14,6 @@ Minitaur::Leg parse_leg(const std::string& leg) {
   if (leg == "posterior") return Minitaur::kPosterior;
   throw InvalidArgument("leg", "must be 'anterior' or 'posterior', got '" + leg + "'");
 }
-void check_size(const char* name, const Vec& v, int n) {
-  if (v.size() != n)
-    throw InvalidArgument(name, "expected size " + std::to_string(n) + ", got " + std::to_string(v.size()));
-  if (!v.allFinite()) throw InvalidArgument(name, "must be finite");
-}
 }  // namespace
 
 void init_minitaur(py::module_& m) {
@@ -91,8 +86,8 @@ void init_minitaur(py::module_& m) {
       .def(
           "torso_state",
           [](const Minitaur& mi, const Vec& z, const Vec& toe, double hip_spacing) {
-            check_size("z", z, 6);
-            check_size("toe", toe, 2);
+            require_vector("z", z, 6);
+            require_vector("toe", toe, 2);
             return mi.torso_state(z, Eigen::Vector2d(toe[0], toe[1]), hip_spacing);
           },
           py::arg("z"), py::arg("toe"), py::arg("hip_spacing"),
@@ -100,8 +95,8 @@ void init_minitaur(py::module_& m) {
       .def(
           "section_state",
           [](const Minitaur& mi, const Vec& x, const Vec& toe, double hip_spacing) {
-            check_size("x", x, 6);
-            check_size("toe", toe, 2);
+            require_vector("x", x, 6);
+            require_vector("toe", toe, 2);
             return mi.section_state(x, Eigen::Vector2d(toe[0], toe[1]), hip_spacing);
           },
           py::arg("x"), py::arg("toe"), py::arg("hip_spacing"),
@@ -109,8 +104,8 @@ void init_minitaur(py::module_& m) {
       .def(
           "leg_load",
           [](const Minitaur& mi, const std::string& leg, const Vec& x, const Vec& p, bool thrust) {
-            check_size("x", x, 6);
-            check_size("p", p, Minitaur::kNumP);
+            require_vector("x", x, 6);
+            require_vector("p", p, Minitaur::kNumP);
             const LegLoad r = mi.leg_load(parse_leg(leg), x, p, thrust);
             py::dict d;
             d["q1"] = r.q1;
@@ -131,8 +126,8 @@ void init_minitaur(py::module_& m) {
       .def_static(
           "leg_angle",
           [](const std::string& leg, const Vec& x, const Vec& p) {
-            check_size("x", x, 6);
-            check_size("p", p, Minitaur::kNumP);
+            require_vector("x", x, 6);
+            require_vector("p", p, Minitaur::kNumP);
             Vec gx(6), gp(Minitaur::kNumP);
             return Minitaur::leg_angle(parse_leg(leg), x, p, gx, gp);
           },

@@ -57,8 +57,8 @@ void init_models(py::module_& m) {
           [](const std::string& leg, const Vec& x, const Vec& p) {
             if (leg != "anterior" && leg != "posterior")
               throw InvalidArgument("leg", "must be 'anterior' or 'posterior'");
-            if (x.size() != 6) throw InvalidArgument("x", "expected size 6");
-            if (p.size() != 14) throw InvalidArgument("p", "expected size 14");
+            require_vector("x", x, 6);
+            require_vector("p", p, 14);
             Vec gx(6), gp(14);
             return Bounding::leg_angle(leg == "anterior" ? Bounding::kAnterior : Bounding::kPosterior,
                                        x, p, gx, gp);

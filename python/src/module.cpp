@@ -1,10 +1,22 @@
 #include "bindings.hpp"
+#include "stridemap/core/errors.hpp"
 
 namespace stridemap::bindings {
 
 Workspace& thread_workspace() {
   thread_local Workspace ws;
   return ws;
+}
+
+void require_vector(const char* name, const Vec& v, Eigen::Index n) {
+  if (v.size() != n)
+    throw InvalidArgument(name, "expected size " + std::to_string(n) + ", got " + std::to_string(v.size()));
+  if (!v.allFinite()) throw InvalidArgument(name, "must be finite");
+}
+
+void require_index(const char* name, int i, int n) {
+  if (i < 0 || i >= n)
+    throw InvalidArgument(name, "must be in [0, " + std::to_string(n) + "), got " + std::to_string(i));
 }
 
 }  // namespace stridemap::bindings

@@ -7,8 +7,8 @@ namespace stridemap::bindings {
 
 namespace {
 void check_sizes(const Vec& x, const Vec& p) {
-  if (x.size() != 8) throw InvalidArgument("x", "expected size 8");
-  if (p.size() != 23) throw InvalidArgument("p", "expected size 23");
+  require_vector("x", x, 8);
+  require_vector("p", p, 23);
 }
 Pronking::Leg parse_leg(const std::string& leg) {
   if (leg == "back") return Pronking::kBack;
@@ -63,7 +63,7 @@ void init_pronking(py::module_& m) {
       .def_static(
           "angular_momentum_coefficients",
           [](double theta, double gb, double gf, const Vec& p) {
-            if (p.size() != 23) throw InvalidArgument("p", "expected size 23");
+            require_vector("p", p, 23);
             double D1, D2, D3;
             Pronking::angular_momentum_coefficients(theta, gb, gf, p, D1, D2, D3);
             return py::make_tuple(D1, D2, D3);

@@ -130,6 +130,12 @@ class SimulationOptions:
     def max_phase_time(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
+    def max_samples(self) -> int:
+        ...
+    @max_samples.setter
+    def max_samples(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
     def max_step(self) -> float:
         ...
     @max_step.setter
@@ -661,9 +667,11 @@ class ReturnMap:
         """
         Lift Sigma(z): (x0, p0, start phase) of a stride from z.
         """
-    def trajectory(self, z: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], alpha: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, dense_dt: typing.SupportsFloat | typing.SupportsIndex = 0.001) -> tuple[StrideEvaluation, tuple]:
+    def trajectory(self, z: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], alpha: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, dense_dt: typing.SupportsFloat | typing.SupportsIndex = 0.001, max_samples: typing.SupportsInt | typing.SupportsIndex | None = None) -> tuple[StrideEvaluation, tuple]:
         """
-        One stride with a dense record: (evaluation, (t, x, phase)).
+        One stride with a dense record: (evaluation, (t, x, phase)); samples every dense_dt s
+        (0: the integrator's steps only, else >= 1e-6 s) and at the events, at most max_samples
+        (default: the map's options) or ValueError.
         """
     @property
     def alpha(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
@@ -775,4 +783,4 @@ def solve_fixed_point_bounded(map: ReturnMap, z0: typing.Annotated[numpy.typing.
     """
     Bound-constrained fixed-point search (NLopt SLSQP on the squared residual).
     """
-STATUS_NAMES: dict = {0: 'ok', 1: 'fell', 2: 'no_touchdown', 3: 'no_liftoff', 4: 'integrator_failure', 5: 'invalid_state', 6: 'section_not_reached', 7: 'constraint_violated'}
+STATUS_NAMES: dict = {0: 'ok', 1: 'fell', 2: 'no_touchdown', 3: 'no_liftoff', 4: 'integrator_failure', 5: 'invalid_state', 6: 'section_not_reached', 7: 'constraint_violated', 8: 'invalid_parameter', 9: 'cancelled'}
