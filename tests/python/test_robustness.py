@@ -540,3 +540,65 @@ def test_stability(sandbox, n, data):
        z_offset=vector((0.0,) * 5, tuple(s / 10 for s in BOUNDING_SCALE), special))
 def test_bounding_controllers(sandbox, gait, c, K, K_vel, z_offset):
     check(sandbox, call_controller, gait, c, K, K_vel, z_offset)
+
+
+# -- the converse: valid inputs near each gait succeed ------------------------------------------
+#
+# The properties above accept any documented exception, so a regression that made good
+# strides raise would pass them. Here every input is valid and close to a known gait,
+# where every call completes (the neighbourhoods are a few times smaller than the
+# distances at which the first failures appear in the properties above): each call must
+# return, with results that keep their contract.
+
+#: (model factory, policy factory, section, gait state, neighbourhood half-widths)
+NEAR_GAITS = {
+    "slip": (lambda: sm.models.SLIP(), lambda: sm.policies.FixedTouchdown(angle=0.3), None, (1.0, 2.9907541507601008),
+             (1e-3, 1e-2)),
+    "bounding": (lambda: sm.models.Bounding(), lambda: sm.policies.FixedTouchdown(anterior=0.2, posterior=0.26), None,
+                 tuple(BOUNDING_Z), (1e-4, 1e-4, 1e-3, 1e-3, 1e-2)),
+    "bounding-apex": (lambda: sm.models.Bounding(), lambda: sm.policies.FixedTouchdown(anterior=0.2, posterior=0.26),
+                      "apex", APEX_Z, (1e-4, 1e-4, 1e-3, 1e-2)),
+    "pronking": (lambda: sm.models.Pronking(), lambda: sm.policies.PronkPitchControl(0.8, 0.29), None,
+                 (0.28667, -0.00119, 0.69585, 0.01308, 0.14661, 0.19697), (1e-3, 1e-3, 1e-2, 1e-2, 1e-3, 1e-3)),
+    "minitaur": (lambda: sm.models.Minitaur(), lambda: sm.policies.VirtualPivot(), None,
+                 (3.1784, 0.1305, 0.0288, -16.6392, 12.4912, -6.7321), (1e-4, 1e-4, 1e-4, 1e-3, 1e-3, 1e-3)),
+}
+
+
+def call_near_gait(name, z, what):
+    model, policy, section, z_gait, _ = NEAR_GAITS[name]
+    P = sm.ReturnMap(model(), policy(), section)
+    n = P.dim
+    if what == "map":
+        _finite("P(z)", P(z))
+    elif what == "jacobian":
+        z1, A, B = P.parameter_jacobian(z)
+        assert A.shape == (n, n) and B.shape == (n, len(P.alpha_names))
+        _finite("P.parameter_jacobian", [*z1, *A.ravel(), *B.ravel()])
+    elif what == "batch":
+        Z1, status = P.batch([z, z_gait], threads=2)
+        assert list(status) == [0, 0], [sm.STATUS[int(s)] for s in status]
+        np.testing.assert_array_equal(Z1[0], P(z))
+    elif what == "simulate":
+        tr = P.simulate(z, strides=2)
+        assert len(tr.z) == 3
+        _finite("simulate", tr.x)
+    else:
+        fp = sm.fixed_point(P, z, tol=1e-8)
+        assert fp.residual <= 1e-8
+    return True
+
+
+@st.composite
+def near_gait_case(draw):
+    name = draw(st.sampled_from(sorted(NEAR_GAITS)))
+    _, _, _, z, scale = NEAR_GAITS[name]
+    what = draw(st.sampled_from(["map", "jacobian", "batch", "simulate"] + (["fixed_point"] if name == "bounding" else [])))
+    return name, draw(near(z, scale)), what
+
+
+@settings(max_examples=100, deadline=None, phases=NO_SHRINK)
+@given(case=near_gait_case())
+def test_valid_inputs_near_each_gait_succeed(sandbox, case):
+    out = check(sandbox, call_near_gait, *case)
+    assert out[0] == "returned", f"call_near_gait{case!r}: {describe(out)}"
