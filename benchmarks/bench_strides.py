@@ -15,7 +15,7 @@ passive fixed point ``Z_STAR`` (forward speed 1.2 m/s), at rtol = atol = 1e-10:
 Times are medians over repeats of ``time.perf_counter`` loops, garbage collection
 off. Usage::
 
-    cd /work/main && PYTHONPATH=python python3 benchmarks/bench_strides.py [--quick] [--json out.json]
+    PYTHONPATH=python python3 benchmarks/bench_strides.py [--quick] [--json out.json]   # from the repository root
 
 ``--quick`` (fewer iterations and repeats) takes about 15-25 s, the full run about 60-90 s
 on an idle 2-core machine. See benchmarks/README.md.

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Runs every test: the gtest suite through ctest, the Python tests (pytest,
-# hypothesis), the independent scipy reference, the examples and the notebooks
-# in quick mode (nbmake). Expects scripts/setup.sh to have run.
+# Runs every test: the gtest suite through ctest (optimised, then again under
+# AddressSanitizer and UBSan), the Python tests (pytest, hypothesis), the independent
+# scipy reference, the examples and the notebooks in quick mode (nbmake). Expects
+# scripts/setup.sh to have run.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -9,6 +10,14 @@ cmake -S . -B build-ci -DSTRIDEMAP_BUILD_PYTHON=OFF -DSTRIDEMAP_BUILD_TESTS=ON \
   -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build build-ci -j"$(nproc)"
 ctest --test-dir build-ci --output-on-failure
+
+# The same gtest suite under AddressSanitizer and UBSan (a second build directory;
+# any report fails the run: -fno-sanitize-recover, halt_on_error).
+cmake -S . -B build-asan -DSTRIDEMAP_SANITIZE=ON -DSTRIDEMAP_BUILD_PYTHON=OFF -DSTRIDEMAP_BUILD_TESTS=ON \
+  -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
+cmake --build build-asan -j"$(nproc)"
+ASAN_OPTIONS=detect_leaks=1:halt_on_error=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  ctest --test-dir build-asan --output-on-failure
 
 export STRIDEMAP_QUICK=1 MPLBACKEND=Agg
 .venv/bin/python -m pytest tests/python tests/reference tests/notebooks tests/stubs \

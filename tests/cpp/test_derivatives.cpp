@@ -150,7 +150,7 @@ ModelCase slip_case() {
 
 // --- Bounding -----------------------------------------------------------------
 
-/// The passive bounding fixed point of the brief (seed 003 parameters) at
+/// The passive bounding fixed point (seed 003 parameters; the scipy reference's FP_Z) at
 /// anterior touchdown with gamma_a = 0.2, gamma_p = 0.26.
 Vec bounding_fixed_point() {
   return vec({0.322965936451375, -0.023206545975564, 1.2, -0.048585848929677, -4.685648620654215});

@@ -1,6 +1,6 @@
 /// @file
 /// The Minitaur model of seed 002: five-bar kinematics against the thesis'
-/// numbers and the reading of Appendix A, and every derivative of the
+/// numbers and a scalar reading of Appendix A, and every derivative of the
 /// model (vector fields, guards, resets, lift, projection, energy, the
 /// VirtualPivot policy, DP and dP/dalpha) against central finite differences.
 ///
@@ -30,7 +30,8 @@ using namespace stridemap;
 /// The passive fixed point (4.1) and its alpha_3 inputs (Table 4.2/4.3, 1.15 m/s).
 Vec z41() { return vec({3.1784, 0.1305, 0.0288, -16.6392, 12.4912, -6.7321}); }
 
-/// The reading of Appendix A (independent of the vector form in the code).
+/// A scalar reading of the garbled Appendix A formulas (independent of the vector form in
+/// the code).
 std::pair<double, double> appendix_a(double q1, double q2, double q3) {
   const double lu = 0.1, ll = 0.2, lf = 0.025;
   const double a = std::acos(lu / ll * std::cos((q2 - q1) / 2 + M_PI / 2));

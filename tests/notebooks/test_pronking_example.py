@@ -1,5 +1,5 @@
 """examples/pronking_pitch_control.py runs in quick mode and writes, per scenario, the
-numbers the issue asks for."""
+numbers docs/pronking.md reports: apex pitch and gamma_dif extremes, speeds, strides, falls."""
 import json
 import subprocess
 import sys

@@ -2,7 +2,7 @@
 Appendix B) and the speed transitions of section 4.2 (Table 4.4, Figs 4.10-4.11).
 
 Sizes: 200 sampled initial states per speed (``STRIDEMAP_FULL=1``: 2000 in ten chunks,
-the issue's full check; the numbers of a full run are in docs/basin.md).
+the full check; the numbers of a full run are in docs/basin.md).
 """
 import os
 import re
@@ -135,7 +135,7 @@ def test_rho_step_is_maximal():
 @pytest.mark.parametrize("chunk", range(CHUNKS))
 @pytest.mark.parametrize("speed", SPEEDS)
 def test_every_sample_inside_the_sos_estimate_converges(speed, chunk):
-    # The issue's ground truth: 200 initial states per chunk, uniform in the volume of
+    # The ground truth: 200 initial states per chunk, uniform in the volume of
     # {V <= rho} (most of them near its boundary), iterated on the true closed-loop map
     # (all cores), all converge: every stride completes and V drops by 1e-4 within 400.
     C, _, est = gait(speed)

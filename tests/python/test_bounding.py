@@ -204,7 +204,10 @@ def test_closed_loop_applies_eqs_32_33_and_matches_scipy(gaits, bounding, c, sca
 # -- the scipy implementation ------------------------------------------------------------
 
 def test_default_map_matches_scipy_at_the_fixed_point(bounding_map):
-    # User-facing defaults (rtol = atol = 1e-10) against DOP853 at 1e-12: ~3e-9 measured.
+    # User-facing defaults (rtol = atol = 1e-10) against DOP853 at 1e-12. Error budget: the
+    # global error of this stride is 30-60 rtol (measured at rtol 1e-8 to 1e-11: 5.6e-7,
+    # 4.3e-8, 3.3e-9, 9.2e-11), so at most 6e-9 at the defaults, plus 1e-10 for the
+    # reference; a different machine's rounding moves it by ~1e-15.
     np.testing.assert_allclose(bounding_map(BOUNDING_Z), ref.bounding_return_map(BOUNDING_Z, *BOUNDING_TD),
                                rtol=0, atol=1e-8)
     # The reference point is a fixed point of the scipy map to 1e-9

@@ -7,7 +7,7 @@ from scipy.optimize import minimize_scalar
 import stridemap as sm
 
 W = sm.walking
-#: Collie-2, section 5 (also in ../shared/data/model_parameters.json, "collie2_walk").
+#: Collie-2, seed section 5: U_limit (N m), J (kg m^2), l (m), T_max (s); section 4.3: 10 deg.
 U_LIMIT, J_SWING, LEG, T_MAX = 1.15, 0.0153, 0.3, 0.8
 XI_LIMIT = np.radians(10.0)
 
