@@ -320,6 +320,8 @@ def test_simulate_records_continuous_strides(which, bounding_map, slip_map):
     assert times == sorted(times) and len(tr.events) >= 3 * strides
     for e in tr.events:
         assert e["guard"] in P.model.guard_names and e["from"] in tr.phase_names
+        # exact equality by construction: the event's time and the sample recorded at it
+        # are the same double, shifted by the same stride offset
         k = np.flatnonzero(tr.t == e["time"])
         assert k.size >= 1, e
         np.testing.assert_allclose(tr.x[k[0]], e["x"], rtol=0, atol=1e-12)
@@ -334,6 +336,33 @@ def test_simulate_records_continuous_strides(which, bounding_map, slip_map):
     if which == "bounding":
         np.testing.assert_array_equal(tr.x[-1, 1:], tr.z[-1])
     assert tr.t[-1] == pytest.approx(sum(P.evaluate(z).period for z in tr.z[:-1]), rel=1e-12)
+
+
+def test_dense_sampling_is_bounded(bounding_map):
+    # A stride of 0.3735 s sampled every 1e-6 s would need 3.7e5 samples: max_samples
+    # stops it with a ValueError before the memory grows (the core counts every sample it
+    # records, at the dense times, the integrator steps and the events).
+    opt = sm._core.SimulationOptions()
+    assert opt.max_samples == 10 ** 6
+    P = bounding_map._map
+    with pytest.raises(ValueError, match="max_samples"):
+        P.trajectory(BOUNDING_Z, None, 1e-6, 1000)
+    ev, (t, x, ph) = P.trajectory(BOUNDING_Z, None, 1e-3, 1000)
+    assert 373 <= len(t) <= 1000          # one sample per ms of the stride, plus steps and events
+    np.testing.assert_array_equal(ev.z, bounding_map(BOUNDING_Z))
+    assert np.max(np.diff(t)) <= 1e-3 * (1 + 1e-9) and t[-1] == ev.period
+    # Below 1e-6 s (finer than the dense output resolves) or non-finite: rejected, naming it.
+    for bad in (1e-7, -1.0, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="dense_dt"):
+            bounding_map.simulate(BOUNDING_Z, dense_dt=bad)
+    # P.simulate's own cap counts the samples of all its strides.
+    with pytest.raises(ValueError, match="max_samples"):
+        bounding_map.simulate(BOUNDING_Z, strides=3, max_samples=1000)
+    tr = bounding_map.simulate(BOUNDING_Z, strides=1, max_samples=1000)
+    assert len(tr.t) <= 1000
+    for bad in (0, -5, 1.5, True):
+        with pytest.raises((ValueError, TypeError), match="max_samples"):
+            bounding_map.simulate(BOUNDING_Z, max_samples=bad)
 
 
 # -- typed errors ----------------------------------------------------------------------------

@@ -209,6 +209,8 @@ def test_simultaneous_touchdown_enters_double_stance():
     P = sm.ReturnMap(sm.models.Pronking(), None)
     s = P.evaluate([0.29, 0.0, 0.8, 0.0, 0.12, 0.12])
     assert s.phases[:3] == ["flight", "stance_back", "double_stance"]
+    # Equal as floats by construction, not by rounding luck: a guard within guard_tol of
+    # zero when its phase is entered fires at the entry time itself (simulator.hpp).
     assert s.events[1]["time"] == s.events[2]["time"]
 
 

@@ -391,5 +391,44 @@ def test_thesis_tables(sandbox, speed, what):
     check(sandbox, call_table, speed, what, limit=SLOW)
 
 
+
+
+def call_basin_runs(what, kw):
+    C = _controller()
+    if what == "iterate":
+        conv, status, strides, Z = basin.iterate(C, **kw)
+        assert conv.shape == status.shape == strides.shape == (len(Z),)
+        assert np.all(strides <= kw.get("max_strides", 300))
+    elif what == "transition":
+        r = basin.transition_simulation(C, C, via=[C] * kw.pop("n_via"), **kw)
+        # Returned: from the gait to itself the switch stays on it, inside the limits.
+        assert r.failure is None and r.converged and r.succeeded
+    else:
+        T = basin.taylor_model(C, **kw)
+        assert T.A.shape == (6, 6) and T.H.shape == (6, 6, 6) and T.step_discrepancy <= kw.get("max_discrepancy", 1e-3)
+        np.testing.assert_array_equal(T.H, T.H.transpose(0, 2, 1))
+    return True
+
+
+@settings(max_examples=24, deadline=None, phases=NO_SHRINK)
+@given(what=st.sampled_from(["iterate", "transition", "taylor"]), data=st.data())
+def test_basin_runs(sandbox, what, data):
+    if what == "iterate":
+        kw = data.draw(arguments(dict(Z0=st.lists(near(Z225, D225), min_size=1, max_size=3), tol=st.floats(1e-6, 1e-2),
+                                      max_strides=st.integers(0, 3)),
+                                 dict(Z0=st.sampled_from([[[1.0] * 5], "Z", [[float("nan")] * 6]]), tol=special,
+                                      max_strides=st.sampled_from([-1, 1.5, True]), S=st.sampled_from([np.eye(5), "S"]))))
+    elif what == "transition":
+        kw = data.draw(arguments(dict(n_via=st.integers(0, 1), strides_before=st.integers(0, 2), strides_via=st.integers(0, 1),
+                                      strides_after=st.integers(1, 2), dense_dt=st.sampled_from([0.0, 1e-3])),
+                                 dict(strides_after=st.sampled_from([0, -1, 1.5]), tol=special,
+                                      dense_dt=st.sampled_from([1e-9, -1.0]), limits=st.sampled_from(["limits", 3.5]))))
+    else:
+        kw = data.draw(arguments(dict(max_discrepancy=st.sampled_from([1e-3, 1e-2])),
+                                 dict(step=st.sampled_from([0.0, -1e-4, [1e-4] * 5, "h"]), scale=st.sampled_from([0.0, [1.0]]),
+                                      max_discrepancy=special)))
+    check(sandbox, call_basin_runs, what, kw, limit=SLOW)
+
+
 def test_most_inputs_reach_the_computation():
     assert_reaches_computation("tests/python/test_robustness_analysis.py")

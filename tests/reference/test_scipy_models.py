@@ -279,6 +279,8 @@ def test_bounding_simultaneous_events():
     x0 = np.array([0.0, 0.40, 0.0, 1.0, 0.0, 0.0])
     t, x, labels, events = bounding_simulate(x0, 0.2, 0.2, 0.5)
     assert [name for _, name in events] == ["td_a", "td_p", "lo_a", "lo_p"]
+    # Equal by construction: every guard that fires at the end of a solve_ivp segment is
+    # reported at that segment's final time.
     assert events[0][0] == events[1][0] and events[2][0] == events[3][0]
     assert list(dict.fromkeys(labels)) == ["F", "AP"] and labels[-1] == "F"
     assert np.max(np.abs(x[:, 2])) < 1e-12
