@@ -589,6 +589,36 @@ BAD_ARGUMENTS = [
     ("BoundingController(K=-1)", lambda: sm.policies.BoundingController(None, c=0.5, K=-1.0), "K"),
     ("SymmetricTouchdown on SLIP", lambda: sm.ReturnMap(sm.models.SLIP(), sm.policies.SymmetricTouchdown(_gait(), 0.5)),
      "Bounding"),
+    # The classes of the checks: no bool as a number or a count, no complex value as a real
+    # one, no integer beyond the core's, no name that no option knows, no string as a list
+    # of names; and the cause reported is the argument, not a later failure.
+    ("SLIP(mass=True)", lambda: sm.models.SLIP(mass=True), "mass"),
+    ("Bounding(stiffness=complex)", lambda: sm.models.Bounding(stiffness=np.complex128(7040 + 1j)), "stiffness"),
+    ("P(complex z)", lambda: _bmap()(BOUNDING_Z + 1e-3j), "z"),
+    ("simulate(strides=True)", lambda: _bmap().simulate(BOUNDING_Z, strides=True), "strides"),
+    ("batch(threads=True)", lambda: _bmap().batch(BOUNDING_Z[None], threads=True), "threads"),
+    ("batch(threads=2**40)", lambda: _bmap().batch(BOUNDING_Z[None], threads=2 ** 40), "threads"),
+    ("batch(jacobian='yes')", lambda: _bmap().batch(BOUNDING_Z[None], jacobian="yes"), "jacobian"),
+    ("ReturnMap(max_steps=2**70)", lambda: _bmap(max_steps=2 ** 70), "max_steps"),
+    ("ReturnMap(max_events=True)", lambda: _bmap(max_events=True), "max_events"),
+    ("ReturnMap(rtol=complex)", lambda: _bmap(rtol=np.complex128(1e-9 + 1j)), "rtol"),
+    ("fixed_point(max_iterations=1.5)", lambda: sm.fixed_point(_bmap(), BOUNDING_Z, max_iterations=1.5), "max_iterations"),
+    ("fixed_point(free='stiffness')", lambda: sm.fixed_point(_bmap(), BOUNDING_Z, free="stiffness"), "free"),
+    ("find_gait(tol=-1)", lambda: sm.find_gait(sm.models.Bounding(), 1.2, BOUNDING_TD, tol=-1.0), "tol"),
+    ("find_gait(section='top')", lambda: sm.find_gait(sm.models.Bounding(), 1.2, BOUNDING_TD, section="top"), "section"),
+    ("stability(complex)", lambda: sm.stability(np.eye(2) * (1 + 1j)), "A"),
+    ("dlqr(bool B)", lambda: sm.dlqr(np.eye(2), np.ones((2, 1), bool), np.eye(2), np.eye(1)), "B"),
+    ("constrained(complex A)", lambda: sm.constrained.projector(np.eye(2) * (1 + 1j), np.zeros((0, 2))), "A"),
+    ("Pronking(seed_mass_form='no')", lambda: sm.models.Pronking(seed_mass_form="no"), "seed_mass_form"),
+    ("VirtualPivot(symmetric='False')", lambda: sm.policies.VirtualPivot(symmetric="False"), "symmetric"),
+    ("PronkPitchControl(pitch_control=0)", lambda: sm.policies.PronkPitchControl(pitch_control=0), "pitch_control"),
+    ("walking T complex", lambda: sm.walking.max_stride(1.15, 0.0153, 0.3, np.complex128(0.8 + 1j)), "T"),
+    ("speed_profile(steps=0)", lambda: __import__("stridemap.pronk_scenarios").pronk_scenarios.speed_profile(steps=0),
+     "steps"),
+    ("sample_ellipsoid(n=-1)", lambda: sm.basin.sample_ellipsoid(np.eye(2), 1.0, -1), "n"),
+    ("sos_estimate(solver='MOSEKX')", lambda: sm.basin.sos_estimate(sm.basin.TaylorModel(
+        np.zeros(1), 0.5 * np.eye(1), np.zeros((1, 1, 1)), np.ones(1), 0.0, 0.0, 0.0), solver="MOSEKX"), "solver"),
+    ("plot_family(quantity='nope')", lambda: sm.plotting.plot_family(object(), quantity="nope"), "family"),
 ]
 
 
