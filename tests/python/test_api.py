@@ -281,6 +281,25 @@ def test_concurrent_python_threads_match_serial(bounding_map):
         np.testing.assert_array_equal(Aa, Ab)
 
 
+def test_many_concurrent_calls_are_bitwise_serial(slip_map):
+    # 4000 Jacobians from 8 Python threads at once (each releases the GIL and uses its
+    # thread's workspace) equal the serial ones bitwise, and so do batches run from
+    # several threads at once, each with two workers.
+    rng = np.random.default_rng(11)
+    Z = np.array([1.0, 3.0]) + rng.normal(size=(4000, 2)) * [1e-3, 1e-2]
+    serial = [slip_map.jacobian(z) for z in Z]
+    with ThreadPoolExecutor(max_workers=8) as pool:
+        threaded = list(pool.map(slip_map.jacobian, Z))
+    for (za, Aa), (zb, Ab) in zip(serial, threaded):
+        np.testing.assert_array_equal(za, zb)
+        np.testing.assert_array_equal(Aa, Ab)
+    chunks = np.array_split(Z, 8)
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        batches = list(pool.map(lambda c: slip_map.batch(c, jacobian=True, threads=2), chunks))
+    np.testing.assert_array_equal(np.vstack([b[0] for b in batches]), np.array([z for z, _ in serial]))
+    np.testing.assert_array_equal(np.vstack([b[1] for b in batches]), np.array([A for _, A in serial]))
+
+
 # -- simulate --------------------------------------------------------------------------------
 
 @pytest.mark.parametrize("which", ["bounding", "slip"])
