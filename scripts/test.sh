@@ -6,10 +6,12 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+SECONDS=0
 cmake -S . -B build-ci -DSTRIDEMAP_BUILD_PYTHON=OFF -DSTRIDEMAP_BUILD_TESTS=ON \
   -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build build-ci -j"$(nproc)"
 ctest --test-dir build-ci --output-on-failure
+t_release=$SECONDS
 
 # The same gtest suite under AddressSanitizer and UBSan (a second build directory;
 # any report fails the run: -fno-sanitize-recover, halt_on_error). -O1 without debug
@@ -20,7 +22,10 @@ cmake -S . -B build-asan -DSTRIDEMAP_SANITIZE=ON -DSTRIDEMAP_BUILD_PYTHON=OFF -D
 cmake --build build-asan -j"$(nproc)"
 ASAN_OPTIONS=detect_leaks=1:halt_on_error=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build-asan --output-on-failure
+t_asan=$((SECONDS - t_release))
 
 export STRIDEMAP_QUICK=1 MPLBACKEND=Agg
 .venv/bin/python -m pytest tests/python tests/reference tests/notebooks tests/stubs \
   --nbmake notebooks -q -p no:cacheprovider
+echo "build and run times: gtest ${t_release} s, gtest under ASan + UBSan ${t_asan} s," \
+  "pytest $((SECONDS - t_release - t_asan)) s"

@@ -13,14 +13,14 @@ RARELY = st.sampled_from([False] * 9 + [True])
 
 def call_accelerations(A, C, u, g, E, h):
     xdd, f = sm.constrained.accelerations(A, C, u, g, E, h)
-    E = np.asarray(E, dtype=float).reshape(len(h), -1)
+    E = np.asarray(E, dtype=float).reshape(len(h), len(A))
     # Returned: finite, and the constraint (A5) holds to a scale-aware rounding bound. The
     # range-space form (A8)-(A10) subtracts E^T f from the free acceleration A^-1 (C u + g),
     # so its rounding error scales with that term too.
     # Max-norms, since a 2-norm squares its entries and overflows beyond 1e154 (hostile
     # entries reach 1e150). A bound that overflows to inf leaves nothing to check.
     assert np.all(np.isfinite(xdd)) and np.all(np.isfinite(f)), "non-finite result"
-    A, C = np.asarray(A, dtype=float), np.asarray(C, dtype=float).reshape(len(A), -1)
+    A, C = np.asarray(A, dtype=float), np.asarray(C, dtype=float).reshape(len(A), len(u))
     h = np.asarray(h, dtype=float)
     amax = lambda v: float(np.max(np.abs(v), initial=0.0))
     with np.errstate(all="ignore"):

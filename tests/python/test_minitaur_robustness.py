@@ -8,8 +8,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import stridemap as sm
-from test_robustness import (NO_SHRINK, RARELY, around, check, hostile_angle, hostile_coordinate,
-                             hostile_number, not_a_number, parameters, vector)
+from test_robustness import (NO_SHRINK, RARELY, arguments, around, check, hostile_angle, hostile_coordinate,
+                             hostile_number, near, not_a_number, parameters, vector)
 
 MINITAUR_DEFAULTS = dict(mass=2.3, inertia=0.027232, hip_spacing=0.4344, gravity=9.8)
 Z41 = (3.1784, 0.1305, 0.0288, -16.6392, 12.4912, -6.7321)
@@ -65,24 +65,42 @@ def call_terrain(edges, heights, x):
 
 
 @settings(max_examples=60, deadline=None, phases=NO_SHRINK)
-@given(params=parameters(MINITAUR_DEFAULTS), policy=policy_case(),
-       z=vector(Z41, Z_SCALE, hostile_coordinate), what=st.sampled_from(["map", "jacobian", "diagnostics"]))
-def test_minitaur_strides(sandbox, params, policy, z, what):
-    check(sandbox, call_minitaur, params, policy, z, what)
+@given(kw=arguments(dict(params=st.just({}), policy=policy_case(), z=near(Z41, tuple(s / 10 for s in Z_SCALE))),
+                    dict(params=parameters(MINITAUR_DEFAULTS), z=vector(Z41, Z_SCALE, hostile_coordinate))),
+       what=st.sampled_from(["map", "jacobian", "diagnostics"]))
+def test_minitaur_strides(sandbox, kw, what):
+    check(sandbox, call_minitaur, kw["params"], kw["policy"], kw["z"], what)
 
 
 @settings(max_examples=100, deadline=None, phases=NO_SHRINK)
-@given(lengths=st.one_of(st.just((0.1, 0.2, 0.025)), st.tuples(hostile_number(0.1), hostile_number(0.2),
-                                                               hostile_number(0.025))),
-       q1=st.one_of(st.floats(-7, 7), hostile_coordinate), q2=st.one_of(st.floats(-7, 7), hostile_coordinate),
-       lv=st.one_of(st.floats(0.0, 0.4), hostile_coordinate), phi=hostile_angle)
-def test_five_bar_kinematics(sandbox, lengths, q1, q2, lv, phi):
-    check(sandbox, call_kinematics, lengths, q1, q2, lv, phi)
+@given(kw=arguments(dict(lengths=st.one_of(st.just((0.1, 0.2, 0.025)), st.tuples(around(0.1, 0.1), around(0.2, 0.1),
+                                                                                around(0.025, 0.1))),
+                         q1=st.floats(2.9, 3.4), q2=st.floats(-0.1, 0.4), lv=st.floats(0.15, 0.28),
+                         phi=st.floats(1.2, 1.9)),
+                    dict(lengths=st.tuples(hostile_number(0.1), hostile_number(0.2), hostile_number(0.025)),
+                         q1=hostile_coordinate, q2=hostile_coordinate, lv=st.one_of(st.floats(0.0, 0.4), hostile_coordinate),
+                         phi=hostile_angle)))
+def test_five_bar_kinematics(sandbox, kw):
+    check(sandbox, call_kinematics, kw["lengths"], kw["q1"], kw["q2"], kw["lv"], kw["phi"])
 
 
 @settings(max_examples=60, deadline=None, phases=NO_SHRINK)
-@given(edges=st.lists(st.one_of(st.floats(-1, 1), hostile_coordinate), max_size=3),
-       heights=st.lists(st.one_of(st.floats(-0.1, 0.1), hostile_coordinate), max_size=4),
-       x=st.one_of(st.floats(-2, 2), hostile_coordinate))
-def test_terrain(sandbox, edges, heights, x):
+@given(n=st.integers(0, 3), data=st.data())
+def test_terrain(sandbox, n, data):
+    # valid: increasing edges with one more height than edges; now and then hostile lists
+    edges = sorted(data.draw(st.lists(st.floats(-1, 1), min_size=n, max_size=n, unique=True)))
+    heights = data.draw(st.lists(st.floats(-0.1, 0.1), min_size=n + 1, max_size=n + 1))
+    x = data.draw(st.floats(-2, 2))
+    if data.draw(st.sampled_from([False] * 5 + [True])):
+        which = data.draw(st.sampled_from(["edges", "heights", "x"]))
+        bad = {"edges": st.lists(st.one_of(st.floats(-1, 1), hostile_coordinate), max_size=3),
+               "heights": st.lists(st.one_of(st.floats(-0.1, 0.1), hostile_coordinate), max_size=4),
+               "x": hostile_coordinate}[which]
+        value = data.draw(bad)
+        edges, heights, x = (value if which == k else v for k, v in (("edges", edges), ("heights", heights), ("x", x)))
     check(sandbox, call_terrain, edges, heights, x)
+
+
+def test_most_inputs_reach_the_computation():
+    from test_robustness import assert_reaches_computation
+    assert_reaches_computation("tests/python/test_minitaur_robustness.py")

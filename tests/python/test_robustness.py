@@ -146,10 +146,10 @@ def near(nominal, scale):
 @st.composite
 def arguments(draw, valid, hostile):
     """kwargs: a valid value for every argument (the strategies of ``valid``), then, about
-    one time in four, one argument replaced by a hostile value (from ``hostile``), so that
+    one time in five, one argument replaced by a hostile value (from ``hostile``), so that
     most drawn calls get past the argument checks into the computation."""
     kw = {k: draw(v) for k, v in valid.items()}
-    if hostile and draw(RARELY):
+    if hostile and draw(st.sampled_from([False] * 5 + [True])):
         k = draw(st.sampled_from(sorted(hostile)))
         kw[k] = draw(hostile[k])
     return kw

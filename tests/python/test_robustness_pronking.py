@@ -74,9 +74,13 @@ def call_map(params, policy, z, what):
 
 
 @settings(max_examples=80, deadline=None, phases=NO_SHRINK)
-@given(params=parameters(DEFAULTS), seed_mass_form=st.sampled_from([True, True, True, False, False, "yes", 1, None]))
-def test_pronking_model(sandbox, params, seed_mass_form):
-    out = check(sandbox, call_model, params, seed_mass_form)
+@given(kw=arguments(dict(params=st.dictionaries(st.sampled_from(sorted(DEFAULTS)), st.floats(0.9, 1.1), max_size=3).map(
+                             lambda d: {k: DEFAULTS[k] * f for k, f in d.items()}),
+                         seed_mass_form=st.booleans()),
+                    dict(params=parameters(DEFAULTS), seed_mass_form=st.sampled_from(["yes", 1, None]))))
+def test_pronking_model(sandbox, kw):
+    seed_mass_form = kw["seed_mass_form"]
+    out = check(sandbox, call_model, kw["params"], seed_mass_form)
     if not isinstance(seed_mass_form, bool):
         assert out[0] == "raised" and out[1] == "TypeError", out
 
@@ -146,14 +150,18 @@ def call_steady_gait(params, policy, z0, strides, tol):
     return True
 
 
+#: Valid kwargs of PronkPitchControl near the controlled gait's (no hostile entries).
+VALID_CONTROLLER = st.fixed_dictionaries(dict(forward_speed=around(0.8, 0.1), apex_height=around(0.29, 0.03)))
+
+
 @settings(max_examples=40, deadline=None, phases=NO_SHRINK)
-@given(params=st.one_of(st.just({}), st.just({}), parameters(DEFAULTS)), policy=controller(),
-       kw=arguments(dict(z0=near(Z_PRONK, Z_SCALE), strides=st.integers(1, 5),
-                         tol=st.one_of(st.just(1e-9), st.floats(1e-12, 1e-3))),
-                    dict(z0=vector(Z_PRONK, Z_SCALE, hostile_coordinate), strides=st.sampled_from([0, -1, 2.5, True]),
-                         tol=special)))
-def test_steady_gait(sandbox, params, policy, kw):
-    check(sandbox, call_steady_gait, params, policy, kw["z0"], kw["strides"], kw["tol"], limit=SCENARIO_LIMIT)
+@given(kw=arguments(dict(params=st.just({}), policy=VALID_CONTROLLER, z0=near(Z_PRONK, Z_SCALE),
+                         strides=st.integers(1, 5), tol=st.one_of(st.just(1e-9), st.floats(1e-12, 1e-3))),
+                    dict(params=parameters(DEFAULTS), policy=controller(), z0=vector(Z_PRONK, Z_SCALE, hostile_coordinate),
+                         strides=st.sampled_from([0, -1, 2.5, True]), tol=special)))
+def test_steady_gait(sandbox, kw):
+    check(sandbox, call_steady_gait, kw["params"], kw["policy"], kw["z0"], kw["strides"], kw["tol"],
+          limit=SCENARIO_LIMIT)
 
 
 def call_design_inertia(k, m, b, d):

@@ -277,3 +277,18 @@ def test_errors_name_the_argument():
         W.simulate_support((33.5, 7.73), 0.0, 1.0, 0.8, n=1)
     with pytest.raises(TypeError, match="^model:"):
         W.steady_walk("pace", 0.8)
+
+
+def test_a_support_phase_through_a_singular_configuration_is_an_error():
+    # Found by hypothesis (it hung for minutes): with a large lateral offset p2 the
+    # coefficient of xi1'' in the summed rows of (A14) vanishes at xi1 = 0.116 rad. The phase
+    # stops there with a ValueError, quickly, instead of shrinking the steps without end or
+    # returning the truncated phase as complete.
+    import time
+    roll = W.PaceRoll(m1=1.02, p1=0.15, J1=0.00765, l1=0.3, m2=6.48, p2=2.7384437248057676, J2=0.027)
+    t0 = time.perf_counter()
+    with pytest.raises(ValueError, match="model"):
+        W.simulate_support(roll, 0.0, 100.0, 1.03, duration=0.25)
+    with pytest.raises(ValueError, match="model"):
+        W.steady_walk(roll, 1.030854538700881)
+    assert time.perf_counter() - t0 < 5.0

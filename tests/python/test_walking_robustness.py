@@ -60,9 +60,9 @@ def call_roll(a, b, T, xi_limit):
 
 
 @settings(max_examples=150, deadline=None, phases=NO_SHRINK)
-@given(U=number, J=number, l=number, T=number)
-def test_speed_limits(sandbox, U, J, l, T):
-    check(sandbox, call_speed, U, J, l, T)
+@given(kw=arguments(dict(U=good, J=good, l=good, T=good), dict(U=bad, J=bad, l=bad, T=bad)))
+def test_speed_limits(sandbox, kw):
+    check(sandbox, call_speed, kw["U"], kw["J"], kw["l"], kw["T"])
 
 
 @settings(max_examples=150, deadline=None, phases=NO_SHRINK)

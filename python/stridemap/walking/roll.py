@@ -161,8 +161,12 @@ def body_roll(t, T, xi2_max=0.0):
     xi2_max = nonnegative("xi2_max", xi2_max)
     if xi2_max > 0.1:
         raise ValueError("xi2_max: (A16) requires xi2_max < 0.1 rad")
+    return _body_roll(real_array("t", t), T, xi2_max)
+
+
+def _body_roll(t, T, xi2_max):
+    """(A15) on checked arguments (the right-hand side of the support phase calls it)."""
     w = np.pi / (0.5 * T)
-    t = real_array("t", t)
     # sin^2(w t) = (1 - cos 2 w t) / 2
     return (xi2_max * np.sin(w * t) ** 2 + 1.5 * np.pi,
             xi2_max * w * np.sin(2.0 * w * t),
@@ -184,8 +188,11 @@ def _linear_rhs(a, b):
 
 
 def _nonlinear_rhs(model, T, xi2_max):
+    if xi2_max > 0.1:
+        raise ValueError("xi2_max: (A16) requires xi2_max < 0.1 rad")
+
     def rhs(t, y):
-        xi2, _, xi2dd = body_roll(t, T, xi2_max)
+        xi2, _, xi2dd = _body_roll(t, T, xi2_max)
         return [y[1], model.support_acceleration(y[0], xi2, xi2dd)]
     return rhs
 
@@ -225,9 +232,31 @@ def simulate_support(model, xi0, xid0, T, xi2_max=0.0, duration=None, fall_angle
     def fall(t, y):
         return abs(y[0]) - fall_angle
     fall.terminal = True
+    events = [fall]
+    if isinstance(model, PaceRoll):
+        # The coefficient of xi1'' in the summed rows of (A14): where it vanishes the roll is
+        # not determined by (A14) (it can, for a large lateral offset p2) and xi1'' grows
+        # without bound. The phase stops once the coefficient has fallen to 1e-6 of its
+        # initial value (xi1'' a million times its scale), before the steps shrink to nothing.
+        def coefficient(t, y):
+            M = model.mass_matrix(y[0], _body_roll(t, T, xi2_max)[0])
+            return M[0, 0] + M[1, 0]
+        c0 = abs(coefficient(0.0, [xi0, xid0]))
+
+        def singular(t, y):
+            return abs(coefficient(t, y)) - 1e-6 * c0
+        singular.terminal = True
+        events.append(singular)
     sol = solve_ivp(rhs, (0.0, tf), [xi0, xid0], method="DOP853", rtol=RTOL, atol=ATOL,
-                    dense_output=True, events=fall)
+                    dense_output=True, events=events)
     t_end = float(sol.t[-1])
+    if sol.status == -1 or (len(events) > 1 and sol.t_events[1].size):
+        # Found by hypothesis: with a large lateral offset p2 the coefficient of xi1'' in the
+        # summed rows of (A14) vanishes at some roll angle, and the integration stops there;
+        # the truncated phase was returned as if it had run to its end.
+        raise ValueError(f"model: the support phase cannot be integrated beyond t = {t_end:.4g} s "
+                         f"(xi1 = {sol.y[0, -1]:.4g} rad): the coefficient of xi1'' in (A14) vanishes there "
+                         f"for these link parameters ({sol.message})")
     t = np.linspace(0.0, t_end, n)
     y = sol.sol(t)
     return SupportPhase(t, y[0], y[1], bool(sol.status == 1), t_end)
