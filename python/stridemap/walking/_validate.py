@@ -22,10 +22,19 @@ def positive_array(name, value):
     return a
 
 
+def _overflowed(value):
+    """Whether a numeric result (a float, a float array, or a tuple of them) is not finite."""
+    if isinstance(value, (tuple, list)):
+        return any(_overflowed(v) for v in value)
+    if isinstance(value, (float, np.floating, np.ndarray)) and np.asarray(value).dtype.kind == "f":
+        return not np.all(np.isfinite(value))
+    return False
+
+
 def arithmetic_errors_as_value_errors(fn):
     """Public-edge wrapper: an overflow or division by zero caused by extreme arguments
-    (Python floats raise OverflowError / ZeroDivisionError) becomes a ValueError that
-    names the function's arguments, like every other bad input."""
+    (Python floats raise OverflowError / ZeroDivisionError, numpy returns inf or nan)
+    becomes a ValueError that names the function's arguments, like every other bad input."""
     import functools
     import inspect
 
@@ -34,7 +43,12 @@ def arithmetic_errors_as_value_errors(fn):
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
         try:
-            return fn(*args, **kwargs)
+            with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+                out = fn(*args, **kwargs)
         except (OverflowError, ZeroDivisionError, FloatingPointError) as e:
             raise ValueError(f"{names}: out of the representable range in {fn.__name__} ({e})") from None
+        if _overflowed(out):
+            raise ValueError(f"{names}: the result of {fn.__name__} is not finite for these arguments "
+                             "(out of the representable range)")
+        return out
     return wrapper

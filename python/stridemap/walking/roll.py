@@ -49,6 +49,14 @@ __all__ = ["PaceRoll", "body_roll", "SupportPhase", "simulate_support", "steady_
 
 #: Integration tolerances of the support-phase simulation (relative and absolute, on rad and rad/s).
 RTOL, ATOL = 1e-11, 1e-12
+#: Most right-hand-side evaluations of one support phase. Collie-2's phases take at most ~400
+#: (the notebook's longest, a 1.5 s fall, included); far more means dynamics too fast or badly
+#: scaled to integrate at RTOL (found by hypothesis: p2 = g = 1e10 took minutes).
+MAX_EVALUATIONS = 100_000
+
+
+class _TooMuchWork(Exception):
+    pass
 
 
 @dataclass(frozen=True)
@@ -247,8 +255,20 @@ def simulate_support(model, xi0, xid0, T, xi2_max=0.0, duration=None, fall_angle
             return abs(coefficient(t, y)) - 1e-6 * c0
         singular.terminal = True
         events.append(singular)
-    sol = solve_ivp(rhs, (0.0, tf), [xi0, xid0], method="DOP853", rtol=RTOL, atol=ATOL,
-                    dense_output=True, events=events)
+    evaluations = [0]
+
+    def counted(t, y):
+        evaluations[0] += 1
+        if evaluations[0] > MAX_EVALUATIONS:
+            raise _TooMuchWork
+        return rhs(t, y)
+    try:
+        sol = solve_ivp(counted, (0.0, tf), [xi0, xid0], method="DOP853", rtol=RTOL, atol=ATOL,
+                        dense_output=True, events=events)
+    except _TooMuchWork:
+        raise ValueError(f"model, T: one support phase needs more than {MAX_EVALUATIONS} evaluations of its "
+                         "right-hand side: the roll dynamics are too fast or too badly scaled for these "
+                         "parameters") from None
     t_end = float(sol.t[-1])
     if sol.status == -1 or (len(events) > 1 and sol.t_events[1].size):
         # Found by hypothesis: with a large lateral offset p2 the coefficient of xi1'' in the

@@ -62,7 +62,10 @@ def swing_trajectory(S, l, T):
     # theta = th0 + w t + c2 t^2 + c3 t^3 with theta(T0) = -th0, theta'(T0) = w:
     # c2 = -3 (2 th0 + w T0) / T0^2, c3 = 2 (2 th0 + w T0) / T0^3.
     q = 2.0 * th0 + w * T0
-    return SwingTrajectory(np.array([th0, w, -3.0 * q / T0**2, 2.0 * q / T0**3]), T0)
+    c = np.array([th0, w, -3.0 * q / T0**2, 2.0 * q / T0**3])
+    if not np.all(np.isfinite(c)):
+        raise ValueError(f"S, l, T: the coefficients of the cubic overflow ({c.tolist()})")
+    return SwingTrajectory(c, T0)
 
 
 @arithmetic_errors_as_value_errors
