@@ -1,15 +1,31 @@
 #!/usr/bin/env bash
-# Runs every test: the gtest suite through ctest, the Python tests (pytest,
-# hypothesis), the independent scipy reference, the examples and the notebooks
-# in quick mode (nbmake). Expects scripts/setup.sh to have run.
+# Runs every test: the gtest suite through ctest (optimised, then again under
+# AddressSanitizer and UBSan), the Python tests (pytest, hypothesis), the independent
+# scipy reference, the examples and the notebooks in quick mode (nbmake). Expects
+# scripts/setup.sh to have run.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+SECONDS=0
 cmake -S . -B build-ci -DSTRIDEMAP_BUILD_PYTHON=OFF -DSTRIDEMAP_BUILD_TESTS=ON \
   -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build build-ci -j"$(nproc)"
 ctest --test-dir build-ci --output-on-failure
+t_release=$SECONDS
+
+# The same gtest suite under AddressSanitizer and UBSan (a second build directory;
+# any report fails the run: -fno-sanitize-recover, halt_on_error). -O1 without debug
+# information (function names still show in the reports) compiles three times faster
+# than -O2 -g, and keeps Eigen's assertions (no NDEBUG).
+cmake -S . -B build-asan -DSTRIDEMAP_SANITIZE=ON -DSTRIDEMAP_BUILD_PYTHON=OFF -DSTRIDEMAP_BUILD_TESTS=ON \
+  -DCMAKE_BUILD_TYPE=Sanitize -DCMAKE_CXX_FLAGS=-O1 >/dev/null
+cmake --build build-asan -j"$(nproc)"
+ASAN_OPTIONS=detect_leaks=1:halt_on_error=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  ctest --test-dir build-asan --output-on-failure
+t_asan=$((SECONDS - t_release))
 
 export STRIDEMAP_QUICK=1 MPLBACKEND=Agg
 .venv/bin/python -m pytest tests/python tests/reference tests/notebooks tests/stubs \
   --nbmake notebooks -q -p no:cacheprovider
+echo "build and run times: gtest ${t_release} s, gtest under ASan + UBSan ${t_asan} s," \
+  "pytest $((SECONDS - t_release - t_asan)) s"

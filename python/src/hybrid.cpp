@@ -1,5 +1,6 @@
 // Bindings of the hybrid layer: systems, sections, options, simulation.
 #include "bindings.hpp"
+#include "interrupt.hpp"
 #include "stridemap/hybrid/hybrid_system.hpp"
 #include "stridemap/hybrid/section.hpp"
 
@@ -22,6 +23,7 @@ void init_hybrid(py::module_& m) {
       .def_readwrite("max_events", &SimulationOptions::max_events)
       .def_readwrite("guard_tol", &SimulationOptions::guard_tol)
       .def_readwrite("dense_dt", &SimulationOptions::dense_dt)
+      .def_readwrite("max_samples", &SimulationOptions::max_samples)
       .def_readwrite("sensitivity_error_control", &SimulationOptions::sensitivity_error_control)
       .def("validate", &SimulationOptions::validate);
 
@@ -50,17 +52,17 @@ void init_hybrid(py::module_& m) {
       .def("internal_index", &HybridSystem::internal_index, py::arg("name"))
       .def("energy",
            [](const HybridSystem& s, int phase, const Vec& x, const Vec& p) {
-             if (phase < 0 || phase >= s.num_phases()) throw InvalidArgument("phase", "out of range");
-             if (x.size() != s.num_states()) throw InvalidArgument("x", "wrong size");
-             if (p.size() != s.num_p()) throw InvalidArgument("p", "wrong size");
+             require_index("phase", phase, s.num_phases());
+             require_vector("x", x, s.num_states());
+             require_vector("p", p, s.num_p());
              return s.energy(phase, x, p);
            },
            py::arg("phase"), py::arg("x"), py::arg("p"), "Total mechanical energy, J.")
       .def("vector_field",
            [](const HybridSystem& s, int phase, const Vec& x, const Vec& p) {
-             if (phase < 0 || phase >= s.num_phases()) throw InvalidArgument("phase", "out of range");
-             if (x.size() != s.num_states()) throw InvalidArgument("x", "wrong size");
-             if (p.size() != s.num_p()) throw InvalidArgument("p", "wrong size");
+             require_index("phase", phase, s.num_phases());
+             require_vector("x", x, s.num_states());
+             require_vector("p", p, s.num_p());
              Vec f(s.num_states());
              s.phase(phase).vector_field(x, p, f);
              return f;
@@ -68,9 +70,9 @@ void init_hybrid(py::module_& m) {
            py::arg("phase"), py::arg("x"), py::arg("p"))
       .def("guard_value",
            [](const HybridSystem& s, int guard, const Vec& x, const Vec& p) {
-             if (guard < 0 || guard >= s.num_guards()) throw InvalidArgument("guard", "out of range");
-             if (x.size() != s.num_states()) throw InvalidArgument("x", "wrong size");
-             if (p.size() != s.num_p()) throw InvalidArgument("p", "wrong size");
+             require_index("guard", guard, s.num_guards());
+             require_vector("x", x, s.num_states());
+             require_vector("p", p, s.num_p());
              return s.guard(guard).value(x, p);
            },
            py::arg("guard"), py::arg("x"), py::arg("p"));
@@ -106,12 +108,9 @@ void init_hybrid(py::module_& m) {
       [](std::shared_ptr<const HybridSystem> sys, int phase0, const Vec& x0, const Vec& p0,
          double t_final, const SimulationOptions& opt) {
         Trajectory traj;
-        SimulationResult res;
-        {
-          py::gil_scoped_release release;
-          res = simulate(*sys, nullptr, nullptr, phase0, x0, p0, nullptr, t_final, opt,
-                         thread_workspace(), &traj);
-        }
+        const SimulationResult res = interruptible([&](Workspace& ws) {
+          return simulate(*sys, nullptr, nullptr, phase0, x0, p0, nullptr, t_final, opt, ws, &traj);
+        });
         Mat X(static_cast<Eigen::Index>(traj.x.size()), sys->num_states());
         for (std::size_t i = 0; i < traj.x.size(); ++i) X.row(static_cast<Eigen::Index>(i)) = traj.x[i].transpose();
         return py::make_tuple(res, traj.t, X, traj.phase);
@@ -120,8 +119,16 @@ void init_hybrid(py::module_& m) {
       py::arg("options") = SimulationOptions(),
       "Simulates a model without policy or section until t_final; returns (result, t, x, phase).");
 
-  m.def("saltation_matrix", &saltation_matrix, py::arg("system"), py::arg("guard"),
-        py::arg("phase"), py::arg("x"), py::arg("p"),
+  m.def(
+      "saltation_matrix",
+      [](const HybridSystem& s, int guard, int phase, const Vec& x, const Vec& p) {
+        require_index("guard", guard, s.num_guards());
+        require_index("phase", phase, s.num_phases());
+        require_vector("x", x, s.num_states());
+        require_vector("p", p, s.num_p());
+        return saltation_matrix(s, guard, phase, x, p);
+      },
+      py::arg("system"), py::arg("guard"), py::arg("phase"), py::arg("x"), py::arg("p"),
         "Saltation matrix of a guard for the combined variation of [x; p].");
 }
 

@@ -44,7 +44,7 @@ def test_exports_and_exception_hierarchy():
     assert not issubclass(sm.ConvergenceError, sm.StrideError)
     assert sm.STATUS == {0: "ok", 1: "fell", 2: "no_touchdown", 3: "no_liftoff",
                          4: "integrator_failure", 5: "invalid_state", 6: "section_not_reached",
-                         7: "constraint_violated"}
+                         7: "constraint_violated", 8: "invalid_parameter", 9: "cancelled"}
 
 
 def test_models_describe_themselves():
@@ -175,7 +175,68 @@ def test_batch_with_per_sample_parameters(bounding_map):
     for i in range(3):
         assert status[i] == 0
         np.testing.assert_array_equal(Z1[i], bounding_map(Z[i], alpha=alphas[i]))
-    assert status[3] != 0 and np.all(np.isnan(Z1[3]))
+    # Its own status, not that of a bad state; the serial call names the parameter.
+    assert sm.STATUS[status[3]] == "invalid_parameter" and np.all(np.isnan(Z1[3]))
+    with pytest.raises(ValueError, match="mass"):
+        bounding_map(Z[3], alpha=alphas[3])
+
+
+def _run_child(code, timeout=120):
+    """Runs ``code`` in a fresh interpreter; returns (exit code, stdout, stderr)."""
+    import subprocess
+    import sys
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=timeout)
+    return r.returncode, r.stdout, r.stderr
+
+
+_CHILD_SETUP = """
+import resource, numpy as np, stridemap as sm
+P = sm.ReturnMap(sm.models.Bounding(), sm.policies.FixedTouchdown(anterior=0.20, posterior=0.26))
+z = np.array({z!r})
+serial = P(z)
+def vm_size():
+    for line in open("/proc/self/status"):
+        if line.startswith("VmSize:"):
+            return int(line.split()[1]) * 1024
+""".format(z=BOUNDING_Z.tolist())
+
+
+def test_batch_thread_count_is_capped():
+    # threads=10**6 under a 3 GiB address-space limit: a thread per requested worker
+    # (8 MiB of stack each) would exceed it; the count is capped to the rows and the
+    # cores, so the batch completes with the serial results.
+    code = _CHILD_SETUP + """
+resource.setrlimit(resource.RLIMIT_AS, (3 << 30, 3 << 30))
+Z1, status = P.batch(np.tile(z, (8, 1)), threads=10**6)
+assert (status == 0).all() and (Z1 == serial).all()
+print("ok")
+"""
+    rc, out, err = _run_child(code)
+    assert rc == 0 and out.strip() == "ok", (rc, out, err)
+
+
+def test_batch_failed_thread_spawn_is_an_exception():
+    # With the address space limited to what the process uses plus 12 MiB, the first
+    # thread (the batch's runner, 8 MiB stack) starts and the next cannot: a RuntimeError,
+    # not an abort of the interpreter; afterwards the process goes on.
+    code = _CHILD_SETUP + """
+limit = vm_size() + (12 << 20)
+resource.setrlimit(resource.RLIMIT_AS, (limit, resource.RLIM_INFINITY))
+try:
+    P.batch(np.tile(z, (64, 1)), threads=2)
+except RuntimeError as e:
+    print("RuntimeError:", e)
+else:
+    print("returned")
+resource.setrlimit(resource.RLIMIT_AS, (resource.RLIM_INFINITY, resource.RLIM_INFINITY))
+assert (P(z) == serial).all()
+print("usable")
+"""
+    rc, out, err = _run_child(code)
+    assert rc == 0, (rc, out, err)
+    lines = out.strip().splitlines()
+    assert lines[-1] == "usable" and lines[0].startswith("RuntimeError:"), out
+    assert "thread" in lines[0] or "Resource temporarily unavailable" in lines[0], lines[0]
 
 
 def test_batch_of_no_rows(bounding_map):
@@ -220,6 +281,25 @@ def test_concurrent_python_threads_match_serial(bounding_map):
         np.testing.assert_array_equal(Aa, Ab)
 
 
+def test_many_concurrent_calls_are_bitwise_serial(slip_map):
+    # 4000 Jacobians from 8 Python threads at once (each releases the GIL and uses its
+    # thread's workspace) equal the serial ones bitwise, and so do batches run from
+    # several threads at once, each with two workers.
+    rng = np.random.default_rng(11)
+    Z = np.array([1.0, 3.0]) + rng.normal(size=(4000, 2)) * [1e-3, 1e-2]
+    serial = [slip_map.jacobian(z) for z in Z]
+    with ThreadPoolExecutor(max_workers=8) as pool:
+        threaded = list(pool.map(slip_map.jacobian, Z))
+    for (za, Aa), (zb, Ab) in zip(serial, threaded):
+        np.testing.assert_array_equal(za, zb)
+        np.testing.assert_array_equal(Aa, Ab)
+    chunks = np.array_split(Z, 8)
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        batches = list(pool.map(lambda c: slip_map.batch(c, jacobian=True, threads=2), chunks))
+    np.testing.assert_array_equal(np.vstack([b[0] for b in batches]), np.array([z for z, _ in serial]))
+    np.testing.assert_array_equal(np.vstack([b[1] for b in batches]), np.array([A for _, A in serial]))
+
+
 # -- simulate --------------------------------------------------------------------------------
 
 @pytest.mark.parametrize("which", ["bounding", "slip"])
@@ -259,6 +339,8 @@ def test_simulate_records_continuous_strides(which, bounding_map, slip_map):
     assert times == sorted(times) and len(tr.events) >= 3 * strides
     for e in tr.events:
         assert e["guard"] in P.model.guard_names and e["from"] in tr.phase_names
+        # exact equality by construction: the event's time and the sample recorded at it
+        # are the same double, shifted by the same stride offset
         k = np.flatnonzero(tr.t == e["time"])
         assert k.size >= 1, e
         np.testing.assert_allclose(tr.x[k[0]], e["x"], rtol=0, atol=1e-12)
@@ -273,6 +355,33 @@ def test_simulate_records_continuous_strides(which, bounding_map, slip_map):
     if which == "bounding":
         np.testing.assert_array_equal(tr.x[-1, 1:], tr.z[-1])
     assert tr.t[-1] == pytest.approx(sum(P.evaluate(z).period for z in tr.z[:-1]), rel=1e-12)
+
+
+def test_dense_sampling_is_bounded(bounding_map):
+    # A stride of 0.3735 s sampled every 1e-6 s would need 3.7e5 samples: max_samples
+    # stops it with a ValueError before the memory grows (the core counts every sample it
+    # records, at the dense times, the integrator steps and the events).
+    opt = sm._core.SimulationOptions()
+    assert opt.max_samples == 10 ** 6
+    P = bounding_map._map
+    with pytest.raises(ValueError, match="max_samples"):
+        P.trajectory(BOUNDING_Z, None, 1e-6, 1000)
+    ev, (t, x, ph) = P.trajectory(BOUNDING_Z, None, 1e-3, 1000)
+    assert 373 <= len(t) <= 1000          # one sample per ms of the stride, plus steps and events
+    np.testing.assert_array_equal(ev.z, bounding_map(BOUNDING_Z))
+    assert np.max(np.diff(t)) <= 1e-3 * (1 + 1e-9) and t[-1] == ev.period
+    # Below 1e-6 s (finer than the dense output resolves) or non-finite: rejected, naming it.
+    for bad in (1e-7, -1.0, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="dense_dt"):
+            bounding_map.simulate(BOUNDING_Z, dense_dt=bad)
+    # P.simulate's own cap counts the samples of all its strides.
+    with pytest.raises(ValueError, match="max_samples"):
+        bounding_map.simulate(BOUNDING_Z, strides=3, max_samples=1000)
+    tr = bounding_map.simulate(BOUNDING_Z, strides=1, max_samples=1000)
+    assert len(tr.t) <= 1000
+    for bad in (0, -5, 1.5, True):
+        with pytest.raises((ValueError, TypeError), match="max_samples"):
+            bounding_map.simulate(BOUNDING_Z, max_samples=bad)
 
 
 # -- typed errors ----------------------------------------------------------------------------
@@ -499,6 +608,36 @@ BAD_ARGUMENTS = [
     ("BoundingController(K=-1)", lambda: sm.policies.BoundingController(None, c=0.5, K=-1.0), "K"),
     ("SymmetricTouchdown on SLIP", lambda: sm.ReturnMap(sm.models.SLIP(), sm.policies.SymmetricTouchdown(_gait(), 0.5)),
      "Bounding"),
+    # The classes of the checks: no bool as a number or a count, no complex value as a real
+    # one, no integer beyond the core's, no name that no option knows, no string as a list
+    # of names; and the cause reported is the argument, not a later failure.
+    ("SLIP(mass=True)", lambda: sm.models.SLIP(mass=True), "mass"),
+    ("Bounding(stiffness=complex)", lambda: sm.models.Bounding(stiffness=np.complex128(7040 + 1j)), "stiffness"),
+    ("P(complex z)", lambda: _bmap()(BOUNDING_Z + 1e-3j), "z"),
+    ("simulate(strides=True)", lambda: _bmap().simulate(BOUNDING_Z, strides=True), "strides"),
+    ("batch(threads=True)", lambda: _bmap().batch(BOUNDING_Z[None], threads=True), "threads"),
+    ("batch(threads=2**40)", lambda: _bmap().batch(BOUNDING_Z[None], threads=2 ** 40), "threads"),
+    ("batch(jacobian='yes')", lambda: _bmap().batch(BOUNDING_Z[None], jacobian="yes"), "jacobian"),
+    ("ReturnMap(max_steps=2**70)", lambda: _bmap(max_steps=2 ** 70), "max_steps"),
+    ("ReturnMap(max_events=True)", lambda: _bmap(max_events=True), "max_events"),
+    ("ReturnMap(rtol=complex)", lambda: _bmap(rtol=np.complex128(1e-9 + 1j)), "rtol"),
+    ("fixed_point(max_iterations=1.5)", lambda: sm.fixed_point(_bmap(), BOUNDING_Z, max_iterations=1.5), "max_iterations"),
+    ("fixed_point(free='stiffness')", lambda: sm.fixed_point(_bmap(), BOUNDING_Z, free="stiffness"), "free"),
+    ("find_gait(tol=-1)", lambda: sm.find_gait(sm.models.Bounding(), 1.2, BOUNDING_TD, tol=-1.0), "tol"),
+    ("find_gait(section='top')", lambda: sm.find_gait(sm.models.Bounding(), 1.2, BOUNDING_TD, section="top"), "section"),
+    ("stability(complex)", lambda: sm.stability(np.eye(2) * (1 + 1j)), "A"),
+    ("dlqr(bool B)", lambda: sm.dlqr(np.eye(2), np.ones((2, 1), bool), np.eye(2), np.eye(1)), "B"),
+    ("constrained(complex A)", lambda: sm.constrained.projector(np.eye(2) * (1 + 1j), np.zeros((0, 2))), "A"),
+    ("Pronking(seed_mass_form='no')", lambda: sm.models.Pronking(seed_mass_form="no"), "seed_mass_form"),
+    ("VirtualPivot(symmetric='False')", lambda: sm.policies.VirtualPivot(symmetric="False"), "symmetric"),
+    ("PronkPitchControl(pitch_control=0)", lambda: sm.policies.PronkPitchControl(pitch_control=0), "pitch_control"),
+    ("walking T complex", lambda: sm.walking.max_stride(1.15, 0.0153, 0.3, np.complex128(0.8 + 1j)), "T"),
+    ("speed_profile(steps=0)", lambda: __import__("stridemap.pronk_scenarios").pronk_scenarios.speed_profile(steps=0),
+     "steps"),
+    ("sample_ellipsoid(n=-1)", lambda: sm.basin.sample_ellipsoid(np.eye(2), 1.0, -1), "n"),
+    ("sos_estimate(solver='MOSEKX')", lambda: sm.basin.sos_estimate(sm.basin.TaylorModel(
+        np.zeros(1), 0.5 * np.eye(1), np.zeros((1, 1, 1)), np.ones(1), 0.0, 0.0, 0.0), solver="MOSEKX"), "solver"),
+    ("plot_family(quantity='nope')", lambda: sm.plotting.plot_family(object(), quantity="nope"), "family"),
 ]
 
 
@@ -630,6 +769,16 @@ def test_find_gait_from_a_guess_and_repr(bounding, bounding_map):
     np.testing.assert_allclose(again.z, g.z, atol=1e-8)
     np.testing.assert_allclose(again.z, BOUNDING_Z, atol=1e-6)
     assert "Bounding" in repr(g) and "xd=1.2" in repr(g)
-    np.testing.assert_allclose(g.eigenvalues, sm.stability(g.jacobian).eigenvalues)
-    assert g.spectral_radius == pytest.approx(np.abs(g.eigenvalues).max())
-    assert g.energy == pytest.approx(bounding_map.energy(g.z), rel=1e-14)
+    # The eigenvalues are those of the exact Jacobian by LAPACK (numpy; the core uses Eigen),
+    # by decreasing modulus, with the structural 1 (energy) and 0 (the touchdown surface).
+    w = np.linalg.eigvals(g.jacobian)
+    np.testing.assert_allclose(np.sort_complex(g.eigenvalues), np.sort_complex(w), rtol=0, atol=1e-9)
+    assert np.all(np.diff(np.abs(g.eigenvalues)) <= 1e-12)
+    assert np.min(np.abs(g.eigenvalues - 1)) < 1e-6 and np.min(np.abs(g.eigenvalues)) < 1e-9
+    assert g.spectral_radius == pytest.approx(np.abs(w).max(), rel=1e-12)
+    # The energy at anterior touchdown in closed form: the anterior leg is at its rest
+    # length and the posterior leg in the air, so E = m g y + m (xd^2 + yd^2) / 2 + J thetad^2 / 2.
+    q = sm.models.parameters(bounding)
+    y, _, xd, yd, thd = g.z
+    E = q["mass"] * q["gravity"] * y + 0.5 * q["mass"] * (xd * xd + yd * yd) + 0.5 * q["inertia"] * thd * thd
+    assert g.energy == pytest.approx(E, rel=1e-14)

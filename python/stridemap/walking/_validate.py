@@ -1,46 +1,40 @@
-"""Argument checks shared by the walking modules: ValueError naming the argument."""
-import math
-
+"""Argument checks of the walking modules: the package's shared checks
+(:mod:`stridemap._validate`) and the wrapper that turns arithmetic overflow into a
+ValueError naming the arguments."""
 import numpy as np
 
+from .._validate import array, choice, count, flag, nonnegative, number, positive
 
-def positive(name, value):
-    """A finite scalar > 0 as float."""
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise TypeError(f"{name}: expected a real number, got {value!r}") from None
-    if not (math.isfinite(v) and v > 0.0):
-        raise ValueError(f"{name}: must be finite and > 0, got {value!r}")
-    return v
+__all__ = ["positive", "nonnegative", "number", "count", "flag", "choice", "positive_array",
+           "real_array", "arithmetic_errors_as_value_errors"]
 
 
-def nonnegative(name, value):
-    """A finite scalar >= 0 as float."""
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise TypeError(f"{name}: expected a real number, got {value!r}") from None
-    if not (math.isfinite(v) and v >= 0.0):
-        raise ValueError(f"{name}: must be finite and >= 0, got {value!r}")
-    return v
+def real_array(name, value):
+    """A float array (any shape) of finite real numbers."""
+    return array(name, value)
 
 
 def positive_array(name, value):
     """A float array (any shape) whose entries are finite and > 0."""
-    try:
-        a = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise TypeError(f"{name}: expected real numbers, got {value!r}") from None
-    if not np.all(np.isfinite(a)) or not np.all(a > 0.0):
-        raise ValueError(f"{name}: every entry must be finite and > 0")
+    a = array(name, value)
+    if not np.all(a > 0.0):
+        raise ValueError(f"{name}: every entry must be > 0, got {a.tolist()}")
     return a
+
+
+def _overflowed(value):
+    """Whether a numeric result (a float, a float array, or a tuple of them) is not finite."""
+    if isinstance(value, (tuple, list)):
+        return any(_overflowed(v) for v in value)
+    if isinstance(value, (float, np.floating, np.ndarray)) and np.asarray(value).dtype.kind == "f":
+        return not np.all(np.isfinite(value))
+    return False
 
 
 def arithmetic_errors_as_value_errors(fn):
     """Public-edge wrapper: an overflow or division by zero caused by extreme arguments
-    (Python floats raise OverflowError / ZeroDivisionError) becomes a ValueError that
-    names the function's arguments, like every other bad input."""
+    (Python floats raise OverflowError / ZeroDivisionError, numpy returns inf or nan)
+    becomes a ValueError that names the function's arguments, like every other bad input."""
     import functools
     import inspect
 
@@ -49,7 +43,12 @@ def arithmetic_errors_as_value_errors(fn):
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
         try:
-            return fn(*args, **kwargs)
+            with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+                out = fn(*args, **kwargs)
         except (OverflowError, ZeroDivisionError, FloatingPointError) as e:
             raise ValueError(f"{names}: out of the representable range in {fn.__name__} ({e})") from None
+        if _overflowed(out):
+            raise ValueError(f"{names}: the result of {fn.__name__} is not finite for these arguments "
+                             "(out of the representable range)")
+        return out
     return wrapper

@@ -41,7 +41,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from ._validate import arithmetic_errors_as_value_errors, nonnegative, positive
+from ._validate import arithmetic_errors_as_value_errors, count, nonnegative, number, positive, real_array
 
 __all__ = ["PaceRoll", "body_roll", "SupportPhase", "simulate_support", "steady_residual", "SteadyWalk",
            "steady_walk", "linear_steady_motion", "max_period_pace", "max_period_pace_linear",
@@ -49,6 +49,14 @@ __all__ = ["PaceRoll", "body_roll", "SupportPhase", "simulate_support", "steady_
 
 #: Integration tolerances of the support-phase simulation (relative and absolute, on rad and rad/s).
 RTOL, ATOL = 1e-11, 1e-12
+#: Most right-hand-side evaluations of one support phase. Collie-2's phases take at most ~400
+#: (the notebook's longest, a 1.5 s fall, included); far more means dynamics too fast or badly
+#: scaled to integrate at RTOL (found by hypothesis: p2 = g = 1e10 took minutes).
+MAX_EVALUATIONS = 100_000
+
+
+class _TooMuchWork(Exception):
+    pass
 
 
 @dataclass(frozen=True)
@@ -161,8 +169,12 @@ def body_roll(t, T, xi2_max=0.0):
     xi2_max = nonnegative("xi2_max", xi2_max)
     if xi2_max > 0.1:
         raise ValueError("xi2_max: (A16) requires xi2_max < 0.1 rad")
+    return _body_roll(real_array("t", t), T, xi2_max)
+
+
+def _body_roll(t, T, xi2_max):
+    """(A15) on checked arguments (the right-hand side of the support phase calls it)."""
     w = np.pi / (0.5 * T)
-    t = np.asarray(t, dtype=float)
     # sin^2(w t) = (1 - cos 2 w t) / 2
     return (xi2_max * np.sin(w * t) ** 2 + 1.5 * np.pi,
             xi2_max * w * np.sin(2.0 * w * t),
@@ -184,8 +196,11 @@ def _linear_rhs(a, b):
 
 
 def _nonlinear_rhs(model, T, xi2_max):
+    if xi2_max > 0.1:
+        raise ValueError("xi2_max: (A16) requires xi2_max < 0.1 rad")
+
     def rhs(t, y):
-        xi2, _, xi2dd = body_roll(t, T, xi2_max)
+        xi2, _, xi2dd = _body_roll(t, T, xi2_max)
         return [y[1], model.support_acceleration(y[0], xi2, xi2dd)]
     return rhs
 
@@ -212,11 +227,9 @@ def simulate_support(model, xi0, xid0, T, xi2_max=0.0, duration=None, fall_angle
     T = positive("T", T)
     tf = 0.5 * T if duration is None else positive("duration", duration)
     fall_angle = positive("fall_angle", fall_angle)
-    if not (isinstance(n, (int, np.integer)) and n >= 2):
-        raise ValueError(f"n: the number of samples must be an integer >= 2, got {n!r}")
-    xi0, xid0 = float(xi0), float(xid0)
-    if not (np.isfinite(xi0) and np.isfinite(xid0)):
-        raise ValueError("xi0, xid0: the initial state must be finite")
+    n = count("n", n, minimum=2)
+    xi0, xid0 = number("xi0", xi0), number("xid0", xid0)
+    xi2_max = nonnegative("xi2_max", xi2_max)
     if isinstance(model, PaceRoll):
         rhs = _nonlinear_rhs(model, T, xi2_max)
     else:
@@ -227,9 +240,43 @@ def simulate_support(model, xi0, xid0, T, xi2_max=0.0, duration=None, fall_angle
     def fall(t, y):
         return abs(y[0]) - fall_angle
     fall.terminal = True
-    sol = solve_ivp(rhs, (0.0, tf), [xi0, xid0], method="DOP853", rtol=RTOL, atol=ATOL,
-                    dense_output=True, events=fall)
+    events = [fall]
+    if isinstance(model, PaceRoll):
+        # The coefficient of xi1'' in the summed rows of (A14): where it vanishes the roll is
+        # not determined by (A14) (it can, for a large lateral offset p2) and xi1'' grows
+        # without bound. The phase stops once the coefficient has fallen to 1e-6 of its
+        # initial value (xi1'' a million times its scale), before the steps shrink to nothing.
+        def coefficient(t, y):
+            M = model.mass_matrix(y[0], _body_roll(t, T, xi2_max)[0])
+            return M[0, 0] + M[1, 0]
+        c0 = abs(coefficient(0.0, [xi0, xid0]))
+
+        def singular(t, y):
+            return abs(coefficient(t, y)) - 1e-6 * c0
+        singular.terminal = True
+        events.append(singular)
+    evaluations = [0]
+
+    def counted(t, y):
+        evaluations[0] += 1
+        if evaluations[0] > MAX_EVALUATIONS:
+            raise _TooMuchWork
+        return rhs(t, y)
+    try:
+        sol = solve_ivp(counted, (0.0, tf), [xi0, xid0], method="DOP853", rtol=RTOL, atol=ATOL,
+                        dense_output=True, events=events)
+    except _TooMuchWork:
+        raise ValueError(f"model, T: one support phase needs more than {MAX_EVALUATIONS} evaluations of its "
+                         "right-hand side: the roll dynamics are too fast or too badly scaled for these "
+                         "parameters") from None
     t_end = float(sol.t[-1])
+    if sol.status == -1 or (len(events) > 1 and sol.t_events[1].size):
+        # Found by hypothesis: with a large lateral offset p2 the coefficient of xi1'' in the
+        # summed rows of (A14) vanishes at some roll angle, and the integration stops there;
+        # the truncated phase was returned as if it had run to its end.
+        raise ValueError(f"model: the support phase cannot be integrated beyond t = {t_end:.4g} s "
+                         f"(xi1 = {sol.y[0, -1]:.4g} rad): the coefficient of xi1'' in (A14) vanishes there "
+                         f"for these link parameters ({sol.message})")
     t = np.linspace(0.0, t_end, n)
     y = sol.sol(t)
     return SupportPhase(t, y[0], y[1], bool(sol.status == 1), t_end)
@@ -255,7 +302,7 @@ def linear_steady_motion(a, b, T, t):
     """
     a, b, T = nonnegative("a", a), positive("b", b), positive("T", T)
     T0 = 0.5 * T
-    t = np.asarray(t, dtype=float)
+    t = real_array("t", t)
     if a * T0**2 < 1e-8:
         return 0.5 * b * t * (T0 - t), b * (0.5 * T0 - t)
     k = np.sqrt(a)
@@ -352,7 +399,12 @@ def max_period_pace_simulated(model, xi_limit, xi2_max=0.0, T_bracket=(0.05, 2.5
 
     def f(T):
         return steady_walk(model, T, xi2_max).xi_max - xi_limit
-    lo, hi = T_bracket
+    try:
+        lo, hi = (positive("T_bracket", T) for T in T_bracket)
+    except TypeError:
+        raise TypeError(f"T_bracket: expected two periods (lo, hi) in s, got {T_bracket!r}") from None
+    if not lo < hi:
+        raise ValueError(f"T_bracket: expected lo < hi, got {T_bracket!r}")
     try:
         flo, fhi = f(lo), f(hi)
     except ValueError as e:
