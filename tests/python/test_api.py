@@ -432,10 +432,13 @@ def test_section_not_reached_and_integrator_errors(bounding):
     with pytest.raises(sm.SectionNotReachedError) as info:
         sm.ReturnMap(bounding, FT(anterior=0.2, posterior=0.26), max_events=1)(BOUNDING_Z)
     assert info.value.status == "section_not_reached" and info.value.time > 0
-    with pytest.raises(sm.IntegratorError) as info:
-        sm.ReturnMap(bounding, FT(anterior=0.2, posterior=0.26), max_steps=1)(BOUNDING_Z)
-    assert info.value.status == "integrator_failure" and info.value.phase == "stance_anterior"
-    assert "CVode" in str(info.value)
+    # The message says what failed: the native backend names the exceeded option, a
+    # SUNDIALS backend the failing call.
+    for integrator, says in (("dop853", "max_steps = 1"), ("cvodes", "CVode")):
+        with pytest.raises(sm.IntegratorError) as info:
+            sm.ReturnMap(bounding, FT(anterior=0.2, posterior=0.26), max_steps=1, integrator=integrator)(BOUNDING_Z)
+        assert info.value.status == "integrator_failure" and info.value.phase == "stance_anterior"
+        assert says in str(info.value), (integrator, str(info.value))
 
 
 # The next calls might not return: they run in the sandbox worker (see sandbox.py) under a

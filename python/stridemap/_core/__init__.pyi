@@ -51,10 +51,13 @@ class IntegratorKind:
       cvodes
     
       arkode
+    
+      dop853
     """
     __members__: typing.ClassVar[dict[str, IntegratorKind]]
     arkode: typing.ClassVar[IntegratorKind]
     cvodes: typing.ClassVar[IntegratorKind]
+    dop853: typing.ClassVar[IntegratorKind]
     @typing.overload
     def __eq__(self, other: IntegratorKind) -> bool:
         ...
@@ -662,6 +665,14 @@ class ReturnMap:
     def evaluate(self, z: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], alpha: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None, derivatives: str = 'none') -> StrideEvaluation:
         """
         Evaluates one stride; derivatives in {'none', 'state', 'all'}.
+        """
+    def image(self, z: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], alpha: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        P(z, alpha) alone (the fast path of __call__).
+        """
+    def image_and_jacobian(self, z: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], alpha: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"] | None = None) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]]:
+        """
+        (P(z, alpha), dP/dz) (the fast path of jacobian).
         """
     def lift(self, z: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], int]:
         """
