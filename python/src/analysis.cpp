@@ -82,10 +82,10 @@ void init_analysis(py::module_& m) {
             thread_local StrideEvaluation ev;
             thread_local Vec zz;
             zz = z;
-            {
-              py::gil_scoped_release release;
-              P.evaluate_into(zz, alpha ? *alpha : P.alpha(), Derivatives::kNone, thread_workspace(), ev);
-            }
+            interruptible([&](Workspace& ws) {
+              P.evaluate_into(zz, alpha ? *alpha : P.alpha(), Derivatives::kNone, ws, ev);
+              return 0;
+            });
             return Vec(ev.z);
           },
           py::arg("z"), py::arg("alpha") = py::none(), "P(z, alpha) alone (the fast path of __call__).")
@@ -95,10 +95,10 @@ void init_analysis(py::module_& m) {
             thread_local StrideEvaluation ev;
             thread_local Vec zz;
             zz = z;
-            {
-              py::gil_scoped_release release;
-              P.evaluate_into(zz, alpha ? *alpha : P.alpha(), Derivatives::kState, thread_workspace(), ev);
-            }
+            interruptible([&](Workspace& ws) {
+              P.evaluate_into(zz, alpha ? *alpha : P.alpha(), Derivatives::kState, ws, ev);
+              return 0;
+            });
             return py::make_tuple(Vec(ev.z), Mat(ev.jacobian));
           },
           py::arg("z"), py::arg("alpha") = py::none(), "(P(z, alpha), dP/dz) (the fast path of jacobian).")

@@ -44,9 +44,14 @@ class RootLocus:
     abs_det: np.ndarray        #: |det DP(c)| (eq. 34 predicts |c|)
     affinity_error: float = float("nan")  #: max |DP(c*) - (DP(0) + c* M)| if checked
 
-    def stabilising(self):
-        """The gains whose non-trivial eigenvalues all lie inside the unit circle."""
-        return self.c[self.spectral_radius < 1.0]
+    def stabilising(self, margin=1e-8):
+        """The gains whose non-trivial eigenvalues all lie inside the unit circle, by at
+        least ``margin``. The default is above the eigenvalues' computational error (about
+        1e-10 at rtol = 1e-12), so that a marginal gain is not counted by rounding: at
+        |c| = 1, |det DP| = 1 (eq. 34) forces a spectral radius of at least 1, and the
+        computed one comes out 1 -+ 1e-11."""
+        margin = valid.nonnegative("margin", margin)
+        return self.c[self.spectral_radius < 1.0 - margin]
 
     def best(self):
         """(c, spectral radius) minimising the non-trivial spectral radius."""

@@ -152,26 +152,19 @@ def test_one_slow_stride_arkode():
         np.testing.assert_array_equal(a, b)
 
 
-class LateInterrupt(AssertionError):
-    """KeyboardInterrupt came, but later than LATENCY (the expected failure of a strict xfail)."""
-
-
-@pytest.mark.xfail(strict=True, raises=LateInterrupt, reason=(
-    "CVODES 6.4.1's fixed-point corrector accepts a step whose right-hand side returned a "
-    "failure and goes on stepping, so an interruption raised in the right-hand side ends the "
-    "integration only at the end of the phase; ode_solver.cpp must stop CVode after a captured "
-    "exception (a failing root function does stop it)"))
-def test_one_slow_stride_cvodes():
-    # One stride at max_step 2e-8 s: each stance is 6.5e6 steps, several seconds. Today the
-    # KeyboardInterrupt comes at the end of the current stance (measured ~5 s here); it must
-    # come at all, and within 60 s (a stance takes under 15 s on a slow machine).
+@pytest.mark.parametrize("integrator", ["cvodes", "dop853"])
+def test_one_slow_stride(integrator):
+    # One stride at max_step 2e-8 s: each stance is 6.5e6 steps, several seconds. CVODES's
+    # fixed-point corrector accepts a step whose right-hand side failed and goes on; once an
+    # interruption is stored every later callback fails, and the failing root function
+    # stops it at once.
     P = sm.ReturnMap(sm.models.Bounding(), sm.policies.FixedTouchdown(anterior=BOUNDING_TD[0],
                                                                       posterior=BOUNDING_TD[1]),
-                     max_step=2e-8, max_steps=10 ** 9)
-    latency, before = _Interrupt().run(lambda: P(BOUNDING_Z))
-    assert before >= DELAY and latency < 60.0
-    if latency >= LATENCY:
-        raise LateInterrupt(f"KeyboardInterrupt {latency:.2f} s after the signal")
+                     max_step=2e-8, max_steps=10 ** 9, integrator=integrator)
+    fast = sm.ReturnMap(P.model, P.policy, integrator=integrator)
+    before = fast(BOUNDING_Z)
+    interrupted(lambda: P(BOUNDING_Z))
+    np.testing.assert_array_equal(fast(BOUNDING_Z), before)
 
 
 def test_core_simulate_many_events():

@@ -290,9 +290,22 @@ def test_passive_inputs_cannot_regulate_energy():
     for n in ("d_p", "d_a"):
         b = B[:, names.index(n)]
         assert abs(w @ b) >= 1e-3 * np.linalg.norm(w) * np.linalg.norm(b), n
-    # The Riccati iteration converges, and the closed loop keeps the eigenvalue 1.
-    C = VppDlqr(P, fp.z, inputs=["k_p", "k_a", "l_p", "theta_td_p", "l_a", "theta_td_a"])
-    assert np.min(np.abs(C.closed_loop_eigenvalues - 1.0)) < 1e-6
+    # So no feedback on the passive inputs moves the eigenvalue 1: w'(A - B K) = w' for any
+    # K (here random ones). The DLQR on these inputs is at the edge of solvability (the
+    # uncontrollable eigenvalue is 1 - 2e-11): rounding decides whether it reports the pair
+    # non-stabilisable or returns a closed loop that keeps the eigenvalue 1 -- either is right.
+    passive = ["k_p", "k_a", "l_p", "theta_td_p", "l_a", "theta_td_a"]
+    Bp = B[:, [names.index(n) for n in passive]]
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        K = 1e-3 * rng.standard_normal((Bp.shape[1], A.shape[0]))
+        assert np.min(np.abs(np.linalg.eigvals(A - Bp @ K) - 1.0)) < 1e-6
+    try:
+        C = VppDlqr(P, fp.z, inputs=passive)
+    except sm.ConvergenceError as e:
+        assert "stabilis" in str(e)
+    else:
+        assert np.min(np.abs(C.closed_loop_eigenvalues - 1.0)) < 1e-6
 
 
 def test_step_down_vpp_dlqr_recovers_and_passive_does_not():

@@ -45,8 +45,12 @@ class SundialsBase : public OdeSolver {
 
  protected:
   /// No-throw trampolines: run f, store any exception, return a SUNDIALS code.
+  /// Once an exception is stored every later callback fails at once: CVODES's
+  /// fixed-point corrector may accept a step whose right-hand side failed and go
+  /// on, but a failing root function stops it.
   template <class F>
   int guarded(F&& f) noexcept {
+    if (error_) return -1;
     try {
       f();
       return 0;
