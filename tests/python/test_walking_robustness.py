@@ -190,7 +190,11 @@ PACE_ROLL = dict(m1=1.02, p1=0.15, J1=0.00765, l1=0.3, m2=6.48, p2=0.0746, J2=0.
 
 
 @settings(max_examples=40, deadline=None, phases=NO_SHRINK)
-@given(params=st.one_of(st.just(PACE_ROLL), st.just(PACE_ROLL),
+# Parameters: the nominal set, a physically plausible variation (each drawn entry scaled by
+# 0.5-2), or arbitrary values (hostile ones included), so that most draws reach the walk.
+@given(params=st.one_of(st.just(PACE_ROLL),
+                        st.dictionaries(st.sampled_from(sorted(PACE_ROLL)), st.floats(0.5, 2.0))
+                        .map(lambda d: {**PACE_ROLL, **{k: PACE_ROLL[k] * f for k, f in d.items()}}),
                         st.dictionaries(st.sampled_from(sorted(PACE_ROLL)), number).map(lambda d: {**PACE_ROLL, **d})),
        T=st.one_of(st.floats(0.3, 1.2), number))
 def test_pace_roll_model(sandbox, params, T):
