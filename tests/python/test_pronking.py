@@ -264,14 +264,48 @@ def test_without_pitch_control_the_pronk_fails():
     assert r.fell and r.strides < 20
 
 
-def test_ten_percent_model_error_k7_reduced_range_stays_up_with_bounded_pitch():
-    # Fig 7: body mass, stiffness and damping overestimated by 10 % in the controller.
+def test_ten_percent_model_error_k7_reduced_range_is_chaotic_and_falls_in_a_fraction_of_runs():
+    # Fig 7: body mass, stiffness and damping overestimated by 10 % in the controller, on the
+    # reduced range 0.6-1.0 m/s at k = 7 kN/m. The closed loop is chaotic: two runs 1e-14
+    # apart in the initial pitch separate by a factor of about 2 per stride, so one run's
+    # outcome beyond about 30 strides is set by rounding (it stayed up on one machine and
+    # fell at stride 47 on another). The claim that holds on every machine is statistical:
+    # over 200 initial states perturbed by 1e-9 (seeded) about a quarter fall (52/200
+    # measured), none in the first 15 strides (the earliest at stride 21), and the median
+    # of the peak apex pitch is about 4.3 deg.
     wrong = {"body_mass": 13 * 1.1, "stiffness": 7000 * 1.1, "damping": 22.0}
-    r = ps.run_scenario(sm.models.Pronking(stiffness=7000.0), ps.speed_profile(0.6, 1.0), speed_integral_gain=0.3,
-                        controller_model=wrong)
-    s = r.summary()
-    assert not s["fell"] and s["strides"] >= 60
-    assert s["max_abs_apex_pitch_deg"] < 5.0   # bounded (measured 3.9 deg), looser than without error
+    model = sm.models.Pronking(stiffness=7000.0)
+    speeds = ps.speed_profile(0.6, 1.0)
+    q = dict(zip(model.parameter_names, model.parameter_values))
+    g = float(np.arcsin(speeds[0] * np.pi * np.sqrt(q["body_mass"] / (2 * q["stiffness"])) / (2 * q["leg_length"])))
+    z0 = np.array([0.29, 0.0, speeds[0], 0.0, g, g])
+
+    # The chaos itself: the separation of two runs 1e-14 apart grows by more than 1e4 over
+    # the first 20 strides (measured: 1.2e-13 after one stride, 1.7e-7 after 21, about 2x
+    # per stride).
+    a = ps.run_scenario(model, speeds[:25], z0, speed_integral_gain=0.3, controller_model=wrong)
+    z1 = z0.copy()
+    z1[1] += 1e-14
+    b = ps.run_scenario(model, speeds[:25], z1, speed_integral_gain=0.3, controller_model=wrong)
+    sep = np.max(np.abs(a.z - b.z), axis=1)
+    assert sep[20] > 1e4 * sep[0], sep[::5]
+
+    rng = np.random.default_rng(0)
+    fell, first, peak = 0, len(speeds), []
+    n = 200
+    for _ in range(n):
+        z = z0.copy()
+        z[1:4] += 1e-9 * rng.standard_normal(3)
+        s = ps.run_scenario(model, speeds, z, speed_integral_gain=0.3, controller_model=wrong).summary()
+        if s["fell"]:
+            fell += 1
+            first = min(first, s["strides"])
+        peak.append(s["max_abs_apex_pitch_deg"])
+    # Binomial error budget: at p = 0.26 the standard deviation of the fraction over 200
+    # runs is 0.031, so [0.10, 0.45] is more than 5 standard deviations either side.
+    assert 0.10 <= fell / n <= 0.45, fell
+    assert first > 15, first
+    assert 3.5 < np.median(peak) < 5.0, np.median(peak)
 
 
 # --- binding surface --------------------------------------------------------------------
