@@ -377,6 +377,7 @@ class SosEstimate:
     scale: np.ndarray = None   #: D: the Gram basis m is in xi = dx / D (V~ has unit diagonal at S0)
     constraints: list = field(default_factory=list)   #: QuadraticConstraint s certified on the set
     sigma: np.ndarray = None   #: their S-procedure multipliers
+    solver_failures: int = 0   #: solves that failed inside the solver, counted as infeasible
 
     @property
     def z_star(self):
@@ -410,6 +411,7 @@ class _SosProgram:
         self.constraints = [(c.g0 - c.margin, D * c.grad, D[:, None] * c.hess * D[None, :])
                             for c in constraints]
         self.n, self.D, self.eps, self.solver = n, D, eps, solver
+        self.failures = 0   #: solves that failed inside the solver (counted as infeasible)
         Di = 1.0 / D
         # f~(xi) = D^-1 f(D xi): A~ = D^-1 A D, H~_ijk = H_ijk D_j D_k / D_i
         self.A = Di[:, None] * taylor.A * D[None, :]
@@ -467,6 +469,18 @@ class _SosProgram:
                 warnings.filterwarnings("ignore", message="Solution may be inaccurate")
                 prob.solve(solver=self.solver)
         except cp.error.SolverError:
+            return False
+        except BaseException as e:
+            # A solver written in Rust (Clarabel) reports an internal failure as a pyo3
+            # PanicException, which derives from BaseException, not Exception (Clarabel
+            # 0.10 and 0.11 panic in their eigendecomposition on some of the Minitaur
+            # programs, depending on the version and the BLAS). Like a SolverError it
+            # proves nothing, so it counts as infeasible: only certificates the solver
+            # returned as optimal are ever used. The count is kept in
+            # SosEstimate.solver_failures, so that it is not silent.
+            if type(e).__name__ != "PanicException":
+                raise
+            self.failures += 1
             return False
         return prob.status == cp.OPTIMAL
 
@@ -643,7 +657,7 @@ def sos_estimate(taylor, S0=None, *, eps=None, constraints=(), iterations=4, obj
     return SosEstimate(S=S_raw, rho=float(rho), eps=eps, M=M_raw, gram=G,
                        taylor=taylor, history=history, certificate_residual=res,
                        gram_min_eigenvalue=mineig, scale=D, constraints=constraints,
-                       sigma=None if sig is None else np.asarray(sig))
+                       sigma=None if sig is None else np.asarray(sig), solver_failures=prog.failures)
 
 
 # --- sampling ----------------------------------------------------------------------------

@@ -286,6 +286,43 @@ def toy_taylor(a=0.5, b=1.0):
                              step=np.ones(1), step_discrepancy=0.0, asymmetry=0.0, residual=0.0)
 
 
+def test_a_solver_panic_counts_as_infeasible_and_is_counted(monkeypatch):
+    # Clarabel (Rust) reports internal failures as pyo3's PanicException, a BaseException.
+    # sos_estimate must not let it escape (it is not an Exception), and it proves nothing,
+    # so it counts as infeasible: a panic at the first probe may only make the bisection's
+    # answer smaller (conservative; here 0.158 against the closed form 0.245 of the next
+    # test), never larger, and it is counted in solver_failures.
+    import cvxpy as cp
+
+    class PanicException(BaseException):
+        pass
+
+    solve, calls = cp.Problem.solve, []
+
+    def panics_once(self, *args, **kwargs):
+        calls.append(1)
+        if len(calls) == 1:
+            raise PanicException("Eigval error: Eigen(1)")
+        return solve(self, *args, **kwargs)
+
+    ref = basin.sos_estimate(toy_taylor(), S0=np.eye(1), eps=0.01, iterations=1)
+    monkeypatch.setattr(cp.Problem, "solve", panics_once)
+    est = basin.sos_estimate(toy_taylor(), S0=np.eye(1), eps=0.01, iterations=1)
+    assert est.solver_failures == 1 and ref.solver_failures == 0
+    assert ref.rho == pytest.approx((np.sqrt(0.99) - 0.5) ** 2, rel=2e-3)
+    assert 0 < est.rho <= ref.rho
+
+    class Other(BaseException):
+        pass
+
+    def other(self, *args, **kwargs):
+        raise Other()
+
+    monkeypatch.setattr(cp.Problem, "solve", other)
+    with pytest.raises(Other):
+        basin.sos_estimate(toy_taylor(), S0=np.eye(1), eps=0.01, iterations=1)
+
+
 def test_sos_rho_step_closed_form_in_one_dimension():
     # x+ = 0.5 x + x^2, V = x^2: V(f) - V <= -eps x^2  <=>  |0.5 + x| <= sqrt(1 - eps),
     # so the largest {x^2 <= rho} is rho = (sqrt(1 - eps) - 0.5)^2. In one variable a
