@@ -485,7 +485,7 @@ def git_revision():
 def module_location():
     """Whether stridemap was imported from this repository's python/ or from elsewhere."""
     path = Path(sm.__file__).resolve()
-    return "in-tree python/" if path.is_relative_to(ROOT) else "installed package"
+    return "in-tree python/" if path.is_relative_to(ROOT / "python") else "installed package"
 
 
 def core_build():
