@@ -9,6 +9,7 @@
 #include "stridemap/analysis/batch.hpp"
 #include "stridemap/analysis/dlqr.hpp"
 #include "stridemap/analysis/fixed_point.hpp"
+#include "stridemap/analysis/minimize.hpp"
 #include "stridemap/analysis/return_map.hpp"
 #include "stridemap/analysis/stability.hpp"
 
@@ -32,6 +33,48 @@ py::tuple trajectory_tuple(const Trajectory& traj, int nx) {
 }  // namespace
 
 void init_analysis(py::module_& m) {
+  m.def(
+      "minimize",
+      [](const py::function& f, const Vec& x0, const Vec& lower, const Vec& upper, bool use_gradient,
+         const std::string& algorithm, const std::string& local_algorithm, int max_evaluations,
+         double xtol_rel, double ftol_rel, double ftol_abs, double stopval, const Vec& initial_step) {
+        MinimizeOptions o;
+        o.algorithm = algorithm;
+        o.local_algorithm = local_algorithm;
+        o.max_evaluations = max_evaluations;
+        o.xtol_rel = xtol_rel;
+        o.ftol_rel = ftol_rel;
+        o.ftol_abs = ftol_abs;
+        o.stopval = stopval;
+        o.initial_step = initial_step;
+        // The objective is Python: it runs with the GIL held (no release around NLopt).
+        // With use_gradient, f(x) returns (value, gradient); otherwise the value.
+        Objective obj = [&](const Vec& x, Vec* grad) -> double {
+          py::object r = f(x);
+          if (!use_gradient) return r.cast<double>();
+          auto t = r.cast<py::tuple>();
+          if (t.size() != 2) throw InvalidArgument("objective", "expected (value, gradient) with gradient=True");
+          if (grad) *grad = t[1].cast<Vec>();
+          return t[0].cast<double>();
+        };
+        return minimize(obj, x0, lower, upper, o);
+      },
+      py::arg("f"), py::arg("x0"), py::arg("lower"), py::arg("upper"), py::arg("use_gradient"),
+      py::arg("algorithm"), py::arg("local_algorithm"), py::arg("max_evaluations"), py::arg("xtol_rel"),
+      py::arg("ftol_rel"), py::arg("ftol_abs"), py::arg("stopval"), py::arg("initial_step"),
+      "Bound-constrained minimisation over NLopt (see stridemap.tune).");
+  m.def("minimize_algorithms", &minimize_algorithms, "The NLopt algorithm names of this build.");
+  m.def("minimize_algorithm_uses_gradient", &minimize_algorithm_uses_gradient, py::arg("algorithm"));
+  m.def("nlopt_code_message", &nlopt_code_message, py::arg("code"));
+  py::class_<MinimizeResult>(m, "MinimizeResult", "Result of minimize (NLopt).")
+      .def_readonly("x", &MinimizeResult::x)
+      .def_readonly("fun", &MinimizeResult::fun)
+      .def_readonly("code", &MinimizeResult::code)
+      .def_readonly("message", &MinimizeResult::message)
+      .def_readonly("evaluations", &MinimizeResult::evaluations)
+      .def_readonly("history_f", &MinimizeResult::history_f)
+      .def_readonly("history_x", &MinimizeResult::history_x);
+
   py::class_<StrideEvaluation>(m, "StrideEvaluation", "One evaluation of a return map.")
       .def_readonly("z", &StrideEvaluation::z)
       .def_readonly("jacobian", &StrideEvaluation::jacobian)

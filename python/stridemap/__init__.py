@@ -32,6 +32,8 @@ from . import closed_loop, continuation, determinant, factored
 from .continuation import Family, continue_family
 from .closed_loop import RootLocus, root_locus
 from .factored import FactoredMap
+from . import tuning
+from .tuning import tune, TuneResult
 
 __version__ = "0.1.0"
 
@@ -41,5 +43,5 @@ __all__ = [
     "determinant", "factored", "Family", "continue_family", "RootLocus", "root_locus", "FactoredMap",
     "StrideError", "FallError", "NoTouchdownError",
     "NoLiftoffError", "IntegratorError", "InvalidStateError", "SectionNotReachedError",
-    "ConstraintViolationError", "ConvergenceError", "basin",
+    "ConstraintViolationError", "ConvergenceError", "basin", "tuning", "tune", "TuneResult",
 ]

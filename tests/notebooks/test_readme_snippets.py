@@ -204,11 +204,24 @@ def walking(ns):
     assert check.friction_margin[0] == pytest.approx(0.6 * f[1] - abs(f[0]), rel=1e-12)
 
 
+def tuning(ns):
+    r, rg, rho, gl = ns["r"], ns["rg"], ns["rho"], ns["gl"]
+    # Independent expectation: the 301-gain root locus (closed_loop.root_locus) bounds the
+    # minimum from above; the tuner reaches it to the map's rounding.
+    c_grid, rho_grid = sm.root_locus(gl).best()
+    assert (round(c_grid, 2), round(rho_grid, 4)) == (0.25, 0.965)
+    assert r.fun <= rho_grid + 1e-9 and abs(r.x[0] - c_grid) <= 0.01
+    assert round(float(r.x[0]), 3) == 0.251 and round(r.fun, 4) == 0.965 and r.code == 4
+    assert round(rho([0.5]), 4) == 0.9708                                  # "c = 0.5: 0.9708"
+    assert abs(rg.x[0] - r.x[0]) < 1e-3 and abs(rg.fun - r.fun) < 1e-8     # "the same gain"
+
+
 #: The checks of each block, keyed by a line only that block contains.
 CHECKS = {
     "g = sm.find_gait(m, forward_speed=1.2, touchdown=(0.165, 0.26))": quick_start,
     "gs = sm.find_gait(slip, forward_speed=3.0, touchdown=0.3)": capabilities,
     "fam = sm.continue_family(g, \"touchdown_posterior\", direction=-1, max_points=60)": seed003,
+    "r = sm.tune(rho, x0=[0.5], bounds=[(-0.99, 0.99)])": tuning,
     "print(sm.models.Pronking.design_inertia(14000, 13, 20, 0.25))": seed000,
     "pol = sm.policies.VirtualPivot(": minitaur,
     "T, g, est = basin.minitaur_estimate(C)": basins,

@@ -189,14 +189,19 @@ def call_pace_roll(params, T):
 PACE_ROLL = dict(m1=1.02, p1=0.15, J1=0.00765, l1=0.3, m2=6.48, p2=0.0746, J2=0.027, gravity=9.81)
 
 
+# Parameters: the nominal set or a physically plausible variation (each drawn entry scaled
+# by 0.5-2), each twice as likely as arbitrary values (hostile ones included); the period
+# mostly in the working range. Hypothesis favours the edges of integers, so `number` is
+# hostile far more often than its nominal 2 in 13: with one nominal branch 20/40 inputs
+# reached the walk, with these weights 26/40.
+_SCALED = st.dictionaries(st.sampled_from(sorted(PACE_ROLL)), st.floats(0.5, 2.0)).map(
+    lambda d: {**PACE_ROLL, **{k: PACE_ROLL[k] * f for k, f in d.items()}})
+
+
 @settings(max_examples=40, deadline=None, phases=NO_SHRINK)
-# Parameters: the nominal set, a physically plausible variation (each drawn entry scaled by
-# 0.5-2), or arbitrary values (hostile ones included), so that most draws reach the walk.
-@given(params=st.one_of(st.just(PACE_ROLL),
-                        st.dictionaries(st.sampled_from(sorted(PACE_ROLL)), st.floats(0.5, 2.0))
-                        .map(lambda d: {**PACE_ROLL, **{k: PACE_ROLL[k] * f for k, f in d.items()}}),
+@given(params=st.one_of(st.just(PACE_ROLL), st.just(PACE_ROLL), _SCALED, _SCALED,
                         st.dictionaries(st.sampled_from(sorted(PACE_ROLL)), number).map(lambda d: {**PACE_ROLL, **d})),
-       T=st.one_of(st.floats(0.3, 1.2), number))
+       T=st.one_of(st.floats(0.3, 1.2), st.floats(0.3, 1.2), number))
 def test_pace_roll_model(sandbox, params, T):
     check(sandbox, call_pace_roll, params, T, limit=30.0)
 

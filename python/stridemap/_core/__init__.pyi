@@ -7,7 +7,7 @@ import numpy
 import numpy.typing
 import typing
 from . import constrained
-__all__: list[str] = ['Bounding', 'BoundingController', 'BoundingGaitReference', 'ConstraintViolationError', 'ConvergenceError', 'DlqrResult', 'EventRecord', 'FallError', 'FiveBarLeg', 'FixedControls', 'FixedPointOptions', 'FixedPointResult', 'HybridSystem', 'IntegratorError', 'IntegratorKind', 'InvalidStateError', 'Minitaur', 'NoLiftoffError', 'NoTouchdownError', 'PronkControlGains', 'PronkPitchControl', 'Pronking', 'PronkingParameters', 'ReturnMap', 'SLIP', 'STATUS_NAMES', 'Section', 'SectionNotReachedError', 'SimulationOptions', 'SimulationResult', 'StabilityReport', 'StrideEquation', 'StrideError', 'StrideEvaluation', 'StridePolicy', 'Terrain', 'VirtualPivot', 'analyze_stability', 'constrained', 'dlqr', 'fix_coordinate', 'fix_parameter', 'saltation_matrix', 'simulate', 'solve_fixed_point', 'solve_fixed_point_bounded']
+__all__: list[str] = ['Bounding', 'BoundingController', 'BoundingGaitReference', 'ConstraintViolationError', 'ConvergenceError', 'DlqrResult', 'EventRecord', 'FallError', 'FiveBarLeg', 'FixedControls', 'FixedPointOptions', 'FixedPointResult', 'HybridSystem', 'IntegratorError', 'IntegratorKind', 'InvalidStateError', 'MinimizeResult', 'Minitaur', 'NoLiftoffError', 'NoTouchdownError', 'PronkControlGains', 'PronkPitchControl', 'Pronking', 'PronkingParameters', 'ReturnMap', 'SLIP', 'STATUS_NAMES', 'Section', 'SectionNotReachedError', 'SimulationOptions', 'SimulationResult', 'StabilityReport', 'StrideEquation', 'StrideError', 'StrideEvaluation', 'StridePolicy', 'Terrain', 'VirtualPivot', 'analyze_stability', 'constrained', 'dlqr', 'fix_coordinate', 'fix_parameter', 'minimize', 'minimize_algorithm_uses_gradient', 'minimize_algorithms', 'nlopt_code_message', 'saltation_matrix', 'simulate', 'solve_fixed_point', 'solve_fixed_point_bounded']
 class StrideError(RuntimeError):
     """
     A stride could not be completed. Attributes: status, phase, time, state.
@@ -628,6 +628,31 @@ class PronkPitchControl(StridePolicy):
     @property
     def pitch_control(self) -> bool:
         ...
+class MinimizeResult:
+    """
+    Result of minimize (NLopt).
+    """
+    @property
+    def code(self) -> int:
+        ...
+    @property
+    def evaluations(self) -> int:
+        ...
+    @property
+    def fun(self) -> float:
+        ...
+    @property
+    def history_f(self) -> list[float]:
+        ...
+    @property
+    def history_x(self) -> list[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]]:
+        ...
+    @property
+    def message(self) -> str:
+        ...
+    @property
+    def x(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        ...
 class StrideEvaluation:
     """
     One evaluation of a return map.
@@ -778,6 +803,18 @@ def fix_parameter(index: typing.SupportsInt | typing.SupportsIndex, target: typi
     """
     Extra equation alpha[index] = target.
     """
+def minimize(f: collections.abc.Callable, x0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], lower: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], upper: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], use_gradient: bool, algorithm: str, local_algorithm: str, max_evaluations: typing.SupportsInt | typing.SupportsIndex, xtol_rel: typing.SupportsFloat | typing.SupportsIndex, ftol_rel: typing.SupportsFloat | typing.SupportsIndex, ftol_abs: typing.SupportsFloat | typing.SupportsIndex, stopval: typing.SupportsFloat | typing.SupportsIndex, initial_step: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> ...:
+    """
+    Bound-constrained minimisation over NLopt (see stridemap.tune).
+    """
+def minimize_algorithm_uses_gradient(algorithm: str) -> bool:
+    ...
+def minimize_algorithms() -> list[str]:
+    """
+    The NLopt algorithm names of this build.
+    """
+def nlopt_code_message(code: typing.SupportsInt | typing.SupportsIndex) -> str:
+    ...
 def saltation_matrix(system: HybridSystem, guard: typing.SupportsInt | typing.SupportsIndex, phase: typing.SupportsInt | typing.SupportsIndex, x: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], p: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
     """
     Saltation matrix of a guard for the combined variation of [x; p].
