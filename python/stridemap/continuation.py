@@ -5,28 +5,31 @@ family: forward speed (or energy) and the two touchdown angles. Every member fou
 by this library is G-symmetric (seed 003, eq. 16) to integration accuracy, i.e. its
 posterior touchdown angle equals minus the anterior liftoff angle (25) and vice versa;
 the symmetry residual is recorded at every point so this stays a measured fact.
-:func:`continue_family` traces a one-parameter slice of that family: vary one of
-``"speed"``, ``"energy"``, ``"touchdown_anterior"``, ``"touchdown_posterior"`` or a
-physical parameter of the model (``"stiffness"``, ...), holding the others.
+:func:`continue_family` traces a one-parameter slice of the family of any model with
+traits (:mod:`stridemap.traits`): vary ``"speed"``, ``"energy"``, one of the model's
+gait parameters (``model.traits.gait_parameters``: ``"touchdown_anterior"``,
+``"touchdown_posterior"`` for the bounding model) or a physical parameter of the
+model (``"stiffness"``, ...), holding the others.
 
-Method (Keller's pseudo-arclength continuation). Unknowns ``u = (z, a)``: the
-section state and the free parameter, if any. Equations: the fixed-point
-residual ``P(z, a) - z`` projected on the orthogonal complement of the energy
-gradient (the map conserves energy, so the residual along the gradient is
-redundant; its vanishing follows from the other four components to first order),
-and ``xd = const`` when a touchdown angle or a model parameter varies. This gives
-one equation fewer than unknowns: a curve. Its tangent is the null vector of the
-exact Jacobian (variational equations of the core, ``dP/dz`` and ``dP/dalpha``);
-each step predicts along the tangent and corrects by Newton's method on the
-equations plus the arclength condition, so the curve is followed through folds.
+Method (Keller's pseudo-arclength continuation, :mod:`stridemap._arclength`).
+Unknowns ``u = (z, a)``: the section state and the free parameter, if any.
+Equations: the fixed-point residual ``P(z, a) - z``, the gait parameters that are
+section coordinates held, and the forward speed held when a gait parameter or a
+model parameter varies. The map conserves energy, so one component of the residual
+is redundant: on the curve the Jacobian has one rank fewer than unknowns. Its
+tangent is the null vector of the exact Jacobian (variational equations of the
+core, ``dP/dz`` and ``dP/dalpha``); each step predicts along the tangent and
+corrects by Gauss-Newton on the equations plus the arclength condition, so the
+curve is followed through folds.
 
 Along the curve the linear stability of every gait is the spectrum of the passive
-map ``dP/dz``. Two of its eigenvalues are structural: 1 (energy conservation; the
-family itself) and 0 (the section is a level set of the touchdown guard); the
-other three decide stability. Folds are sign changes of d(parameter)/ds, and a
-stability change is a change in the number of non-trivial eigenvalues outside the
-unit circle, classified by the eigenvalue closest to the circle: "real +1",
-"real -1" or "complex pair".
+map ``dP/dz``. Some of its eigenvalues are structural, the traits'
+``trivial_eigenvalues``: for the bounding model 1 (energy conservation; the family
+itself) and 0 (the section is a level set of the touchdown guard); the others
+decide stability. Folds are sign changes of d(parameter)/ds, and a stability change
+is a change in the number of non-trivial eigenvalues outside the unit circle,
+classified by the eigenvalue closest to the circle: "real +1", "real -1" or
+"complex pair".
 """
 from dataclasses import dataclass, field
 
@@ -34,24 +37,17 @@ import numpy as np
 
 from . import _core
 from . import _validate as check
-from .gait import Gait, _describe
-from .policies import FixedTouchdown
-from .return_map import ReturnMap
+from . import _arclength
+from .gait import Gait, _describe, passive_map, remove_trivial
+from .traits import traits_of
 
 __all__ = ["Family", "continue_family", "nontrivial_eigenvalues", "stability_changes"]
 
-_ANGLES = ("touchdown_anterior", "touchdown_posterior")
-
-
 def nontrivial_eigenvalues(eigenvalues, trivial=(1.0, 0.0)):
     """The eigenvalues left after removing, for each value in ``trivial``, the one
-    closest to it (for a passive bounding gait: 1 from energy, 0 from the section)."""
-    w = list(np.asarray(eigenvalues, dtype=complex))
-    for t in trivial:
-        if not w:
-            break
-        w.pop(int(np.argmin([abs(x - t) for x in w])))
-    return np.array(w)
+    closest to it (for a passive bounding gait: 1 from energy, 0 from the section;
+    every model's are ``model.traits.trivial_eigenvalues``)."""
+    return remove_trivial(eigenvalues, trivial)
 
 
 def _outside(w, tol=1e-9):
@@ -107,13 +103,13 @@ class Family:
     parameter: str                 #: the continuation parameter
     values: np.ndarray             #: its value at each point
     gaits: list                    #: a :class:`~stridemap.Gait` per point
-    z: np.ndarray                  #: fixed points, (N, 5)
+    z: np.ndarray                  #: fixed points, (N, dim)
     touchdown: np.ndarray          #: (N, 2) anterior, posterior touchdown angles, rad
     liftoff: np.ndarray            #: (N, 2) liftoff angles, rad
     speed: np.ndarray              #: forward speed at anterior touchdown, m/s
     energy: np.ndarray             #: total energy, J
     period: np.ndarray             #: stride period, s
-    eigenvalues: np.ndarray        #: (N, 5) of dP/dz, by decreasing modulus
+    eigenvalues: np.ndarray        #: (N, dim) of dP/dz, by decreasing modulus
     nontrivial: np.ndarray         #: (N, 3) without the structural 1 and 0
     spectral_radius: np.ndarray    #: of the non-trivial eigenvalues
     abs_det: np.ndarray            #: |det dP/dz|
@@ -135,51 +131,54 @@ class Family:
 
 
 class _Problem:
-    """Equations of the slice and their exact Jacobian."""
+    """The equations of the slice (:class:`stridemap._arclength.GaitEquations`) and the
+    value of the continuation parameter."""
 
     def __init__(self, gait, parameter, options):
         model = gait.model
-        if not isinstance(model, _core.Bounding):
-            raise TypeError("continue_family: the gait must be a gait of sm.models.Bounding")
-        if gait.return_map.section_name != "anterior_touchdown":
-            raise ValueError("continue_family: the gait must be on the 'anterior_touchdown' section")
-        self.model = model
-        self.options = options
-        ga, gp = (float(a) for a in gait.touchdown)
-        self.P = ReturnMap(model, FixedTouchdown(anterior=ga, posterior=gp), "anterior_touchdown",
-                           **options)
-        names = self.P.alpha_names
-        known = ["speed", "xd", "energy", *_ANGLES, *model.parameter_names]
+        tr = traits_of(model)
+        if gait.return_map.section_name != tr.default_section:
+            raise ValueError(f"continue_family: the gait must be on the {tr.default_section!r} section")
+        self.model, self.traits, self.options = model, tr, options
+        self.P = passive_map(model, gait.touchdown, tr.default_section, **options)
+        names, coords = self.P.alpha_names, self.P.coordinates
+        known = ["speed", "xd", "energy", *tr.gait_parameters, *model.parameter_names]
         check.choice("parameter", parameter, known)
         if parameter == "xd":
             parameter = "speed"
         self.parameter = parameter
         self.alpha0 = self.P.alpha
-        self.free = [] if parameter in ("speed", "energy") else [names.index(parameter)]
-        self.fix_speed = bool(self.free)
-        self.speed0 = float(gait.z[2])
-        n = 5 + len(self.free)
-        self.n = n
-        self.scale = np.ones(n)
+        n = self.P.dim
+        self.free = [names.index(parameter)] if parameter in names and parameter not in coords else []
+        self.speed0 = float(gait.forward_speed)
+        fixed = {coords.index(name): (float(value), np.zeros(len(self.free)))
+                 for name, value in zip(tr.gait_parameters, gait.touchdown) if name in coords and name != parameter}
+        speed = None if parameter in ("speed", "energy") else (self.speed0, np.zeros(len(self.free)))
+        D = np.zeros((len(self.alpha0), len(self.free)))
+        scale = np.ones(n + len(self.free))
         for j, k in enumerate(self.free):
-            if names[k] not in _ANGLES:
-                self.scale[5 + j] = abs(self.alpha0[k])
+            D[k, j] = 1.0
+            if names[k] not in tr.gait_parameters:
+                scale[n + j] = abs(self.alpha0[k])
+        base = self.alpha0.copy()
+        base[self.free] = 0.0  # the free parameters are the unknowns w themselves
+        self.eq = _arclength.GaitEquations(self.P, tr, alpha0=base, D=D, speed=speed,
+                                           coordinates=fixed, scale=scale)
+        self.n, self.scale = n + len(self.free), scale
+        self._coordinate = coords.index(parameter) if parameter in coords else None
 
     def alpha(self, u):
-        a = self.alpha0.copy()
-        for j, k in enumerate(self.free):
-            a[k] = u[5 + j]
-        return a
+        return self.eq.alpha(u)
 
     def energy_gradient(self, z, alpha):
         """dE/dz at a section state, by central differences of the (closed-form)
-        energy of the lifted state; used only to choose the projection basis and
-        for the slope of the energy parameter."""
+        energy of the lifted state (the slope of the energy parameter)."""
         P = self._map_at(alpha)
-        g = np.zeros(5)
-        for i in range(5):
+        n = len(z)
+        g = np.zeros(n)
+        for i in range(n):
             h = 1e-6 * max(1.0, abs(z[i]))
-            e = np.zeros(5)
+            e = np.zeros(n)
             e[i] = h
             g[i] = (P.energy(z + e) - P.energy(z - e)) / (2 * h)
         return g
@@ -187,76 +186,55 @@ class _Problem:
     def _map_at(self, alpha):
         if np.array_equal(alpha, self.alpha0):
             return self.P
-        phys = dict(zip(self.model.parameter_names, alpha[:6]))
-        m = type(self.model)(**phys)
+        nphys = len(self.model.parameter_names)
+        phys = dict(zip(self.model.parameter_names, alpha[:nphys]))
+        if np.array_equal(alpha[:nphys], self.alpha0[:nphys]):
+            m = self.model
+        elif hasattr(self.model, "with_parameters"):
+            m = self.model.with_parameters(**phys)
+        else:
+            m = type(self.model)(**phys)
         names = self.P.alpha_names
-        pol = FixedTouchdown(anterior=alpha[names.index("touchdown_anterior")],
-                             posterior=alpha[names.index("touchdown_posterior")])
-        return ReturnMap(m, pol, "anterior_touchdown", **self.options)
+        td = [alpha[names.index(nm)] if nm in names else np.nan for nm in self.traits.gait_parameters]
+        return passive_map(m, td, self.traits.default_section, **self.options)
 
     def value(self, u):
+        z = u[:self.P.dim]
         if self.parameter == "speed":
-            return float(u[2])
+            return self.eq.forward_speed(z)
         if self.parameter == "energy":
-            return float(self._map_at(self.alpha(u)).energy(u[:5]))
-        return float(u[5])
+            return float(self._map_at(self.alpha(u)).energy(z))
+        if self._coordinate is not None:
+            return float(z[self._coordinate])
+        return float(u[self.P.dim])
 
     def value_gradient(self, u):
+        n = self.P.dim
         g = np.zeros(self.n)
         if self.parameter == "speed":
-            g[2] = 1.0
+            g[:n] = self.eq.speed_gradient(u[:n])
         elif self.parameter == "energy":
-            g[:5] = self.energy_gradient(u[:5], self.alpha(u))
+            g[:n] = self.energy_gradient(u[:n], self.alpha(u))
+        elif self._coordinate is not None:
+            g[self._coordinate] = 1.0
         else:
-            g[5] = 1.0
+            g[n] = 1.0
         return g
-
-    def basis(self, u):
-        """Orthonormal basis (5, 4) of the complement of the energy gradient."""
-        g = self.energy_gradient(u[:5], self.alpha(u))
-        q, _ = np.linalg.qr(np.column_stack([g, np.eye(5)]))
-        return q[:, 1:5]
-
-    def residual(self, u, Q):
-        """(F, dF/du, P(z) - z) with F = [Q^T (P - z); xd - xd0]."""
-        z = u[:5]
-        z1, A, B = self.P.parameter_jacobian(z, self.alpha(u))
-        r = z1 - z
-        rows = [Q.T @ r]
-        J = np.zeros((4 + int(self.fix_speed), self.n))
-        J[:4, :5] = Q.T @ (A - np.eye(5))
-        for j, k in enumerate(self.free):
-            J[:4, 5 + j] = Q.T @ B[:, k]
-        if self.fix_speed:
-            rows.append([z[2] - self.speed0])
-            J[4, 2] = 1.0
-        return np.concatenate(rows), J, r
 
     def describe(self, u, residual):
         P = self._map_at(self.alpha(u))
-        return _describe(P, u[:5], residual)
-
-
-def _tangent(J, scale, previous=None):
-    """Unit null vector of J (rows < columns) in scaled variables, oriented like
-    ``previous``."""
-    Js = J * scale
-    _, _, vt = np.linalg.svd(Js)
-    t = vt[-1]
-    if previous is not None and t @ previous < 0:
-        t = -t
-    return t
+        return _describe(P, u[:self.P.dim], residual)
 
 
 def continue_family(gait, parameter, *, span=None, step=0.01, max_step=0.05, min_step=1e-5,
                     max_points=200, direction=1, tol=1e-10, max_corrector=8, rtol=1e-12,
                     atol=1e-12, **options):
-    """Traces the family of passive bounding gaits through ``gait`` in ``parameter``.
+    """Traces the family of passive gaits through ``gait`` in ``parameter``.
 
-    ``parameter``: ``"speed"`` (touchdown angles held), ``"energy"`` (same slice,
-    parametrised by the total energy), ``"touchdown_anterior"``,
-    ``"touchdown_posterior"`` or a model parameter such as ``"stiffness"`` (speed
-    and the other angles held). ``span=(lo, hi)`` stops the trace when the parameter
+    ``parameter``: ``"speed"`` (gait parameters held), ``"energy"`` (same slice,
+    parametrised by the total energy), one of ``gait.model.traits.gait_parameters``
+    (e.g. ``"touchdown_posterior"``) or a model parameter such as ``"stiffness"``
+    (speed and the other gait parameters held). ``span=(lo, hi)`` stops the trace when the parameter
     leaves the interval; ``direction=+1/-1`` chooses the initial sense of the
     parameter. ``step``/``max_step``/``min_step`` are scaled arclengths (angles in
     rad, speed in m/s, model parameters relative to their value). Every point is
@@ -282,10 +260,10 @@ def continue_family(gait, parameter, *, span=None, step=0.01, max_step=0.05, min
     pb = _Problem(gait, parameter, options)
     u = np.concatenate([gait.z, [pb.alpha0[k] for k in pb.free]])
     # Refine the start to the tolerance of the family.
-    u, r, J, _ = _correct(pb, u, None, None, tol, max_corrector)
+    u, r, J, _ = _arclength.correct(pb.eq, u, None, None, tol, max_corrector)
     if u is None:
         raise _core.ConvergenceError(f"continue_family: the start gait is not a fixed point to tol={tol}")
-    t = _tangent(J, pb.scale)
+    t = _arclength.tangent(J, pb.scale)
     if (pb.value_gradient(u) * pb.scale) @ t * direction < 0:
         t = -t
     points = [(u, r, t, 0.0)]
@@ -293,14 +271,14 @@ def continue_family(gait, parameter, *, span=None, step=0.01, max_step=0.05, min
     while len(points) < max_points:
         u0, _, t0, _ = points[-1]
         u_pred = u0 + h * pb.scale * t0
-        u1, r1, J1, iterations = _correct(pb, u_pred, t0, u_pred, tol, max_corrector)
+        u1, r1, J1, iterations = _arclength.correct(pb.eq, u_pred, t0, u_pred, tol, max_corrector)
         if u1 is None:
             h /= 2.0
             if h < min_step:
                 reason = f"corrector failed at the minimum step ({r1})"
                 break
             continue
-        t1 = _tangent(J1, pb.scale, t0)
+        t1 = _arclength.tangent(J1, pb.scale, t0)
         s += h
         lam = pb.value(u1)
         if span is not None and not (lo <= lam <= hi):
@@ -311,34 +289,6 @@ def continue_family(gait, parameter, *, span=None, step=0.01, max_step=0.05, min
     return _assemble(pb, points, reason)
 
 
-def _correct(pb, u, t, u_pred, tol, max_iter):
-    """Newton's method on [F(u); t . (u - u_pred)/scale] = 0. Returns (u, max|P(z)-z|, dF/du,
-    iterations) or (None, message, None, None)."""
-    Q = pb.basis(u)
-    for it in range(max_iter + 1):
-        try:
-            F, J, r = pb.residual(u, Q)
-        except (_core.StrideError, ValueError) as err:
-            return None, f"stride failed: {err}", None, None
-        res = float(np.max(np.abs(r)))
-        if not np.all(np.isfinite(F)):
-            return None, "non-finite residual", None, None
-        if res <= tol and np.max(np.abs(F)) <= tol:
-            return u, res, J, it
-        if it == max_iter:
-            break
-        if t is None:
-            du = np.linalg.lstsq(J * pb.scale, -F, rcond=None)[0] * pb.scale
-        else:
-            M = np.vstack([J * pb.scale, t])
-            rhs = np.concatenate([-F, [-(t @ ((u - u_pred) / pb.scale))]])
-            du = np.linalg.solve(M, rhs) * pb.scale
-        u = u + du
-        if not (0.0 < u[0] + pb.alpha(u)[2] * np.sin(u[1]) < pb.alpha(u)[3]):
-            return None, "left the touchdown section", None, None
-    return None, f"no convergence (max |P(z) - z| = {res:.3g})", None, None
-
-
 def _assemble(pb, points, reason):
     gaits, vals, slopes, ss = [], [], [], []
     for u, r, t, s in points:
@@ -347,7 +297,7 @@ def _assemble(pb, points, reason):
         slopes.append(float((pb.value_gradient(u) * pb.scale) @ t))
         ss.append(s)
     vals = np.array(vals)
-    nontriv = np.array([nontrivial_eigenvalues(g.eigenvalues) for g in gaits])
+    nontriv = np.array([g.nontrivial_eigenvalues for g in gaits])
     slopes = np.array(slopes)
     folds = []
     for i in range(len(points) - 1):

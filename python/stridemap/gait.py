@@ -3,7 +3,9 @@
 :func:`fixed_point` is the general solver (Gauss-Newton with Levenberg-Marquardt
 damping on the exact Jacobians, or NLopt SLSQP under bounds). :func:`find_gait`
 finds the passive gait of a model at a requested forward speed and touchdown
-angles, by continuation from a built-in seed gait when no guess is given.
+angles, by pseudo-arclength continuation from a built-in seed gait when no guess is
+given (through folds of the homotopy). Everything model-specific comes from the
+model's traits (:mod:`stridemap.traits`).
 """
 from dataclasses import dataclass, field
 
@@ -11,38 +13,12 @@ import numpy as np
 
 from . import _core
 from . import _validate as check
-from .policies import FixedTouchdown
+from . import _arclength
 from .return_map import ReturnMap
 from .stability import stability
+from .traits import traits_of
 
 __all__ = ["Gait", "find_gait", "fixed_point", "FixedPoint"]
-
-#: Built-in seed gaits, refined by Newton at every use (continuation starts from the
-#: nearest). Bounding (Table I): passive fixed points with gamma_a = 0.20 and pitch
-#: theta = -0.023 rad at anterior touchdown, gamma_p solved for, found with this
-#: library from a fixed point located on the independent scipy implementation
-#: (tests/reference); and one low-pitch gait (gamma_a = 0.165, theta = -0.0063 rad)
-#: reached from the 1.2 m/s seed by pseudo-arclength continuation in gamma_a
-#: (:func:`stridemap.continuation.continue_family`), where the symmetric policy
-#: (32)-(33) stabilises, and its neighbour at 1.24 m/s, gamma_a = 0.172, where the
-#: combined controller of section IV-B rejects the 0.08 m/s disturbance (notebook 01). Rows: (xd, gamma_a, gamma_p, z). SLIP
-#: (defaults): apex height 1 m, gamma = 0.3, xd from the scipy implementation.
-_BOUNDING_SEEDS = (
-    (0.9, 0.20, 0.17430135864948643, (0.3229089450552478, -0.023, 0.9, -0.09507088207167336, -2.373281863073845)),
-    (1.0, 0.20, 0.20631700925641652, (0.32290894497887995, -0.023, 1.0, -0.07532334062631292, -2.9954858354743408)),
-    (1.1, 0.20, 0.23488617850156576, (0.3229089449780193, -0.023, 1.1, -0.06007401485924972, -3.7558668338077683)),
-    (1.2, 0.20, 0.26002687687946846, (0.3229089450775241, -0.023, 1.2, -0.04815599393093451, -4.685398080863915)),
-    (1.3, 0.20, 0.2796448023480489, (0.32290894496767103, -0.023, 1.3, -0.0384772598132482, -5.8639830646345)),
-    (1.35, 0.20, 0.2842506004731097, (0.32290894504565487, -0.023, 1.35, -0.03391507223124146, -6.65279434023752)),
-    (1.2, 0.165, 0.26, (0.3203568696697252, -0.006317943673201115, 1.2, -0.008450241351349754, -7.334586685190416)),
-    (1.24, 0.172, 0.26, (0.32082668100506423, -0.009394086578502239, 1.24, -0.012165292353225434, -7.57532049600108)),
-)
-_SEEDS = {
-    "Bounding": [dict(parameters=(20.865, 1.39, 0.276, 0.323, 7040.0, 9.81), speed=v,
-                      touchdown=(ga, gp), z=z) for v, ga, gp, z in _BOUNDING_SEEDS],
-    "SLIP": [dict(parameters=(80.0, 20000.0, 1.0, 9.81), speed=2.9907541507601008,
-                  touchdown=(0.30,), z=(1.0, 2.9907541507601008))],
-}
 
 
 @dataclass
@@ -110,6 +86,7 @@ def fixed_point(P, z0, *, fix=None, free=(), alpha=None, bounds=None, tol=1e-8, 
                       parameter_jacobian=np.array(s.parameter_jacobian), period=s.period)
 
 
+
 @dataclass
 class Gait:
     """A periodic gait (fixed point of the return map) with its linear stability."""
@@ -117,9 +94,8 @@ class Gait:
     model: object
     return_map: ReturnMap
     z: np.ndarray                 #: fixed point on the section
-    touchdown: tuple              #: touchdown angles (anterior, posterior) or (gamma,), rad
-    liftoff: tuple                #: liftoff angles, same order, rad
-    forward_speed: float          #: xd at the section, m/s
+    touchdown: tuple              #: the gait parameters (touchdown angles, rad), in the order of the model's traits
+    forward_speed: float          #: forward speed at the section (traits: forward_speed), m/s
     period: float                 #: stride period, s
     energy: float                 #: total energy, J
     jacobian: np.ndarray          #: DP at the fixed point
@@ -128,9 +104,12 @@ class Gait:
     abs_det: float                #: |det DP|
     phases: list                  #: phase sequence of the stride
     events: list                  #: events of the stride
+    liftoff: tuple = ()           #: liftoff angles, same order as touchdown, rad (where the model reports them)
     stance_sweep: tuple = ()      #: bounding: change of each leg's angle relative to the torso in stance, rad
-    symmetry_residual: float = float("nan")  #: bounding: max |G z_plo - z| (seed 003, eq. 16)
+    symmetry_residual: float = float("nan")  #: max |G x - z| for the model's symmetry map (bounding: seed 003, eq. 16)
     residual: float = float("nan")           #: max |P(z) - z| at the solution
+    nontrivial_eigenvalues: np.ndarray = None  #: eigenvalues without the traits' trivial ones
+    nontrivial_spectral_radius: float = float("nan")  #: their largest modulus
 
     def __repr__(self):
         ev = ", ".join(f"{e:.4g}" for e in self.eigenvalues)
@@ -138,151 +117,237 @@ class Gait:
                 f"period={self.period:.4g} s, eigenvalues=[{ev}])")
 
 
+def remove_trivial(eigenvalues, trivial):
+    """The eigenvalues left after removing, for each value in ``trivial``, the one
+    closest to it."""
+    w = list(np.asarray(eigenvalues, dtype=complex))
+    for t in trivial:
+        if not w:
+            break
+        w.pop(int(np.argmin([abs(x - t) for x in w])))
+    return np.array(w)
+
+
+def gait_parameter_values(P, z):
+    """The values of the traits' gait parameters on the map ``P`` at ``z``."""
+    tr = traits_of(P.model)
+    names, alpha = P.alpha_names, P.alpha
+    return tuple(float(z[P.coordinates.index(n)]) if n in P.coordinates else float(alpha[names.index(n)])
+                 for n in tr.gait_parameters)
+
+
+def forward_speed(P, z):
+    """The forward speed (m/s) of the section state ``z`` of ``P``, read as the traits say."""
+    return _arclength.GaitEquations(P, traits_of(P.model), alpha0=P.alpha, D=np.zeros((len(P.alpha), 0)),
+                                    speed=None, coordinates={}, scale=np.ones(P.dim)).forward_speed(z)
+
+
 def _describe(P, z, residual):
-    model = P.model
+    tr = traits_of(P.model)
     z1, A = P.jacobian(z)
     st = P.evaluate(z)
     s = stability(A)
-    pol = P.policy
-    common = dict(model=model, return_map=P, z=np.array(z), period=st.period, energy=P.energy(z),
-                  jacobian=A, eigenvalues=s.eigenvalues, spectral_radius=s.spectral_radius,
-                  abs_det=s.abs_determinant, phases=st.phases, events=st.events, residual=residual)
-    if model.name == "SLIP":
-        lo = [e for e in st.events if e["guard"] == "liftoff"][0]
-        x, p = lo["x"], lo["p"]
-        gamma_lo = float(np.arctan2(p[model.internal_index("toe_x")] - x[0], x[1]))
-        return Gait(touchdown=(pol.angle,), liftoff=(gamma_lo,), forward_speed=float(z[1]), **common)
-    ev = {e["guard"]: e for e in st.events}
-    if "liftoff_anterior" not in ev or "liftoff_posterior" not in ev:
-        raise _core.ConvergenceError(f"the gait's stride has no liftoff of both legs (phases {st.phases})")
-    lo_a, lo_p = ev["liftoff_anterior"], ev["liftoff_posterior"]
-    ga_lo = _core.Bounding.leg_angle("anterior", lo_a["x"], lo_a["p"])
-    gp_lo = _core.Bounding.leg_angle("posterior", lo_p["x"], lo_p["p"])
-    ga_td, gp_td = pol.anterior, pol.posterior
-    td_p = ev.get("touchdown_posterior")
-    theta_td_a = z[1] if P.section_name == "anterior_touchdown" else np.nan
-    theta_td_p = td_p["x"][2] if td_p is not None else np.nan
-    sweep = ((ga_lo - lo_a["x"][2]) - (ga_td - theta_td_a), (gp_lo - lo_p["x"][2]) - (gp_td - theta_td_p))
-    sym = np.nan
-    if P.section_name == "anterior_touchdown":
-        G = np.array([1.0, -1.0, 1.0, -1.0, 1.0])
-        sym = float(np.max(np.abs(G * lo_p["x"][1:] - z)))
-    speed = float(z[2])
-    return Gait(touchdown=(ga_td, gp_td), liftoff=(ga_lo, gp_lo), forward_speed=speed,
-                stance_sweep=sweep, symmetry_residual=sym, **common)
+    extra = dict(tr.describe(P, z, st))
+    if tr.symmetry is not None:
+        G, guard, section, states = tr.symmetry
+        ev = [e for e in st.events if e["guard"] == guard]
+        if P.section_name == section and ev:
+            extra["symmetry_residual"] = float(np.max(np.abs(np.asarray(G) * ev[0]["x"][states] - z)))
+    w = remove_trivial(s.eigenvalues, tr.trivial(P.section_name))
+    return Gait(model=P.model, return_map=P, z=np.array(z), touchdown=gait_parameter_values(P, z),
+                forward_speed=forward_speed(P, z), period=st.period, energy=P.energy(z), jacobian=A,
+                eigenvalues=s.eigenvalues, spectral_radius=s.spectral_radius, abs_det=s.abs_determinant,
+                phases=st.phases, events=st.events, residual=residual, nontrivial_eigenvalues=w,
+                nontrivial_spectral_radius=float(np.max(np.abs(w))) if len(w) else 0.0, **extra)
 
 
-def _map_for(model, touchdown, section, options):
-    if model.name == "SLIP":
-        pol = FixedTouchdown(angle=touchdown[0])
-    else:
-        pol = FixedTouchdown(anterior=touchdown[0], posterior=touchdown[1])
-    return ReturnMap(model, pol, section, **options)
+def passive_map(model, touchdown, section=None, **options):
+    """The return map of ``model`` under its passive policy with gait parameters
+    ``touchdown`` (traits: ``policy``, ``gait_parameters``) on ``section``."""
+    tr = traits_of(model)
+    return ReturnMap(model, tr.policy(tuple(float(a) for a in touchdown)), section or tr.default_section,
+                     **options)
 
 
-def find_gait(model, forward_speed, touchdown, *, guess=None, section=None, tol=1e-8, **options):
-    """The passive gait of ``model`` with forward speed ``forward_speed`` (m/s) and fixed
-    touchdown angles ``touchdown`` (rad; ``(anterior, posterior)`` for the bounding model,
-    a number for the SLIP).
+def check_request(model, forward_speed, touchdown):
+    """(traits, speed, gait parameters) of a request, checked against the model's traits:
+    ``ValueError`` naming the argument for a value out of range."""
+    tr = traits_of(model)
+    n = len(tr.gait_parameters)
+    td = np.atleast_1d(touchdown) if np.ndim(touchdown) == 0 else touchdown
+    td = check.vector("touchdown", td, n)
+    lo, hi = tr.gait_parameter_range
+    if np.any(td <= lo) or np.any(td >= hi):
+        raise ValueError(f"touchdown: {', '.join(tr.gait_parameters)} must be within ({lo:.6g}, {hi:.6g}), got {td}")
+    v = check.finite("forward_speed", forward_speed)
+    vlo, vhi = tr.speed_range
+    if not vlo < v < vhi:
+        raise ValueError(f"forward_speed: must be within ({vlo:g}, {vhi:g}) m/s for {model.name}, got {v:g}")
+    return tr, v, tuple(float(a) for a in td)
 
-    Passive gaits form a family in (z, touchdown angles) with one fixed-point equation
+
+def _request_equations(P, tr, v, td):
+    """Equations of the gait at speed v with gait parameters td on P (no extra unknowns)."""
+    coords = {P.coordinates.index(n): (val, np.zeros(0)) for n, val in zip(tr.gait_parameters, td)
+              if n in P.coordinates}
+    return _arclength.GaitEquations(P, tr, alpha0=P.alpha, D=np.zeros((len(P.alpha), 0)),
+                                    speed=(v, np.zeros(0)), coordinates=coords, scale=np.ones(P.dim))
+
+
+def solve_request(P, z0, v, td, tol, max_iterations=50):
+    """The fixed point of ``P`` near ``z0`` at forward speed ``v`` with gait parameters
+    ``td``: (z, residual). Where the speed is a section coordinate, the core's damped
+    Gauss-Newton (:func:`fixed_point`); else Gauss-Newton on the traits' equations."""
+    tr = traits_of(P.model)
+    if tr.forward_speed in P.coordinates:
+        fix = {tr.forward_speed: v}
+        fix.update({n: val for n, val in zip(tr.gait_parameters, td) if n in P.coordinates})
+        fp = fixed_point(P, z0, fix=fix, tol=tol, max_iterations=max_iterations)
+        return fp.z, fp.residual
+    eq = _request_equations(P, tr, v, td)
+    u, res, _, _ = _arclength.correct(eq, np.asarray(z0, dtype=float), None, None, tol, max_iterations)
+    if u is None:
+        raise _core.ConvergenceError(f"no fixed point near the guess: {res}")
+    return u, res
+
+
+def find_gait(model, forward_speed, touchdown, *, guess=None, section=None, tol=1e-8, max_points=400, **options):
+    """The passive gait of ``model`` with forward speed ``forward_speed`` (m/s) and gait
+    parameters ``touchdown`` (rad; the names are ``model.traits.gait_parameters``:
+    ``(anterior, posterior)`` touchdown angles for the bounding model, a number for the
+    SLIP, ``(back, front)`` for the pronk, ``(theta_td_p, theta_td_a)`` for the Minitaur).
+
+    Passive gaits form a family in (z, gait parameters) with one fixed-point equation
     redundant by energy conservation; fixing the speed isolates a gait. Without
-    ``guess`` (a section state or a :class:`Gait`), the gait is reached by continuation
-    from a built-in seed gait in speed, angles and model parameters. Raises
-    :class:`~stridemap.ConvergenceError` when no gait is found near the request.
+    ``guess`` (a section state or a :class:`Gait`), the gait is reached from the nearest
+    built-in seed gait (traits: ``seeds``) by pseudo-arclength continuation of the
+    homotopy that moves speed, gait parameters and model parameters linearly from the
+    seed's to the request's (so folds of the homotopy are passed), at most
+    ``max_points`` continuation points per seed. Raises
+    :class:`~stridemap.ConvergenceError` naming how far it got when no gait is found.
     ``options`` go to :class:`ReturnMap` (integrator, rtol, ...).
     """
-    if not isinstance(model, _core.HybridSystem):
-        raise TypeError(f"model: expected a stridemap model, got {type(model).__name__}")
-    if model.name not in _SEEDS:
-        raise TypeError(f"model: find_gait does not support {model.name}")
-    nt = 1 if model.name == "SLIP" else 2
-    td = check.vector("touchdown", np.atleast_1d(touchdown) if np.ndim(touchdown) == 0 else touchdown, nt)
-    if np.any(np.abs(td) >= np.pi / 2):
-        raise ValueError(f"touchdown: angles must be within (-pi/2, pi/2), got {td}")
-    v = check.finite("forward_speed", forward_speed)
+    tr, v, td = check_request(model, forward_speed, touchdown)
     tol = check.positive("tol", tol)
-    sections = ["apex"] if model.name == "SLIP" else ["anterior_touchdown", "apex"]
-    if section is not None:
-        check.choice("section", section, sections)
-    seed = _nearest_seed(model, v, td)
-    speed_index = 1 if model.name == "SLIP" else 2
-    target_section = section or ("apex" if model.name == "SLIP" else "anterior_touchdown")
-    base_section = "apex" if model.name == "SLIP" else "anterior_touchdown"
-    P = _map_for(model, td, base_section, options)
-    fix = {P.coordinates[speed_index]: v}
-
+    max_points = check.count("max_points", max_points, minimum=2)
+    target = tr.default_section if section is None else check.choice("section", section, tr.sections)
+    P = passive_map(model, td, tr.default_section, **options)
     if guess is not None:
         z0 = check.array("guess", guess.z if isinstance(guess, Gait) else guess, ndim=1)
-        if target_section != base_section and z0.shape != (P.dim,):
-            P_t = _map_for(model, td, target_section, options)
-            fp = fixed_point(P_t, z0, fix={P_t.coordinates[2 if model.name != "SLIP" else 1]: v}, tol=tol)
-            return _describe(P_t, fp.z, fp.residual)
-        fp = fixed_point(P, z0, fix=fix, tol=tol)
+        if target != tr.default_section and z0.shape != (P.dim,):
+            P_t = passive_map(model, td, target, **options)
+            z, res = solve_request(P_t, check.vector("guess", z0, P_t.dim), v, td, tol)
+            return _describe(P_t, z, res)
+        z, res = solve_request(P, check.vector("guess", z0, P.dim), v, td, tol)
     else:
-        fp = _continuation(model, P, seed, v, td, speed_index, tol)
-    gait = _describe(P, fp.z, fp.residual)
-    if target_section == base_section:
+        z, res = _homotopy(model, tr, P, v, td, tol, max_points)
+    gait = _describe(P, z, res)
+    if target == tr.default_section:
         return gait
-    return _to_apex(gait, model, td, v, options, tol)
+    P_t = passive_map(model, td, target, **options)
+    z, res = solve_request(P_t, tr.to_section(gait, target), v, td, tol)
+    return _describe(P_t, z, res)
 
 
-def _nearest_seed(model, v, td):
-    """The built-in seed closest to the request (speed in 0.1 m/s, angles in 0.02 rad,
-    parameters in 5% units)."""
+def _seed_distance(model, tr, v, td):
+    """Distance of a seed from the request: speed in 0.1 m/s, gait parameters in
+    0.02 rad, model parameters in 5% units."""
     params = np.asarray(model.parameter_values)
 
     def distance(seed):
-        return (abs(seed["speed"] - v) / 0.1 + np.sum(np.abs(np.asarray(seed["touchdown"]) - td)) / 0.02
-                + np.sum(np.abs(params - seed["parameters"]) / np.abs(seed["parameters"])) / 0.05)
-    return min(_SEEDS[model.name], key=distance)
+        q = np.asarray(seed.parameters)
+        return (abs(seed.speed - v) / 0.1 + np.sum(np.abs(np.asarray(seed.gait_parameters) - td)) / 0.02
+                + np.sum(_relative_change(q, params)) / 0.05)
+    return distance
 
 
-def _continuation(model, P, seed, v, td, speed_index, tol):
-    """Natural-parameter continuation from the seed gait to (v, td, model parameters)."""
-    a_seed = np.array(P.alpha)
-    nphys = len(model.parameter_names)
-    a_seed[:nphys] = seed["parameters"]
-    a_seed[nphys:] = seed["touchdown"]
-    a_goal = np.array(P.alpha)
-    v0, z = seed["speed"], np.array(seed["z"], dtype=float)
-    s, ds = 0.0, 1.0
-    # Step length: at most 0.05 m/s of speed, 0.01 rad of angle, 5% of a parameter.
-    scale = max(abs(v - v0) / 0.05, np.max(np.abs(a_goal[nphys:] - a_seed[nphys:])) / 0.01,
-                np.max(np.abs(a_goal[:nphys] - a_seed[:nphys]) / np.abs(a_seed[:nphys])) / 0.05, 1.0)
-    ds = 1.0 / np.ceil(scale)
-    z_prev, s_prev = None, None
-    last_error = None
-    while s < 1.0:
-        s_new = min(1.0, s + ds)
-        alpha = a_seed + s_new * (a_goal - a_seed)
-        speed = v0 + s_new * (v - v0)
-        guess = z if z_prev is None else z + (z - z_prev) * (s_new - s) / (s - s_prev)
-        try:
-            fp = fixed_point(P, guess, fix={P.coordinates[speed_index]: speed}, alpha=alpha, tol=tol)
-        except (_core.ConvergenceError, _core.StrideError, ValueError) as err:
-            last_error = err
-            ds /= 2.0
-            if ds < 1e-4:
-                raise _core.ConvergenceError(
-                    f"no gait found near the request (forward_speed={v}, touchdown={tuple(float(a) for a in td)}): "
-                    f"continuation from the built-in seed gait (xd={v0}, touchdown={seed['touchdown']}) "
-                    f"stopped at {s:.3f} of the way ({last_error}); pass guess=") from None
+def _relative_change(a, b):
+    """|b - a| relative to the larger of |a| and |b| (0 where both are 0)."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    d = np.maximum(np.abs(a), np.abs(b))
+    return np.divide(np.abs(b - a), d, out=np.zeros_like(d), where=d > 0)
+
+
+def _homotopy(model, tr, P, v, td, tol, max_points):
+    """Pseudo-arclength continuation in the homotopy parameter s from the nearest seed
+    (s = 0) to the request (s = 1); the next seeds are tried if it fails."""
+    if not tr.seeds:
+        raise _core.ConvergenceError(f"find_gait: {model.name} has no built-in seed gaits; pass guess=")
+    seeds = sorted(tr.seeds, key=_seed_distance(model, tr, v, td))
+    reports = []
+    # The path from a seed may have to leave in the direction of decreasing s first:
+    # the bounding family of the 1.2 m/s seed in gamma_p ends (touchdown pitch 0-)
+    # above the seed and folds back below it (near 0.2506 rad) onto the high-pitch
+    # branch that carries the gaits at larger gamma_p.
+    for seed in seeds[:2]:
+        for direction in (1, -1):
+            try:
+                return _homotopy_from(tr, P, seed, v, td, tol, max_points, direction)
+            except _core.ConvergenceError as err:
+                reports.append(str(err))
+    raise _core.ConvergenceError(
+        f"no gait found near the request (forward_speed={v}, touchdown={td}): " + "; ".join(reports)
+        + "; pass guess=")
+
+
+def _homotopy_from(tr, P, seed, v, td, tol, max_points, direction):
+    n, names = P.dim, P.alpha_names
+    nphys = len(P.model.parameter_names)
+    a_goal = P.alpha
+    a_seed = a_goal.copy()
+    a_seed[:nphys] = seed.parameters
+    coords = {}
+    for name, s_val, g_val in zip(tr.gait_parameters, seed.gait_parameters, td):
+        if name in P.coordinates:
+            coords[P.coordinates.index(name)] = (s_val, np.array([g_val - s_val]))
+        else:
+            a_seed[names.index(name)] = s_val
+    # Scale of s: the size of the change in speed (m/s), angles (rad) and model
+    # parameters (relative), so that a unit step is comparable in every direction.
+    length = max(abs(v - seed.speed), np.max(np.abs(np.subtract(td, seed.gait_parameters))),
+                 np.max(_relative_change(a_seed[:nphys], a_goal[:nphys])), 1e-3)
+    scale = np.concatenate([np.ones(n), [1.0 / length]])
+    eq = _arclength.GaitEquations(P, tr, alpha0=a_seed, D=(a_goal - a_seed)[:, None],
+                                  speed=(seed.speed, np.array([v - seed.speed])), coordinates=coords,
+                                  scale=scale)
+    where = (f"from the seed gait (xd={seed.speed}, touchdown={seed.gait_parameters}), "
+             f"leaving towards {'increasing' if direction > 0 else 'decreasing'} s,")
+    path_tol = max(tol, 1e-7)
+    e_s = np.zeros(n + 1)
+    e_s[n] = 1.0
+    u0 = np.concatenate([np.asarray(seed.z, dtype=float), [0.0]])
+    u, r, J, _ = _arclength.correct(eq, u0, e_s, u0, path_tol, 20)
+    if u is None:
+        raise _core.ConvergenceError(f"the seed gait {where} is not a fixed point ({r})")
+    t = _arclength.tangent(J, scale)
+    if t[n] * direction < 0:
+        t = -t
+    h, h_min, h_max = min(0.02, length), 1e-5, 0.05
+    h = max(h, h_min)
+    points, why = 0, f"max_points = {max_points} reached"
+    while points < max_points:
+        points += 1
+        u_pred = u + h * scale * t
+        if u_pred[n] >= 1.0 and u[n] < 1.0:
+            # land on s = 1: interpolate along the tangent, then correct at s = 1
+            target = u + (1.0 - u[n]) / (scale[n] * t[n]) * scale * t if t[n] > 0 else u_pred
+            target[n] = 1.0
+            u1, r1, _, _ = _arclength.correct(eq, target, e_s, target, tol, 20)
+            if u1 is not None:
+                return u1[:n], r1
+        u1, r1, J1, iterations = _arclength.correct(eq, u_pred, t, u_pred, path_tol, 8)
+        if u1 is None:
+            h /= 2.0
+            if h < h_min:
+                why = f"corrector failed at the minimum step: {r1}"
+                break
             continue
-        z_prev, s_prev, z, s = z, s, fp.z, s_new
-        ds = min(2.0 * ds, 1.0 - s) if s < 1.0 else ds
-    return fp
-
-
-def _to_apex(gait, model, td, v, options, tol):
-    """Re-expresses a bounding gait on the apex section (top of the flight after both stances)."""
-    lo_p = [e for e in gait.events if e["guard"] == "liftoff_posterior"][0]["x"]
-    g = dict(zip(model.parameter_names, model.parameter_values))["gravity"]
-    y, th, xd, yd, thd = lo_p[1:]
-    if yd <= 0:
-        raise _core.ConvergenceError("the gait has no flight apex after the posterior stance")
-    t = yd / g
-    z0 = np.array([y + yd * t - 0.5 * g * t * t, th + thd * t, xd, thd])
-    P = _map_for(model, td, "apex", options)
-    fp = fixed_point(P, z0, fix={"xd": v}, tol=tol)
-    return _describe(P, fp.z, fp.residual)
+        t = _arclength.tangent(J1, scale, t)
+        u = u1
+        if abs(u[n]) > 10.0:
+            why = "the path left |s| <= 10"
+            break
+        h = min(1.5 * h, h_max) if iterations <= 3 else h
+    raise _core.ConvergenceError(
+        f"pseudo-arclength continuation {where} stopped at s = {u[n]:.3f} (s = 1 is the request; "
+        f"forward_speed={eq.forward_speed(u[:n]):.6g}) after {points} points ({why})")

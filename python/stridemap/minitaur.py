@@ -26,6 +26,7 @@ import numpy as np
 from . import _core
 from . import _validate as check
 from ._validate import finite as _finite
+from .traits import ModelTraits, Seed, register
 
 __all__ = [
     "Minitaur", "VirtualPivot", "FiveBarLeg", "Terrain", "MotorLimits", "MOTOR_LIMITS",
@@ -431,3 +432,34 @@ def max_step_down(controller, *, upper=0.06, resolution=1e-3, **kwargs):
         else:
             hi = mid
     return lo
+
+
+# -- traits (stridemap.traits) ---------------------------------------------------------
+
+#: The passive policy of the generic gait workflows: VirtualPivot with d_p = d_a = 0 and
+#: both touchdown angles given (symmetric=False), the stiffnesses and leg lengths of the
+#: passive fixed point (4.1) (k = 2300 N/m, l = 0.2 m).
+PASSIVE_LEGS = dict(k_p=2300.0, k_a=2300.0, l_p=0.2, l_a=0.2)
+
+
+def _passive_policy(td):
+    return VirtualPivot(PASSIVE_LEGS["k_p"], PASSIVE_LEGS["k_a"], 0.0, 0.0, PASSIVE_LEGS["l_p"], td[0],
+                        l_a=PASSIVE_LEGS["l_a"], theta_td_a=td[1], symmetric=False)
+
+
+def _passive_seed():
+    # The thesis' passive fixed point (4.1), refined by this library (rtol = atol = 1e-12,
+    # max |P(z) - z| = 2e-11); its forward speed is the torso's xd at posterior liftoff.
+    z = (3.178390560232373, 0.130490753547642, 0.0287685975631137, -16.64028494892457,
+         12.490606937158786, -6.73233970862439)
+    return Seed(speed=1.0642756210050337, gait_parameters=(1.8294, 1.5632), z=z,
+                parameters=(2.3, 0.027232, 0.4344, 9.8, 0.0))
+
+
+register(_core.Minitaur, ModelTraits(
+    default_section="posterior_liftoff", forward_speed="xd", gait_parameters=("theta_td_p", "theta_td_a"),
+    # leg angles from the +x axis: pi/2 is vertical
+    gait_parameter_range=(0.0, math.pi), policy=_passive_policy, seeds=(_passive_seed(),),
+    # 1: energy; 0, 0: the two invariant directions of the passive map (docs/minitaur.md)
+    trivial_eigenvalues=(1.0, 0.0, 0.0),
+    free_coordinates={"q3": (-0.3, 0.3), "dq3": (-12.0, 12.0)}))

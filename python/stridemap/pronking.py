@@ -8,6 +8,7 @@ once in ``cpp/include/stridemap/models/pronking.hpp``.
 """
 from . import _core
 from . import _validate as check
+from .traits import ModelTraits, Seed, register
 
 __all__ = ["Pronking", "PRONKING_DEFAULTS"]
 
@@ -66,3 +67,39 @@ class Pronking(_core.Pronking):
 
     def __repr__(self):
         return f"Pronking({', '.join(f'{k}={v:g}' for k, v in self.parameters.items())})"
+
+
+# -- traits (stridemap.traits) ---------------------------------------------------------
+
+#: The passive pronk: no damping and massless legs (leg_mass = leg_inertia = 0), the
+#: model whose stride conserves energy (:meth:`Pronking.passive`). With leg mass, the
+#: legs' kinetic energy is lost at each touchdown; with damping, in stance.
+PASSIVE_CHANGES = dict(damping=0.0, leg_mass=0.0, leg_inertia=0.0)
+
+
+def _passive(cls, **changes):
+    """The passive pronk (:data:`PASSIVE_CHANGES`), other parameters at their defaults
+    or as given."""
+    values = dict(PASSIVE_CHANGES)
+    values.update(changes)
+    return cls(**values)
+
+
+Pronking.passive = classmethod(_passive)
+
+
+def _no_policy(td):
+    # the commanded touchdown angles are section coordinates: no policy writes them
+    return None
+
+
+register(_core.Pronking, ModelTraits(
+    default_section="apex", forward_speed="xd", gait_parameters=("gamma_b_td", "gamma_f_td"),
+    policy=_no_policy,
+    # the symmetric passive pronk at 0.8 m/s, gamma = 0.12 rad (this library, rtol = atol =
+    # 1e-12, max |P(z) - z| = 3e-11), for Pronking.passive()
+    seeds=(Seed(0.8, (0.12, 0.12), (0.268565437016606, 0.0, 0.8, 0.0, 0.12, 0.12),
+                tuple({**PRONKING_DEFAULTS, **PASSIVE_CHANGES}.values())),),
+    # 1: energy; 1, 1: the commanded touchdown angles, carried unchanged by the passive stride
+    trivial_eigenvalues=(1.0, 1.0, 1.0),
+    free_coordinates={"theta": (-0.2, 0.2), "thetad": (-3.0, 3.0)}))

@@ -6,15 +6,12 @@ import numpy as np
 
 from . import _core
 from . import _validate as check
+from .traits import traits_of
 
 __all__ = ["ReturnMap", "Stride", "Trajectory", "STATUS"]
 
 #: Names of the per-sample status codes returned by :meth:`ReturnMap.batch`.
 STATUS = dict(_core.STATUS_NAMES)
-
-_DEFAULT_SECTION = {"SLIP": "apex", "Bounding": "anterior_touchdown", "Minitaur": "posterior_liftoff",
-                    "Pronking": "apex"}
-
 
 @dataclass
 class Stride:
@@ -48,7 +45,8 @@ def _as_vector(name, value, n):
 class ReturnMap:
     """The return map of ``model`` under ``policy`` on ``section``.
 
-    ``P(z)`` runs one stride from the section state ``z`` back to the section.
+    ``P(z)`` runs one stride from the section state ``z`` back to the section;
+    ``section`` defaults to the model's ``model.traits.default_section``.
     ``alpha`` (the map's parameters) are the model's physical parameters followed by
     the policy's; :attr:`alpha_names` lists them.
 
@@ -67,7 +65,7 @@ class ReturnMap:
         if policy is not None and not callable(getattr(policy, "build", None)):
             raise TypeError(f"policy: expected a stridemap policy (sm.policies), got {type(policy).__name__}")
         if section is None:
-            section = _DEFAULT_SECTION.get(model.name)
+            section = traits_of(model).default_section
         if not isinstance(section, str):
             raise TypeError(f"section: expected a section name, got {section!r}")
         opt = _core.SimulationOptions()
