@@ -27,6 +27,8 @@ from . import constrained, walking
 from . import basin
 from .return_map import ReturnMap, Stride, Trajectory, STATUS
 from .gait import Gait, find_gait, fixed_point
+from . import traits
+from .gait_search import GaitSearch, find_gaits
 from .stability import stability, dlqr
 from . import closed_loop, continuation, determinant, factored
 from .continuation import Family, continue_family
@@ -37,7 +39,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "models", "plotting", "policies", "constrained", "walking", "ReturnMap", "Stride", "Trajectory",
-    "STATUS", "Gait", "find_gait", "fixed_point", "stability", "dlqr", "closed_loop", "continuation",
+    "STATUS", "Gait", "find_gait", "find_gaits", "GaitSearch", "traits", "fixed_point", "stability", "dlqr", "closed_loop", "continuation",
     "determinant", "factored", "Family", "continue_family", "RootLocus", "root_locus", "FactoredMap",
     "StrideError", "FallError", "NoTouchdownError",
     "NoLiftoffError", "IntegratorError", "InvalidStateError", "SectionNotReachedError",

@@ -124,6 +124,23 @@ def _bounding_in_domain(P, z, alpha):
     return bool(0.0 < z[0] + alpha[2] * np.sin(z[1]) < alpha[3])
 
 
+def _bounding_complete(P, z, touchdown):
+    """A guess on the anterior touchdown section from its pitch and pitch rate: the
+    height that puts the anterior toe at rest length on the ground (seed 003, eq. 4),
+    y = l cos(gamma_a) - d sin(theta), and the vertical speed of a G-symmetric gait
+    (eq. 16) whose flight from posterior liftoff, (y, -theta, xd, -yd, thetad), takes
+    T = 2 theta / thetad to reach the pitch theta: yd = -g T / 2 = -g theta / thetad
+    (kept as it is where theta / thetad <= 0, no such flight)."""
+    if P.section_name != "anterior_touchdown":
+        return z
+    q = parameters(P.model)
+    z = np.array(z, dtype=float)
+    z[0] = q["leg_length"] * np.cos(touchdown[0]) - q["hip_to_com"] * np.sin(z[1])
+    if z[4] != 0.0 and z[1] / z[4] > 0.0:
+        z[3] = -q["gravity"] * z[1] / z[4]
+    return z
+
+
 #: Bounding (Table I): passive fixed points with gamma_a = 0.20 and pitch theta =
 #: -0.023 rad at anterior touchdown, gamma_p solved for, found with this library from a
 #: fixed point located on the independent scipy implementation (tests/reference); and
@@ -158,4 +175,4 @@ register(_core.Bounding, ModelTraits(
     # seed 003, eq. 16: G = diag(1, -1, 1, -1, 1) maps the posterior-liftoff state
     # (y, theta, xd, yd, thetad) of a symmetric gait to its anterior-touchdown state
     symmetry=(np.array([1.0, -1.0, 1.0, -1.0, 1.0]), "liftoff_posterior", "anterior_touchdown", slice(1, None)),
-    in_domain=_bounding_in_domain, to_section=_bounding_to_section))
+    in_domain=_bounding_in_domain, to_section=_bounding_to_section, complete=_bounding_complete))

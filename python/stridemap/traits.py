@@ -32,7 +32,12 @@ and the plotting helpers know nothing about particular models; they read a
   a passive gait is symmetric when ``G x_guard[1:] = z`` at the event ``guard``
   (seed 003, eq. 16, for the bounding model);
 - ``in_domain(P, z, alpha)``: whether a section state is one the map can lift (used
-  to reject Newton steps that leave the section).
+  to reject Newton steps that leave the section);
+- ``to_section(gait, section)``: a guess on another of ``sections`` from a gait on the
+  default section;
+- ``complete(P, z, touchdown)``: a starting guess made consistent with the section
+  after :func:`~stridemap.find_gaits` has set its free coordinates (the bounding
+  model's height on the touchdown level set), or ``None``.
 
 A model without traits is a ``TypeError`` naming it. A new model registers its traits
 next to its binding (``docs/adding_a_model.md``); no generic module is edited.
@@ -84,6 +89,7 @@ class ModelTraits:
     symmetry: object = None
     in_domain: object = _always
     to_section: object = None
+    complete: object = None
 
     def __post_init__(self):
         if not self.sections:
