@@ -4,6 +4,7 @@ invariant, scipy, the seed's tables). Each block is matched to its checks by a l
 that only it contains; a block without checks fails the suite."""
 import math
 import re
+import sys
 from pathlib import Path
 
 import matplotlib
@@ -15,6 +16,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 import stridemap as sm  # noqa: E402
+
+if str(Path(__file__).resolve().parents[2]) not in sys.path:  # tests.reference, the scipy models
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+from tests.reference import scipy_models as ref  # noqa: E402
 
 README = Path(__file__).resolve().parents[2] / "README.md"
 BLOCKS = re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
@@ -58,6 +63,26 @@ def quick_start(ns):
     # moves each period by about as much: 1e-7 relative over three strides).
     assert len(traj.z) == 4
     assert traj.t[-1] == pytest.approx(3 * g.period, rel=1e-7)
+
+
+def every_gait(ns):
+    found, h, m = ns["found"], ns["h"], ns["m"]
+    # "2 gaits; 52 attempts from 50 starts": the base gait, then the 7 x 7 grid
+    assert len(found) == 2 and found.attempts == 52 and len(found.starts) == 50
+    assert found.attempts == len(found) + found.duplicates + sum(found.failures.values())
+    for g in found:
+        # fixed points (polished to the map's floor) and the same stride in the scipy reference
+        assert np.max(np.abs(g.return_map(g.z) - g.z)) <= 1e-9
+        np.testing.assert_allclose(ref.bounding_return_map(g.z, 0.20, 0.2033), g.z, rtol=0, atol=1e-8)
+        assert g.phases == ["stance_anterior", "flight", "stance_posterior", "flight"]
+    # "theta -0.039 rad (1.87) and -0.262 rad (2.36)"
+    assert [round(float(g.z[1]), 3) for g in found] == [-0.039, -0.262]
+    assert [round(g.nontrivial_spectral_radius, 2) for g in found] == [1.87, 2.36]
+    # "-0.332 rad: the high-pitch branch", a fixed point of the scipy stride too
+    assert round(float(h.z[1]), 3) == -0.332
+    np.testing.assert_allclose(ref.bounding_return_map(h.z, 0.20, 0.28626), h.z, rtol=0, atol=1e-7)
+    assert m.traits.gait_parameters == ("touchdown_anterior", "touchdown_posterior")
+    assert m.traits.default_section == "anterior_touchdown"
 
 
 def capabilities(ns):
@@ -208,6 +233,7 @@ def walking(ns):
 CHECKS = {
     "g = sm.find_gait(m, forward_speed=1.2, touchdown=(0.165, 0.26))": quick_start,
     "gs = sm.find_gait(slip, forward_speed=3.0, touchdown=0.3)": capabilities,
+    "found = sm.find_gaits(m, forward_speed=1.0, touchdown=(0.20, 0.2033))": every_gait,
     "fam = sm.continue_family(g, \"touchdown_posterior\", direction=-1, max_points=60)": seed003,
     "print(sm.models.Pronking.design_inertia(14000, 13, 20, 0.25))": seed000,
     "pol = sm.policies.VirtualPivot(": minitaur,
