@@ -1,7 +1,7 @@
 # stridemap_core: the numerical core, free of Python.
 file(GLOB_RECURSE STRIDEMAP_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(stridemap_core STATIC ${STRIDEMAP_CORE_SOURCES})
-target_include_directories(stridemap_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(stridemap_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(stridemap_core
   PUBLIC Eigen3::Eigen
   PRIVATE SUNDIALS::cvodes_shared SUNDIALS::arkode_shared SUNDIALS::nvecserial_shared

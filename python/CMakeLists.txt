@@ -7,3 +7,14 @@ pybind11_add_module(_core MODULE
   src/minitaur.cpp src/pronking.cpp src/constrained.cpp src/interrupt.cpp)
 target_link_libraries(_core PRIVATE stridemap_core)
 install(TARGETS _core LIBRARY DESTINATION stridemap)
+
+# The public extension point (docs/adding_a_model.md): the headers, the core library
+# and a CMake package config ship inside the package, so that a model written outside
+# this tree builds against them: find_package(stridemap CONFIG) with
+# stridemap_DIR = stridemap.cmake_dir(), then link stridemap::core.
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/cpp/include/ DESTINATION stridemap/include)
+target_include_directories(stridemap_core INTERFACE $<INSTALL_INTERFACE:stridemap/include>)
+set_target_properties(stridemap_core PROPERTIES EXPORT_NAME core)
+install(TARGETS stridemap_core EXPORT stridemapTargets ARCHIVE DESTINATION stridemap/lib)
+install(EXPORT stridemapTargets NAMESPACE stridemap:: DESTINATION stridemap/lib/cmake/stridemap)
+install(FILES ${PROJECT_SOURCE_DIR}/cmake/stridemapConfig.cmake DESTINATION stridemap/lib/cmake/stridemap)

@@ -37,11 +37,19 @@ from .factored import FactoredMap
 
 __version__ = "0.1.0"
 
+
+def cmake_dir():
+    """The directory of the installed CMake package config (``find_package(stridemap
+    CONFIG)``, target ``stridemap::core``), for models built outside the project
+    (docs/adding_a_model.md)."""
+    from pathlib import Path
+    return str(Path(__file__).resolve().parent / "lib" / "cmake" / "stridemap")
+
 __all__ = [
     "models", "plotting", "policies", "constrained", "walking", "ReturnMap", "Stride", "Trajectory",
     "STATUS", "Gait", "find_gait", "find_gaits", "GaitSearch", "traits", "fixed_point", "stability", "dlqr", "closed_loop", "continuation",
     "determinant", "factored", "Family", "continue_family", "RootLocus", "root_locus", "FactoredMap",
     "StrideError", "FallError", "NoTouchdownError",
     "NoLiftoffError", "IntegratorError", "InvalidStateError", "SectionNotReachedError",
-    "ConstraintViolationError", "ConvergenceError", "basin",
+    "ConstraintViolationError", "ConvergenceError", "basin", "cmake_dir",
 ]
