@@ -1,5 +1,7 @@
 file(GLOB STRIDEMAP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-add_executable(stridemap_tests ${STRIDEMAP_TEST_SOURCES})
+# The test-only hopper (tests/models/hopper) joins the derivative factory.
+add_executable(stridemap_tests ${STRIDEMAP_TEST_SOURCES} ${PROJECT_SOURCE_DIR}/tests/models/hopper/hopper.cpp)
+target_include_directories(stridemap_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/models/hopper)
 target_link_libraries(stridemap_tests PRIVATE stridemap_core GTest::gtest GTest::gtest_main)
 include(GoogleTest)
 # Each test runs as its own ctest test; the timeout is a safety net only (the

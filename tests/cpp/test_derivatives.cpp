@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "finite_differences.hpp"
+#include "hopper.hpp"
 #include "stridemap/analysis/return_map.hpp"
 #include "stridemap/control/bounding_controller.hpp"
 #include "stridemap/control/fixed_controls.hpp"
@@ -425,12 +426,43 @@ ModelCase two_contacts_case() {
 
 #include "pronking_cases.hpp"
 
+// --- the test-only hopper (tests/models/hopper, docs/adding_a_model.md) ---------
+
+ModelCase hopper_case() {
+  using stridemap::testing::Hopper;
+  auto sys = std::make_shared<Hopper>();
+  ModelCase c;
+  c.name = "Hopper";
+  c.system = sys;
+  c.has_energy = true;
+  Vec p = sys->initial_p();
+  p[Hopper::kTouchdownAngle] = 0.25;
+  Vec ps = p;
+  ps[Hopper::kToeX] = 0.15;
+  ps[Hopper::kHadStance] = 1.0;
+  c.states = {{"flight", Hopper::kFlight, vec({0.1, 0.6, 2.0, -0.5}), p},
+              {"stance, compressed leg", Hopper::kStance, vec({0.05, 0.42, 2.0, -0.8}), ps}};
+  // Touchdown: y = l0 cos(gamma), falling.
+  c.transitions.push_back({"touchdown", sys->guard_touchdown(), Hopper::kFlight,
+                           vec({0.1, 0.5 * std::cos(0.25), 2.0, -1.0}), p});
+  // Liftoff: the leg at rest length behind the mass, extending.
+  c.transitions.push_back({"liftoff", sys->guard_liftoff(), Hopper::kStance,
+                           vec({0.15 + 0.5 * std::sin(0.3), 0.5 * std::cos(0.3), 2.0, 1.0}), ps});
+  c.transitions.push_back({"apex", sys->guard_apex(), Hopper::kFlight, vec({0.1, 0.6, 2.0, 0.0}), p});
+  c.sections.push_back({sys->apex_section(), vec({0.6, 2.0}), p, vec({0.8, 0.62, 2.1, 0.0})});
+  c.policies.push_back(
+      {"FixedControls(touchdown_angle)",
+       std::make_shared<FixedControls>(*sys, std::vector<std::string>{"touchdown_angle"}, vec({0.25})),
+       {{kStrideStart, Hopper::kFlight, vec({0.0, 0.6, 2.0, 0.0}), p}}});
+  return c;
+}
+
 const std::vector<ModelCase>& model_cases() {
   static const std::vector<ModelCase> cases = {slip_case(),          bounding_case(),
                                                bouncing_ball_case(false), bouncing_ball_case(true),
                                                spring_mass_case(),   two_contacts_case(),
                                                minitaur_case(),
-                                               pronking_case()};
+                                               pronking_case(),       hopper_case()};
   return cases;
 }
 

@@ -7,6 +7,8 @@
 #include "stridemap/core/multiversion.hpp"
 #include "stridemap/core/sincos.hpp"
 #include "stridemap/hybrid/ballistic_flight.hpp"
+#include "stridemap/hybrid/common_guards.hpp"
+#include "stridemap/models/leg_length.hpp"
 
 namespace stridemap {
 
@@ -53,9 +55,7 @@ __attribute__((always_inline)) inline LegForce leg_force(const LegSlots& sl, con
   o.ry = sl.s * L * sn;
   const double dx = x[0] + o.rx - p[sl.toe], dy = x[1] + o.ry;
   o.l = std::sqrt(dx * dx + dy * dy);
-  if (!(o.l > 1e-9 * l0))
-    StrideError::raise(StrideStatus::kFell, "leg length reached zero", "", 0.0,
-                       Vec(Eigen::Map<const Vec>(x, kNx)));
+  require_leg_length(o.l, 1e-9 * l0, "leg length", x, kNx);
   const double il = 1.0 / o.l;
   o.ux = dx * il;
   o.uy = dy * il;
@@ -297,55 +297,6 @@ class Liftoff final : public Guard {
   LegSlots sl_;
 };
 
-/// Apex of the flight: h = yd.
-class Apex final : public Guard {
- public:
-  Apex() : Guard("apex", CrossingDirection::kDecreasing) {}
-  double value(const CRef& x, const CRef&) const override { return x[4]; }
-  void gradient(const CRef&, const CRef&, VRef hx, VRef hp) const override {
-    hx.setZero();
-    hp.setZero();
-    hx[4] = 1.0;
-  }
-  void value_and_rate(const CRef& x, const CRef&, const CRef& f, double& h, double& hdot, VRef,
-                      VRef) const override {
-    h = x[4];
-    hdot = f[4];
-  }
-  int target_phase(int from) const override { return from; }
-};
-
-/// Failure: a point of the torso (CoM, s = 0, or a hip, s = +-1) reaches the ground:
-/// h = y + s L sin(theta).
-class Ground final : public Guard {
- public:
-  Ground(std::string name, int s) : Guard(std::move(name), CrossingDirection::kDecreasing, StrideStatus::kFell), s_(s) {}
-  double value(const CRef& x, const CRef& p) const override {
-    double sn, c;
-    sincos(x[2], sn, c);
-    return x[1] + s_ * p[B::kHipToCom] * sn;
-  }
-  void gradient(const CRef& x, const CRef& p, VRef hx, VRef hp) const override {
-    hx.setZero();
-    hp.setZero();
-    hx[1] = 1.0;
-    hx[2] = s_ * p[B::kHipToCom] * std::cos(x[2]);
-    hp[B::kHipToCom] = s_ * std::sin(x[2]);
-  }
-  void value_and_rate(const CRef& x, const CRef& p, const CRef& f, double& h, double& hdot, VRef,
-                      VRef) const override {
-    const double sL = s_ * p[B::kHipToCom];
-    double sn, c;
-    sincos(x[2], sn, c);
-    h = x[1] + sL * sn;
-    hdot = f[1] + sL * c * f[2];
-  }
-  int target_phase(int) const override { return -1; }
-
- private:
-  int s_;
-};
-
 /// Section starting at anterior touchdown (seed eqs 12-15): the lift Sigma_sa of
 /// (13). With end guard td_a from flight this is the full stride; with end guard
 /// lo_p from posterior stance it is the first factor F_sp o F_f o F_sa of (23).
@@ -469,10 +420,12 @@ Bounding::Bounding(const Parameters& q) {
   td_p_ = add_guard(std::make_unique<Touchdown>(kPosterior));
   lo_a_ = add_guard(std::make_unique<Liftoff>(kAnterior));
   lo_p_ = add_guard(std::make_unique<Liftoff>(kPosterior));
-  apex_ = add_guard(std::make_unique<Apex>());
-  fall_a_ = add_guard(std::make_unique<Ground>("hip_anterior_ground", +1));
-  fall_p_ = add_guard(std::make_unique<Ground>("hip_posterior_ground", -1));
-  fall_c_ = add_guard(std::make_unique<Ground>("com_ground", 0));
+  // apex: h = yd; failures: a hip (s = +-1) or the CoM reaches the ground,
+  // h = y + s L sin(theta)
+  apex_ = add_guard(std::make_unique<ApexGuard>("apex", 4));
+  fall_a_ = add_guard(std::make_unique<BodyPointGroundGuard>("hip_anterior_ground", 1, 2, kHipToCom, +1));
+  fall_p_ = add_guard(std::make_unique<BodyPointGroundGuard>("hip_posterior_ground", 1, 2, kHipToCom, -1));
+  fall_c_ = add_guard(std::make_unique<BodyPointGroundGuard>("com_ground", 1, 2, kHipToCom, 0));
   auto bound = [](const Guard& g, const CRef& x0, const CRef& p, double) {
     // Along the ballistic flow y'' = -g and theta'' = 0, so for h = y + s L sin(theta)
     // |h''| = |-g - s L thetad^2 sin(theta)| <= g + L thetad^2; the apex guard is linear.

@@ -4,6 +4,7 @@
 
 #include "stridemap/core/autodiff.hpp"
 #include "stridemap/hybrid/ballistic_flight.hpp"
+#include "stridemap/models/leg_length.hpp"
 
 namespace stridemap {
 
@@ -82,8 +83,7 @@ void stance_force_t(const LegSlots& sl, const CRefT<T>& x, const CRefT<T>& p, bo
   toe << p[sl.tx], p[sl.ty];
   const V2<T> d = H - toe;
   const T l = norm2<T>(d);
-  if (!(value_of(l) > 1e-9))
-    StrideError::raise(StrideStatus::kFell, "virtual leg length reached zero", "", 0.0, Vec());
+  require_leg_length(value_of(l), 1e-9, "virtual leg length");
   const V2<T> u = d / l;
   const V2<T> w = d - (sl.s * p[sl.d]) * e;
   const T uw = u.dot(w);

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "stridemap/hybrid/common_guards.hpp"
+#include "stridemap/models/leg_length.hpp"
 #include "stridemap/models/pronking_terms.hpp"
 
 namespace stridemap {
@@ -13,8 +15,7 @@ using ad::AD;
 using P = Pronking;
 
 void check_leg_length(const StanceLeg<double>& s, const CRef& x, const CRef& p) {
-  if (!(s.l > 1e-9 * p[kLegLength]))
-    StrideError::raise(StrideStatus::kFell, "leg length reached zero", "", 0.0, Vec(x));
+  require_leg_length(s.l, 1e-9 * p[kLegLength], "leg length", x.data(), static_cast<int>(x.size()));
 }
 
 /// A phase whose vector field is a template evaluated in double and, for the
@@ -125,17 +126,6 @@ class Liftoff final : public ad::AdResetGuard<Liftoff> {
   int leg_;
 };
 
-/// Apex of the flight: h = yd.
-class Apex final : public ad::AdGuard<Apex> {
- public:
-  Apex() : AdGuard("apex", CrossingDirection::kDecreasing) {}
-  template <class T>
-  T eval(const CRefT<T>& x, const CRefT<T>&) const {
-    return x[4];
-  }
-  int target_phase(int from) const override { return from; }
-};
-
 /// End of the positioning of leg i: h = T_p - clock_i (no-op). The air trajectory's
 /// fifth derivative jumps there; stopping the integrator at it restarts the
 /// high-order methods on the smooth side.
@@ -152,21 +142,6 @@ class Positioned final : public ad::AdGuard<Positioned> {
 
  private:
   int leg_;
-};
-
-/// Failure: a point of the body (CoM, s = 0, or a hip, s = +-1) reaches the ground.
-class Ground final : public ad::AdGuard<Ground> {
- public:
-  Ground(std::string name, int s)
-      : AdGuard(std::move(name), CrossingDirection::kDecreasing, StrideStatus::kFell), s_(s) {}
-  template <class T>
-  T eval(const CRefT<T>& x, const CRefT<T>& p) const {
-    return x[1] + s_ * p[kHalfHipSpacing] * sin(x[2]);
-  }
-  int target_phase(int) const override { return -1; }
-
- private:
-  int s_;
 };
 
 /// The flight apex after both stances and the positioning of both legs.
@@ -270,12 +245,14 @@ Pronking::Pronking(const Parameters& q, bool seed_mass_form) : seed_mass_form_(s
   td_f_ = add_guard(std::make_unique<Touchdown>(kFront));
   lo_b_ = add_guard(std::make_unique<Liftoff>(kBack));
   lo_f_ = add_guard(std::make_unique<Liftoff>(kFront));
-  apex_ = add_guard(std::make_unique<Apex>());
+  apex_ = add_guard(std::make_unique<ApexGuard>("apex", 4));
   pos_b_ = add_guard(std::make_unique<Positioned>(kBack));
   pos_f_ = add_guard(std::make_unique<Positioned>(kFront));
-  fall_b_ = add_guard(std::make_unique<Ground>("hip_back_ground", -1));
-  fall_f_ = add_guard(std::make_unique<Ground>("hip_front_ground", +1));
-  fall_c_ = add_guard(std::make_unique<Ground>("com_ground", 0));
+  // failures: a hip (s = -1 back, +1 front) or the CoM reaches the ground,
+  // h = y + s d sin(theta)
+  fall_b_ = add_guard(std::make_unique<BodyPointGroundGuard>("hip_back_ground", 1, 2, kHalfHipSpacing, -1));
+  fall_f_ = add_guard(std::make_unique<BodyPointGroundGuard>("hip_front_ground", 1, 2, kHalfHipSpacing, +1));
+  fall_c_ = add_guard(std::make_unique<BodyPointGroundGuard>("com_ground", 1, 2, kHalfHipSpacing, 0));
   auto with_falls = [&](std::vector<int> g) {
     g.insert(g.end(), {fall_b_, fall_f_, fall_c_});
     return g;

@@ -3,6 +3,8 @@
 #include <cmath>
 
 #include "stridemap/hybrid/ballistic_flight.hpp"
+#include "stridemap/hybrid/common_guards.hpp"
+#include "stridemap/models/leg_length.hpp"
 
 namespace stridemap {
 
@@ -61,32 +63,6 @@ class Liftoff final : public Guard {
   int target_phase(int) const override { return S::kFlight; }
 };
 
-/// Apex: h = yd (fires + to -); a no-op unless it ends the stride.
-class Apex final : public Guard {
- public:
-  Apex() : Guard("apex", CrossingDirection::kDecreasing) {}
-  double value(const CRef& x, const CRef&) const override { return x[3]; }
-  void gradient(const CRef&, const CRef&, VRef hx, VRef hp) const override {
-    hx.setZero();
-    hp.setZero();
-    hx[3] = 1.0;
-  }
-  int target_phase(int from) const override { return from; }
-};
-
-/// Fall: h = y, the mass reaches the ground.
-class Fall final : public Guard {
- public:
-  Fall() : Guard("fall", CrossingDirection::kDecreasing, StrideStatus::kFell) {}
-  double value(const CRef& x, const CRef&) const override { return x[1]; }
-  void gradient(const CRef&, const CRef&, VRef hx, VRef hp) const override {
-    hx.setZero();
-    hp.setZero();
-    hx[1] = 1.0;
-  }
-  int target_phase(int) const override { return -1; }
-};
-
 /// Stance: m xdd = k (l0 - l) dx / l, m ydd = k (l0 - l) y / l - m g.
 class Stance final : public Phase {
  public:
@@ -94,6 +70,7 @@ class Stance final : public Phase {
   void vector_field(const CRef& x, const CRef& p, VRef f) const override {
     const double m = p[S::kMass], k = p[S::kStiffness], l0 = p[S::kLegLength], g = p[S::kGravity];
     const double dx = x[0] - p[S::kToeX], dy = x[1], l = std::hypot(dx, dy);
+    require_leg_length(l, 1e-9 * l0, "leg length", x.data(), 4);
     const double c = k * (l0 - l) / (m * l);
     f << x[2], x[3], c * dx, c * dy - g;
   }
@@ -171,8 +148,8 @@ Slip::Slip(double mass, double stiffness, double leg_length, double gravity) {
   check_parameters(parameters());
   touchdown_ = add_guard(std::make_unique<Touchdown>());
   liftoff_ = add_guard(std::make_unique<Liftoff>());
-  apex_ = add_guard(std::make_unique<Apex>());
-  fall_ = add_guard(std::make_unique<Fall>());
+  apex_ = add_guard(std::make_unique<ApexGuard>("apex", 3));
+  fall_ = add_guard(std::make_unique<GroundGuard>("fall", 1));
   auto bound = [](const Guard& g, const CRef&, const CRef& p, double) {
     // |h''| along the ballistic flow: touchdown and fall guards are y(t) (|y''| = g);
     // the apex guard yd(t) is linear.

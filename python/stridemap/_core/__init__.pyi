@@ -197,6 +197,11 @@ class HybridSystem:
     @property
     def state_names(self) -> list[str]:
         ...
+    @property
+    def traits(self):
+        """
+        The model's :class:`~stridemap.traits.ModelTraits` (``TypeError`` if it has none).
+        """
 class Section:
     """
     A Poincare section.

@@ -5,6 +5,7 @@
 
 #include "stridemap/hybrid/ballistic_flight.hpp"
 #include "stridemap/hybrid/common_guards.hpp"
+#include "stridemap/models/leg_length.hpp"
 
 namespace stridemap::testing {
 
@@ -70,6 +71,7 @@ class Stance final : public Phase {
   explicit Stance(std::vector<int> guards) : Phase("stance", std::move(guards), StrideStatus::kNoLiftoff) {}
   void vector_field(const CRef& x, const CRef& p, VRef f) const override {
     const double dx = x[0] - p[H::kToeX], dy = x[1], l = std::hypot(dx, dy);
+    require_leg_length(l, 1e-9 * p[H::kLegLength], "leg length", x.data(), 4);
     const double c = p[H::kLegLength] - l;
     const double a = (p[H::kStiffness] * c + p[H::kHardening] * c * c * c) / (p[H::kMass] * l);
     f << x[2], x[3], a * dx, a * dy - p[H::kGravity];

@@ -1,11 +1,13 @@
 #pragma once
 /// @file
 /// Guards that many models share, for a model to use instead of writing its own:
-/// the flight apex and the contact of a point with the ground. Both watch one state
-/// and fire on a + to - crossing (guard.hpp).
+/// the flight apex, the contact of a point with flat ground, and of a point on the
+/// mid-line of a pitched body. All fire on a + to - crossing (guard.hpp).
+#include <cmath>
 #include <string>
 #include <utility>
 
+#include "stridemap/core/sincos.hpp"
 #include "stridemap/hybrid/guard.hpp"
 
 namespace stridemap {
@@ -22,6 +24,11 @@ class ApexGuard final : public Guard {
     hx.setZero();
     hp.setZero();
     hx[i_] = 1.0;
+  }
+  void value_and_rate(const CRef& x, const CRef&, const CRef& f, double& h, double& hdot, VRef,
+                      VRef) const override {
+    h = x[i_];
+    hdot = f[i_];
   }
   int target_phase(int from) const override { return from; }
 
@@ -41,10 +48,51 @@ class GroundGuard final : public Guard {
     hp.setZero();
     hx[i_] = 1.0;
   }
+  void value_and_rate(const CRef& x, const CRef&, const CRef& f, double& h, double& hdot, VRef,
+                      VRef) const override {
+    h = x[i_];
+    hdot = f[i_];
+  }
   int target_phase(int) const override { return -1; }
 
  private:
   int i_;
+};
+
+/// A point of a pitched rigid body's mid-line reaches flat ground (a failure, a fall by
+/// default): the CoM (s = 0) or a hip (s = +-1, ahead / behind) at the distance
+/// d = p[offset] from the CoM, h = x[y] + s d sin(x[theta]) (theta counter-clockwise).
+class BodyPointGroundGuard final : public Guard {
+ public:
+  BodyPointGroundGuard(std::string name, int y, int theta, int offset, int s,
+                       StrideStatus status = StrideStatus::kFell)
+      : Guard(std::move(name), CrossingDirection::kDecreasing, status), y_(y), th_(theta), d_(offset), s_(s) {}
+  double value(const CRef& x, const CRef& p) const override {
+    double sn, c;
+    sincos(x[th_], sn, c);
+    return x[y_] + s_ * p[d_] * sn;
+  }
+  void gradient(const CRef& x, const CRef& p, VRef hx, VRef hp) const override {
+    double sn, c;
+    sincos(x[th_], sn, c);
+    hx.setZero();
+    hp.setZero();
+    hx[y_] = 1.0;
+    hx[th_] = s_ * p[d_] * c;
+    hp[d_] = s_ * sn;
+  }
+  void value_and_rate(const CRef& x, const CRef& p, const CRef& f, double& h, double& hdot, VRef,
+                      VRef) const override {
+    const double sd = s_ * p[d_];
+    double sn, c;
+    sincos(x[th_], sn, c);
+    h = x[y_] + sd * sn;
+    hdot = f[y_] + sd * c * f[th_];
+  }
+  int target_phase(int) const override { return -1; }
+
+ private:
+  int y_, th_, d_, s_;
 };
 
 }  // namespace stridemap
