@@ -15,7 +15,9 @@
   :mod:`stridemap.pronking`. Section ``"apex"``.
 
 Physical parameters are positive real numbers (SI units); anything else raises
-``TypeError`` or ``ValueError`` naming the parameter.
+``TypeError`` or ``ValueError`` naming the parameter. Each model class states its traits
+once (:mod:`stridemap.traits`, ``model.traits``): the SLIP's and the bounding model's
+below, the pronk's and the Minitaur's in their modules.
 """
 import numpy as np
 

@@ -318,6 +318,20 @@ def call_find_gait(kind, params, speed, td):
     return True
 
 
+def call_find_gaits(kind, params, speed, td):
+    model = getattr(sm.models, kind)(**params)
+    r = sm.find_gaits(model, speed, td, samples=3, max_attempts=12)
+    # Returned: at most max_attempts solves, all accounted for; every gait a fixed point
+    # at the requested speed, no two the same.
+    assert r.attempts <= 12 and r.attempts == len(r) + r.duplicates + sum(r.failures.values())
+    for g in r:
+        _finite("find_gaits", g.z)
+        assert np.max(np.abs(g.return_map(g.z) - g.z)) <= 1e-9
+        assert g.forward_speed == pytest.approx(speed, abs=1e-9)
+    assert all(np.linalg.norm(a.z - b.z) > 1e-5 for i, a in enumerate(r) for b in r.gaits[i + 1:])
+    return True
+
+
 def call_fixed_point(kind, params, td, z0, fix, free, tol):
     P = _map(kind, params, td)
     fp = sm.fixed_point(P, z0, fix=fix, free=free, tol=tol)
@@ -481,6 +495,20 @@ def test_find_gait(sandbox, kind, data):
         speed = data.draw(st.one_of(around(1.2, 0.1), around(1.2, 0.1), special, any_float), "speed")
         td = data.draw(touchdown(BOUNDING_TD), "touchdown")
     check(sandbox, call_find_gait, kind, params, speed, td, limit=GAIT_LIMIT)
+
+
+@settings(max_examples=8, deadline=None, phases=NO_SHRINK)
+@given(kind=st.sampled_from(["SLIP", "Bounding"]), data=st.data())
+def test_find_gaits(sandbox, kind, data):
+    if kind == "SLIP":
+        params = data.draw(parameters(SLIP_DEFAULTS), "params")
+        speed = data.draw(st.one_of(around(3.0, 0.05), around(3.0, 0.05), special, any_float), "speed")
+        td = data.draw(st.one_of(touchdown((0.3,)), hostile_angle), "touchdown")
+    else:
+        params = data.draw(parameters(BOUNDING_DEFAULTS), "params")
+        speed = data.draw(st.one_of(around(1.2, 0.1), around(1.2, 0.1), special, any_float), "speed")
+        td = data.draw(touchdown(BOUNDING_TD), "touchdown")
+    check(sandbox, call_find_gaits, kind, params, speed, td, limit=2 * GAIT_LIMIT)
 
 
 @settings(max_examples=60, deadline=None, phases=NO_SHRINK)
