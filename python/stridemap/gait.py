@@ -7,7 +7,7 @@ angles, by pseudo-arclength continuation from a built-in seed gait when no guess
 given (through folds of the homotopy). Everything model-specific comes from the
 model's traits (:mod:`stridemap.traits`).
 """
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 

@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _arclength, _core
+from . import _core
 from . import _validate as check
 from .gait import _describe, _request_equations, check_request, find_gait, passive_map
 
