@@ -154,3 +154,25 @@ def test_every_built_in_model_states_its_traits():
         assert set(t.free_coordinates) <= set(P.coordinates)
         for name in t.gait_parameters:
             assert name in P.coordinates or name in P.alpha_names
+
+
+def test_guesses_on_every_model():
+    # guess= bypasses the continuation: the core's damped Gauss-Newton where the speed is
+    # a section coordinate (SLIP, Bounding, the pronk), the traits' equations where it is
+    # not (the Minitaur's speed is the torso's xd of the lifted state)
+    for m, v, td in ((sm.models.SLIP(), 3.0, 0.3), (sm.models.Bounding(), 1.2, (0.2, 0.26)),
+                     (sm.models.Pronking.passive(), 0.8, (0.12, 0.12)),
+                     (sm.models.Minitaur(), 1.1, (1.84, 1.56))):
+        g = sm.find_gait(m, v, td, tol=1e-10, **ACCURATE)
+        g2 = sm.find_gait(m, v, td, guess=g.z + 1e-4, tol=1e-10, **ACCURATE)
+        assert _fixed_point_residual(g2) <= 1e-9 and g2.forward_speed == pytest.approx(v, abs=1e-9)
+        np.testing.assert_allclose(g2.z, g.z, atol=1e-7)
+
+
+def test_stability_of_a_gait_removes_the_traits_trivial_eigenvalues():
+    g = sm.find_gait(sm.models.Bounding(), 1.2, (0.165, 0.26))
+    s = sm.stability(g)
+    assert len(s.eigenvalues) == 5 and len(s.nontrivial) == 3
+    np.testing.assert_allclose(np.sort(np.abs(s.nontrivial)), np.sort(np.abs(g.nontrivial_eigenvalues)))
+    assert s.nontrivial_spectral_radius == pytest.approx(2.955, abs=1e-3)  # README: unstable (2.95)
+    assert len(sm.stability(g.jacobian).nontrivial) == 5  # a bare matrix: nothing removed
