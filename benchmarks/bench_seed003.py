@@ -50,6 +50,10 @@ class _FDMap:
             A[:, i] = (self.P(z + e, a) - self.P(z - e, a)) / (2 * self.h)
         return z1, A, B
 
+    def jacobian(self, z, alpha=None):
+        z1, A, _ = self.parameter_jacobian(z, alpha)
+        return z1, A
+
 
 def main(quick):
     m = sm.models.Bounding()
@@ -62,7 +66,7 @@ def main(quick):
 
     def patched(self, *a, **k):
         orig(self, *a, **k)
-        self.P = _FDMap(self.P)
+        self.P = self.eq.P = _FDMap(self.P)  # the equations evaluate the map they hold
 
     cont._Problem.__init__ = patched
     try:

@@ -116,7 +116,11 @@ def correct(eq, u, t, u_pred, tol, max_iter):
         if it == max_iter:
             break
         if t is None:
-            du = np.linalg.lstsq(J * eq.scale, -F, rcond=None)[0] * eq.scale
+            # Without the arclength row a family's Jacobian has a null direction whose
+            # singular value is only rounding (~1e-12 of the largest): truncated, so that
+            # the energy drift in F is not divided by it (a jump of ~1e-4 from a gait
+            # at 5e-9, measured).
+            du = np.linalg.lstsq(J * eq.scale, -F, rcond=1e-9)[0] * eq.scale
         else:
             M = np.vstack([J * eq.scale, t])
             rhs = np.concatenate([-F, [-(t @ ((u - u_pred) / eq.scale))]])
