@@ -4,6 +4,7 @@
 
 #include "stridemap/core/autodiff.hpp"
 #include "stridemap/hybrid/ballistic_flight.hpp"
+#include "stridemap/hybrid/common_guards.hpp"
 #include "stridemap/models/leg_length.hpp"
 
 namespace stridemap {
@@ -287,25 +288,6 @@ class MaxCompression final : public ad::AdGuard<MaxCompression> {
   int target_;
 };
 
-/// Failure: a point of the mid-line (s = +1, -1 hips, 0 CoM) reaches the terrain.
-class Ground final : public ad::AdGuard<Ground> {
- public:
-  Ground(std::string name, double s, const Terrain& terrain)
-      : AdGuard(std::move(name), CrossingDirection::kDecreasing, StrideStatus::kFell),
-        s_(s),
-        terrain_(terrain) {}
-  template <class T>
-  T eval(const CRefT<T>& x, const CRefT<T>& p) const {
-    const V2<T> q = body_point<T>(s_, x, p);
-    return q.y() - terrain_.at(value_of(q.x()));
-  }
-  int target_phase(int) const override { return -1; }
-
- private:
-  double s_;
-  Terrain terrain_;
-};
-
 /// The failure that ends a constraint-violation phase at once: h = -1.
 class Violation final : public Guard {
  public:
@@ -427,9 +409,14 @@ Minitaur::Minitaur(const Parameters& q, const FiveBarLeg& leg, const Terrain& te
                                                    kPhaseOrder));
   const int v_ds = add_guard(std::make_unique<Violation>("double_stance"));
   const int v_order = add_guard(std::make_unique<Violation>("phase_order"));
-  fall_a_ = add_guard(std::make_unique<Ground>("hip_anterior_ground", +1.0, terrain_));
-  fall_p_ = add_guard(std::make_unique<Ground>("hip_posterior_ground", -1.0, terrain_));
-  fall_c_ = add_guard(std::make_unique<Ground>("com_ground", 0.0, terrain_));
+  // failures: a point of the mid-line (the hips at +-L/2, the CoM) reaches the terrain
+  const auto ground = [t = terrain_](double x) { return t.at(x); };
+  fall_a_ = add_guard(std::make_unique<BodyPointGroundGuard>("hip_anterior_ground", 1, 2, kHipSpacing, +0.5,
+                                                             StrideStatus::kFell, ground));
+  fall_p_ = add_guard(std::make_unique<BodyPointGroundGuard>("hip_posterior_ground", 1, 2, kHipSpacing, -0.5,
+                                                             StrideStatus::kFell, ground));
+  fall_c_ = add_guard(std::make_unique<BodyPointGroundGuard>("com_ground", 1, 2, kHipSpacing, 0.0,
+                                                             StrideStatus::kFell, ground));
   auto bound = [](const Guard& g, const CRef& x0, const CRef& p, double) {
     // Along the ballistic flow every guard is y + (s L/2) sin(theta) minus a
     // constant, so |h''| = |-g - (s L/2) sin(theta) thetad^2| <= g + (L/2) thetad^2

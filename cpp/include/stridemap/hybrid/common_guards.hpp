@@ -2,8 +2,10 @@
 /// @file
 /// Guards that many models share, for a model to use instead of writing its own:
 /// the flight apex, the contact of a point with flat ground, and of a point on the
-/// mid-line of a pitched body. All fire on a + to - crossing (guard.hpp).
+/// mid-line of a pitched body with the ground (flat or a terrain). All fire on a + to -
+/// crossing (guard.hpp).
 #include <cmath>
+#include <functional>
 #include <string>
 #include <utility>
 
@@ -59,18 +61,25 @@ class GroundGuard final : public Guard {
   int i_;
 };
 
-/// A point of a pitched rigid body's mid-line reaches flat ground (a failure, a fall by
-/// default): the CoM (s = 0) or a hip (s = +-1, ahead / behind) at the distance
-/// d = p[offset] from the CoM, h = x[y] + s d sin(x[theta]) (theta counter-clockwise).
+/// A point of a pitched rigid body's mid-line reaches the ground (a failure, a fall by
+/// default): the CoM (s = 0) or a point at s d from it along the body axis, d = p[offset]
+/// (a hip: s = +-1 with d the hip-to-CoM distance, or s = +-1/2 with d the hip
+/// spacing), at (x[0] + s d cos(theta), x[y] + s d sin(theta)), theta = x[theta]
+/// counter-clockwise: h = x[y] + s d sin(theta) - ground(x[0] + s d cos(theta)).
+/// ``ground`` is the height of the ground at a horizontal position, piecewise constant
+/// (a terrain of steps: its slope is taken as 0); empty, the ground is flat at 0.
 class BodyPointGroundGuard final : public Guard {
  public:
-  BodyPointGroundGuard(std::string name, int y, int theta, int offset, int s,
-                       StrideStatus status = StrideStatus::kFell)
-      : Guard(std::move(name), CrossingDirection::kDecreasing, status), y_(y), th_(theta), d_(offset), s_(s) {}
+  using Height = std::function<double(double)>;
+  BodyPointGroundGuard(std::string name, int y, int theta, int offset, double s,
+                       StrideStatus status = StrideStatus::kFell, Height ground = {})
+      : Guard(std::move(name), CrossingDirection::kDecreasing, status),
+        y_(y), th_(theta), d_(offset), s_(s), ground_(std::move(ground)) {}
   double value(const CRef& x, const CRef& p) const override {
     double sn, c;
     sincos(x[th_], sn, c);
-    return x[y_] + s_ * p[d_] * sn;
+    const double sd = s_ * p[d_];
+    return x[y_] + sd * sn - (ground_ ? ground_(x[0] + sd * c) : 0.0);
   }
   void gradient(const CRef& x, const CRef& p, VRef hx, VRef hp) const override {
     double sn, c;
@@ -86,13 +95,15 @@ class BodyPointGroundGuard final : public Guard {
     const double sd = s_ * p[d_];
     double sn, c;
     sincos(x[th_], sn, c);
-    h = x[y_] + sd * sn;
+    h = x[y_] + sd * sn - (ground_ ? ground_(x[0] + sd * c) : 0.0);
     hdot = f[y_] + sd * c * f[th_];
   }
   int target_phase(int) const override { return -1; }
 
  private:
-  int y_, th_, d_, s_;
+  int y_, th_, d_;
+  double s_;
+  Height ground_;
 };
 
 }  // namespace stridemap
