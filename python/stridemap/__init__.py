@@ -36,6 +36,7 @@ from .closed_loop import RootLocus, root_locus
 from .factored import FactoredMap
 from . import tuning
 from .tuning import tune, TuneResult
+from .stride_lqr import StrideLqr
 
 __version__ = "0.1.0"
 
@@ -53,5 +54,5 @@ __all__ = [
     "determinant", "factored", "Family", "continue_family", "RootLocus", "root_locus", "FactoredMap",
     "StrideError", "FallError", "NoTouchdownError",
     "NoLiftoffError", "IntegratorError", "InvalidStateError", "SectionNotReachedError",
-    "ConstraintViolationError", "ConvergenceError", "basin", "cmake_dir", "tuning", "tune", "TuneResult",
+    "ConstraintViolationError", "ConvergenceError", "basin", "cmake_dir", "tuning", "tune", "TuneResult", "StrideLqr",
 ]

@@ -26,6 +26,7 @@ import numpy as np
 from . import _core
 from . import _validate as check
 from ._validate import finite as _finite
+from .stride_lqr import StrideLqr
 from .traits import ModelTraits, Seed, register
 
 __all__ = [
@@ -309,49 +310,26 @@ def stride_diagnostics(P, z0, strides=1, alphas=None, dense_dt=5e-4):
                              progress=prog)
 
 
-class VppDlqr:
+class VppDlqr(StrideLqr):
     """Discrete LQR on the return map (3.23)-(3.26): ``A = dP/dx``, ``B = dP/dalpha``
     (the columns of the inputs ``inputs``, a subset of the policy's parameters) at the
     fixed point ``z_star``, gain ``K`` from ``sm.dlqr`` with weights ``Q``, ``R``
-    (default (4.4)), and the stride law ``alpha[k] = r - K (x[k] - p)``.
+    (default (4.4)), and the stride law ``alpha[k] = r - K (x[k] - p)``: the generic
+    :class:`stridemap.stride_lqr.StrideLqr` with the thesis' weights, on a Minitaur under
+    :class:`VirtualPivot`, and with the Minitaur's stride bookkeeping in :meth:`run`.
     """
 
     def __init__(self, P, z_star, inputs=None, Q=None, R=None):
         if not isinstance(getattr(P, "model", None), _core.Minitaur) or not isinstance(P.policy, VirtualPivot):
             raise TypeError(f"P: expected a ReturnMap of a Minitaur under VirtualPivot, got {P!r}")
-        self.P = P
-        self.z_star = check.vector("z_star", z_star, P.dim)
-        pol_names = P.policy.names
         if isinstance(inputs, str):
             raise TypeError(f"inputs: expected a list of policy parameter names, got {inputs!r}")
-        self.inputs = [check.choice("inputs", n, pol_names) for n in inputs] if inputs is not None \
-            else list(pol_names)
-        if not self.inputs or len(set(self.inputs)) != len(self.inputs):
-            raise ValueError(f"inputs: expected distinct policy parameter names, got {self.inputs}")
-        names = P.alpha_names
-        self.columns = [names.index(n) for n in self.inputs]
-        _, self.A, Ball = P.parameter_jacobian(self.z_star)
-        self.B = Ball[:, self.columns]
-        n, m = P.dim, len(self.inputs)
-        self.Q = DLQR_Q_4_4 if Q is None else check.array("Q", Q, (n, n))
-        self.R = DLQR_R_4_4(self.inputs) if R is None else check.array("R", R, (m, m))
-        self.r = np.array(P.alpha)
-        self.K, self.S, self.closed_loop_eigenvalues = _core_dlqr(self.A, self.B, self.Q, self.R)
-
-    @property
-    def open_loop_eigenvalues(self):
-        return np.linalg.eigvals(self.A)
-
-    @property
-    def spectral_radius(self):
-        return float(np.max(np.abs(self.closed_loop_eigenvalues)))
-
-    def alpha(self, k, z):
-        """The map's alpha for stride k at the section state z: r - K (z - p)."""
-        a = self.r.copy()
-        a[self.columns] -= np.einsum("...j,ij->...i", check.vector("z", z, self.P.dim, finite=False) - self.z_star,
-                                     self.K)   # the summation order of basin.ClosedLoop.alpha
-        return a
+        names = [check.choice("inputs", n, P.policy.names) for n in inputs] if inputs is not None \
+            else list(P.policy.names)
+        if not names or len(set(names)) != len(names):
+            raise ValueError(f"inputs: expected distinct policy parameter names, got {names}")
+        super().__init__(P, z_star, inputs=names, Q=DLQR_Q_4_4 if Q is None else Q,
+                         R=DLQR_R_4_4(names) if R is None else R)
 
     def run(self, z0, strides, P=None):
         """Closed-loop section states z_0 .. z_strides on the map ``P`` (default: the
@@ -361,11 +339,6 @@ class VppDlqr:
             raise ValueError(f"P: expected a map with the parameters {self.P.alpha_names}, got {P.alpha_names}")
         d = stride_diagnostics(P or self.P, z0, strides, alphas=self.alpha, dense_dt=0.0)
         return np.array(d.z)
-
-
-def _core_dlqr(A, B, Q, R):
-    from .stability import dlqr
-    return dlqr(A, B, Q, R)
 
 
 def _on_terrain(P, terrain):
