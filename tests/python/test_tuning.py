@@ -131,3 +131,11 @@ def test_spectral_radius_arguments(level_gait):
         sm.tuning.SpectralRadius("P", g.z, "c")
     with pytest.raises(ValueError, match="z"):
         sm.tuning.SpectralRadius(P, g.z[:3], "c")
+
+
+def test_progress_bar_does_not_change_the_result(capsys):
+    a = sm.tune(rosenbrock, [-1.2, 1.0], [(-2, 2), (-2, 2)], max_evaluations=50)
+    b = sm.tune(rosenbrock, [-1.2, 1.0], [(-2, 2), (-2, 2)], max_evaluations=50, progress=True)
+    np.testing.assert_array_equal(a.x, b.x)
+    np.testing.assert_array_equal(a.history, b.history)
+    assert "tune (LN_BOBYQA)" in capsys.readouterr().err
