@@ -30,7 +30,7 @@ NLopt's return codes (``TuneResult.code``): 1 success, 2 stopval reached, 3 ftol
 :class:`~stridemap.ConvergenceError`; -2 (invalid arguments) a ``ValueError``; an exception
 raised by the objective stops NLopt and is re-raised as it was.
 """
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -53,7 +53,6 @@ class TuneResult:
     history_x: np.ndarray    #: the parameters of every evaluation, (evaluations, n)
     algorithm: str
     eigenvalues: np.ndarray = None   #: closed-loop eigenvalues at x, for a SpectralRadius objective
-    extra: dict = field(default_factory=dict)
 
     @property
     def success(self):
@@ -150,8 +149,9 @@ def tune(objective, x0, bounds, *, algorithm="LN_BOBYQA", gradient=None, max_eva
     res = TuneResult(x=np.array(r.x), fun=float(r.fun), code=int(r.code), message=r.message,
                      evaluations=int(r.evaluations), history=np.array(r.history_f),
                      history_x=np.array(r.history_x).reshape(-1, n), algorithm=algorithm)
-    if isinstance(objective, SpectralRadius):
-        res.eigenvalues = objective.eigenvalues(res.x)
+    owner = objective if isinstance(objective, SpectralRadius) else getattr(objective, "__self__", None)
+    if isinstance(owner, SpectralRadius):      # the objective or its value_and_gradient
+        res.eigenvalues = owner.eigenvalues(res.x)
     return res
 
 
