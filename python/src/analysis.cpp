@@ -37,7 +37,8 @@ void init_analysis(py::module_& m) {
       "minimize",
       [](const py::function& f, const Vec& x0, const Vec& lower, const Vec& upper, bool use_gradient,
          const std::string& algorithm, const std::string& local_algorithm, int max_evaluations,
-         double xtol_rel, double ftol_rel, double ftol_abs, double stopval, const Vec& initial_step) {
+         double xtol_rel, double ftol_rel, double ftol_abs, double stopval, const Vec& initial_step,
+         const std::vector<py::function>& constraints, double constraint_tolerance) {
         MinimizeOptions o;
         o.algorithm = algorithm;
         o.local_algorithm = local_algorithm;
@@ -57,11 +58,23 @@ void init_analysis(py::module_& m) {
           if (grad) *grad = t[1].cast<Vec>();
           return t[0].cast<double>();
         };
-        return minimize(obj, x0, lower, upper, o);
+        // Constraints c(x) <= 0 follow the same convention: (value, gradient) with use_gradient.
+        std::vector<Objective> inequality;
+        for (const py::function& c : constraints)
+          inequality.emplace_back([c, use_gradient](const Vec& x, Vec* grad) -> double {
+            py::object r = c(x);
+            if (!use_gradient) return r.cast<double>();
+            auto t = r.cast<py::tuple>();
+            if (t.size() != 2) throw InvalidArgument("constraints", "expected (value, gradient) with gradient=True");
+            if (grad) *grad = t[1].cast<Vec>();
+            return t[0].cast<double>();
+          });
+        return minimize(obj, x0, lower, upper, o, inequality, constraint_tolerance);
       },
       py::arg("f"), py::arg("x0"), py::arg("lower"), py::arg("upper"), py::arg("use_gradient"),
       py::arg("algorithm"), py::arg("local_algorithm"), py::arg("max_evaluations"), py::arg("xtol_rel"),
       py::arg("ftol_rel"), py::arg("ftol_abs"), py::arg("stopval"), py::arg("initial_step"),
+      py::arg("constraints") = std::vector<py::function>(), py::arg("constraint_tolerance") = 1e-8,
       "Bound-constrained minimisation over NLopt (see stridemap.tune).");
   m.def("minimize_algorithms", &minimize_algorithms, "The NLopt algorithm names of this build.");
   m.def("minimize_algorithm_uses_gradient", &minimize_algorithm_uses_gradient, py::arg("algorithm"));
@@ -73,7 +86,9 @@ void init_analysis(py::module_& m) {
       .def_readonly("message", &MinimizeResult::message)
       .def_readonly("evaluations", &MinimizeResult::evaluations)
       .def_readonly("history_f", &MinimizeResult::history_f)
-      .def_readonly("history_x", &MinimizeResult::history_x);
+      .def_readonly("history_x", &MinimizeResult::history_x)
+      .def_readonly("constraint_evaluations", &MinimizeResult::constraint_evaluations)
+      .def_readonly("max_constraint", &MinimizeResult::max_constraint);
 
   py::class_<StrideEvaluation>(m, "StrideEvaluation", "One evaluation of a return map.")
       .def_readonly("z", &StrideEvaluation::z)

@@ -15,7 +15,12 @@ Ready objectives:
   variational equations and saltation matrices).
 - :func:`worst_case`: the largest of several objectives (a robust spectral radius over
   gaits, speeds or model perturbations). It is not smooth: use a derivative-free
-  algorithm.
+  algorithm, or :func:`minimax`.
+- :func:`minimax`: the same robust problem, min_x max_k f_k(x), in its smooth epigraph form
+  min_{x,t} t subject to f_k(x) - t <= 0, so that gradient-based algorithms (``LD_SLSQP``,
+  ``LD_MMA``) solve it with the exact gradients of each f_k (a :class:`SpectralRadius`'s
+  eigenvalue perturbation formula), where a derivative-free method stalls on the kink of
+  the max.
 - Any Python callable ``f(x) -> float`` (a simulated scenario's peak pitch, say) with a
   derivative-free algorithm.
 
@@ -23,6 +28,14 @@ Algorithms are NLopt's names: derivative-free ``"LN_BOBYQA"`` (default), ``"LN_C
 ``"LN_NELDERMEAD"``, ``"LN_SBPLX"``, global ``"GN_DIRECT_L"``, ``"GN_CRS2_LM"``,
 ``"GN_ISRES"``; with gradients ``"LD_MMA"``, ``"LD_SLSQP"``, ``"LD_LBFGS"``, ... An ``LD_``
 algorithm needs ``gradient=``.
+
+Failed strides: a :class:`~stridemap.StrideError` (or a fixed point's
+:class:`~stridemap.ConvergenceError`) raised by the objective at a trial point makes that
+point infeasible, not a crash. :func:`tune` gives it ``penalty`` when one is set, and
+otherwise the worst value seen so far plus its magnitude plus 1 (so it is never
+preferred), with a zero gradient; the count is ``TuneResult.failures``. A failure at
+``x0`` itself raises a ``ValueError``: there is nothing to compare it with. Every other
+exception stops NLopt and is re-raised as it was.
 
 NLopt's return codes (``TuneResult.code``): 1 success, 2 stopval reached, 3 ftol reached,
 4 xtol reached, 5 maximum evaluations reached, 6 maximum time reached, -4 roundoff limited
@@ -37,7 +50,7 @@ import numpy as np
 from . import _core
 from . import _validate as check
 
-__all__ = ["tune", "TuneResult", "SpectralRadius", "worst_case", "algorithms"]
+__all__ = ["tune", "minimax", "TuneResult", "SpectralRadius", "worst_case", "algorithms"]
 
 
 @dataclass
@@ -53,6 +66,9 @@ class TuneResult:
     history_x: np.ndarray    #: the parameters of every evaluation, (evaluations, n)
     algorithm: str
     eigenvalues: np.ndarray = None   #: closed-loop eigenvalues at x, for a SpectralRadius objective
+    failures: int = 0        #: trial points where a stride failed (made infeasible)
+    max_constraint: float = 0.0   #: max_i c_i(x) at x (0 without constraints; <= 0 is feasible)
+    values: np.ndarray = None     #: for :func:`minimax`: each f_k at x
 
     @property
     def success(self):
@@ -66,7 +82,8 @@ def algorithms():
 
 
 def tune(objective, x0, bounds, *, algorithm="LN_BOBYQA", gradient=None, max_evaluations=200,
-         xtol=1e-8, ftol=0.0, stopval=None, initial_step=None, local_algorithm=None, progress=False):
+         xtol=1e-8, ftol=0.0, stopval=None, initial_step=None, local_algorithm=None, progress=False,
+         constraints=(), constraint_tol=1e-8, penalty=None):
     """Minimises ``objective(x)`` over ``bounds`` from ``x0`` with an NLopt algorithm.
 
     ``bounds`` is a sequence of ``(lower, upper)`` pairs, one per parameter (finite,
@@ -77,7 +94,13 @@ def tune(objective, x0, bounds, *, algorithm="LN_BOBYQA", gradient=None, max_eva
     optimiser of algorithms that need one (``"G_MLSL_LDS"``, ``"AUGLAG"``).
     ``progress=True`` shows a tqdm bar of the evaluations with the best value so far.
 
-    The objective must return finite values: map a failed stride to a finite penalty.
+    ``constraints`` are callables ``c(x)``, feasible where ``c(x) <= 0`` (to
+    ``constraint_tol``); with a gradient-based algorithm each returns ``(value,
+    gradient)``. Only NLopt's constrained algorithms take them (``LD_SLSQP``, ``LD_MMA``,
+    ``LD_CCSAQ``, ``LN_COBYLA``, ``GN_ISRES``, ``AUGLAG``).
+
+    The objective must return finite values. A failed stride (``StrideError``) at a trial
+    point is infeasible: it gets ``penalty`` (see the module docstring).
     """
     if not callable(objective):
         raise TypeError(f"objective: expected a callable f(x) -> float, got {objective!r}")
@@ -110,19 +133,40 @@ def tune(objective, x0, bounds, *, algorithm="LN_BOBYQA", gradient=None, max_eva
                          "or choose a derivative-free algorithm (LN_..., GN_...)")
     if gradient is not None and gradient is not True and not callable(gradient):
         raise TypeError(f"gradient: expected None, True or a callable g(x), got {gradient!r}")
+    constraints = tuple(constraints)
+    for c in constraints:
+        if not callable(c):
+            raise TypeError(f"constraints: expected callables c(x) (<= 0 feasible), got {c!r}")
+    constraint_tol = check.positive("constraint_tol", constraint_tol)
+    penalty = None if penalty is None else check.finite("penalty", penalty)
 
     bar = None
     if progress:
         from tqdm.auto import tqdm
         bar = tqdm(total=max_evaluations, desc=f"tune ({algorithm})", leave=False)
     best = [np.inf]
+    worst = [-np.inf]
+    failures = [0]
 
     def value(x):
-        v = objective(x)
+        try:
+            v = objective(x)
+        except (_core.StrideError, _core.ConvergenceError) as e:
+            failures[0] += 1
+            if penalty is not None:
+                return penalty, np.zeros(n)
+            if not np.isfinite(worst[0]):
+                raise ValueError(f"x0: the objective fails at the starting point {x.tolist()} "
+                                 f"({type(e).__name__}: {e}); start from a feasible point") from e
+            return worst[0] + abs(worst[0]) + 1.0, np.zeros(n)
         if gradient is True:
             v, g = v
-            return float(v), np.asarray(g, float)
-        return float(v), None
+            v, g = float(v), np.asarray(g, float)
+        else:
+            v, g = float(v), None
+        if np.isfinite(v):
+            worst[0] = max(worst[0], v)
+        return v, g
 
     def f(x):
         x = np.array(x, float)
@@ -142,16 +186,137 @@ def tune(objective, x0, bounds, *, algorithm="LN_BOBYQA", gradient=None, max_eva
     try:
         r = _core.minimize(f, x0, b[:, 0].copy(), b[:, 1].copy(), uses_gradient, algorithm,
                            local_algorithm or "", max_evaluations, float(xtol), float(ftol), 0.0,
-                           float(stopval), step)
+                           float(stopval), step, [_constraint(c, uses_gradient) for c in constraints],
+                           float(constraint_tol))
     finally:
         if bar is not None:
             bar.close()
     res = TuneResult(x=np.array(r.x), fun=float(r.fun), code=int(r.code), message=r.message,
                      evaluations=int(r.evaluations), history=np.array(r.history_f),
-                     history_x=np.array(r.history_x).reshape(-1, n), algorithm=algorithm)
+                     history_x=np.array(r.history_x).reshape(-1, n), algorithm=algorithm,
+                     failures=failures[0], max_constraint=float(r.max_constraint))
     owner = objective if isinstance(objective, SpectralRadius) else getattr(objective, "__self__", None)
     if isinstance(owner, SpectralRadius):      # the objective or its value_and_gradient
         res.eigenvalues = owner.eigenvalues(res.x)
+    return res
+
+
+def _constraint(c, uses_gradient):
+    def wrapped(x):
+        out = c(np.array(x, float))
+        if uses_gradient:
+            v, g = out
+            return float(v), np.asarray(g, float)
+        return float(out)
+    return wrapped
+
+
+def minimax(objectives, x0, bounds, *, algorithm="LD_SLSQP", max_evaluations=200, xtol=1e-8,
+            t_bounds=None, constraint_tol=1e-10, progress=False):
+    """Minimises ``max_k f_k(x)`` over ``bounds`` in the epigraph form
+    ``min_{x,t} t`` subject to ``f_k(x) - t <= 0``: smooth wherever each f_k is, so a
+    gradient-based algorithm converges to the minimax point (where the worst objectives
+    are equal) instead of stalling on the kink of the max.
+
+    ``objectives`` are :class:`SpectralRadius` objectives (their exact gradients are used)
+    or callables: with a gradient-based ``algorithm`` (``LD_SLSQP`` default, ``LD_MMA``,
+    ``LD_CCSAQ``) each returns ``(value, gradient)``; with ``LN_COBYLA`` the value.
+    Each f_k is evaluated once per trial x (the constraints share the evaluation).
+    ``t_bounds`` bounds the epigraph variable t; by default it spans
+    ``[min_k f_k(x0) - 10 (1 + |F0|), F0 + 1 + |F0|]`` with ``F0 = max_k f_k(x0)``.
+    A failed stride at a trial point makes it infeasible (its f_k are taken as
+    ``F0 + 1 + |F0|``, the top of t's range, with zero gradients).
+
+    Returns a :class:`TuneResult`: ``x`` (without t), ``fun`` = max_k f_k(x), ``values``
+    (each f_k at x), ``history`` of max_k f_k over the trial points, ``code``, and for
+    SpectralRadius objectives the eigenvalues of the worst one at x.
+    """
+    objectives = tuple(objectives)
+    if not objectives:
+        raise ValueError("objectives: expected at least one")
+    for f in objectives:
+        if not callable(f):
+            raise TypeError(f"objectives: expected SpectralRadius objectives or callables, got {f!r}")
+    x0 = check.vector("x0", x0)
+    n = len(x0)
+    if n == 0:
+        raise ValueError("x0: expected at least one parameter")
+    if not isinstance(algorithm, str):
+        raise TypeError(f"algorithm: expected an NLopt algorithm name, got {algorithm!r}")
+    check.choice("algorithm", algorithm, algorithms())
+    uses_gradient = _core.minimize_algorithm_uses_gradient(algorithm)
+    fns = [f.value_and_gradient if (uses_gradient and isinstance(f, SpectralRadius)) else f
+           for f in objectives]
+    cache = {"key": None, "out": None}
+    trials_x, trials_f = [], []
+    top = [None]
+    failures = [0]
+
+    def evaluate(x):
+        key = np.asarray(x, float).tobytes()
+        if cache["key"] != key:
+            out = []
+            for f in fns:
+                try:
+                    r = f(np.array(x, float))
+                    out.append((float(r[0]), np.asarray(r[1], float)) if uses_gradient else (float(r), None))
+                except (_core.StrideError, _core.ConvergenceError):
+                    if top[0] is None:
+                        raise
+                    failures[0] += 1
+                    out.append((top[0], np.zeros(n)))
+            cache["key"], cache["out"] = key, out
+            trials_x.append(np.array(x, float))
+            trials_f.append(max(v for v, _ in out))
+        return cache["out"]
+
+    try:
+        v0 = [v for v, _ in evaluate(x0)]
+    except (_core.StrideError, _core.ConvergenceError) as e:
+        raise ValueError(f"x0: an objective fails at the starting point {x0.tolist()} "
+                         f"({type(e).__name__}: {e}); start from a feasible point") from e
+    F0 = max(v0)
+    top[0] = F0 + 1.0 + abs(F0)
+    if t_bounds is None:
+        t_lo, t_hi = min(v0) - 10.0 * (1.0 + abs(F0)), top[0]
+    else:
+        t_lo, t_hi = (check.finite("t_bounds", t) for t in t_bounds)
+        if not t_lo < t_hi or not t_lo <= F0 <= t_hi:
+            raise ValueError(f"t_bounds: expected lower < upper around max_k f_k(x0) = {F0}, got {t_bounds!r}")
+    try:
+        b = np.array(bounds, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"bounds: expected {n} (lower, upper) pairs of numbers, got {bounds!r}") from None
+    if b.shape != (n, 2):
+        raise ValueError(f"bounds: expected {n} (lower, upper) pairs, got shape {b.shape}")
+
+    def epigraph(y):
+        if uses_gradient:
+            g = np.zeros(n + 1)
+            g[n] = 1.0
+            return float(y[n]), g
+        return float(y[n])
+
+    def branch(k):
+        def c(y):
+            v, g = evaluate(y[:n])[k]
+            if uses_gradient:
+                return v - y[n], np.append(g, -1.0)
+            return v - y[n]
+        return c
+
+    r = tune(epigraph, np.append(x0, min(F0, t_hi)), np.vstack([b, [t_lo, t_hi]]), algorithm=algorithm,
+             gradient=True if uses_gradient else None, max_evaluations=max_evaluations, xtol=xtol,
+             progress=progress, constraints=[branch(k) for k in range(len(fns))],
+             constraint_tol=constraint_tol)
+    x = r.x[:n]
+    vals = np.array([v for v, _ in evaluate(x)])
+    res = TuneResult(x=x, fun=float(vals.max()), code=r.code, message=r.message, evaluations=len(trials_f),
+                     history=np.array(trials_f), history_x=np.array(trials_x).reshape(-1, n),
+                     algorithm=algorithm, failures=failures[0], max_constraint=r.max_constraint, values=vals)
+    worst = objectives[int(np.argmax(vals))]
+    if isinstance(worst, SpectralRadius):
+        res.eigenvalues = worst.eigenvalues(x)
     return res
 
 

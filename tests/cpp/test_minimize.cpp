@@ -99,5 +99,83 @@ TEST(Minimize, EveryCodeHasAMessage) {
   EXPECT_NE(nlopt_code_message(42).find("unknown"), std::string::npos);
 }
 
+// min x0 + x1 subject to x0^2 + x1^2 <= 1: the minimiser is -(1, 1)/sqrt(2), where the
+// constraint is active, with value -sqrt(2) (Lagrange: the gradient (1, 1) is parallel to x).
+double plane(const Vec& x, Vec* g) {
+  if (g) *g = Vec::Ones(2);
+  return x[0] + x[1];
+}
+double disc(const Vec& x, Vec* g) {
+  if (g) *g = 2.0 * x;
+  return x.squaredNorm() - 1.0;
+}
+
+TEST(Minimize, InequalityConstraintsGiveTheLagrangePoint) {
+  for (const char* algorithm : {"LD_SLSQP", "LD_MMA", "LN_COBYLA"}) {
+    MinimizeOptions o;
+    o.algorithm = algorithm;
+    o.max_evaluations = 4000;
+    o.xtol_rel = 1e-10;
+    const MinimizeResult r = minimize(plane, Vec::Zero(2), Vec::Constant(2, -2.0), Vec::Constant(2, 2.0), o,
+                                      {disc}, 1e-10);
+    // xtol 1e-10 and the constraint tolerance 1e-10: 1e-6 covers COBYLA's linear models.
+    EXPECT_NEAR(r.x[0], -std::sqrt(0.5), 1e-6) << algorithm;
+    EXPECT_NEAR(r.x[1], -std::sqrt(0.5), 1e-6) << algorithm;
+    EXPECT_NEAR(r.fun, -std::sqrt(2.0), 1e-6) << algorithm;
+    EXPECT_LE(r.max_constraint, 1e-8) << algorithm;
+    EXPECT_NEAR(r.max_constraint, 0.0, 1e-6) << algorithm;   // active
+    EXPECT_GT(r.constraint_evaluations, 0) << algorithm;
+  }
+}
+
+TEST(Minimize, EpigraphFormSolvesAMinimax) {
+  // min_x max((x - 1)^2, (x + 1)^2) over [-3, 3]: x = 0, value 1, where the max has a kink.
+  // As min_{x,t} t with (x -+ 1)^2 - t <= 0 it is smooth, and SLSQP finds it to the tolerance.
+  auto t_only = [](const Vec& y, Vec* g) {
+    if (g) *g = (Vec(2) << 0.0, 1.0).finished();
+    return y[1];
+  };
+  auto branch = [](double s) {
+    return Objective([s](const Vec& y, Vec* g) {
+      const double d = y[0] - s;
+      if (g) *g = (Vec(2) << 2.0 * d, -1.0).finished();
+      return d * d - y[1];
+    });
+  };
+  MinimizeOptions o;
+  o.algorithm = "LD_SLSQP";
+  o.xtol_rel = 1e-12;
+  o.max_evaluations = 500;
+  const MinimizeResult r = minimize(t_only, (Vec(2) << 2.0, 10.0).finished(), (Vec(2) << -3.0, 0.0).finished(),
+                                    (Vec(2) << 3.0, 20.0).finished(), o, {branch(1.0), branch(-1.0)}, 1e-12);
+  EXPECT_NEAR(r.x[0], 0.0, 1e-8);
+  EXPECT_NEAR(r.fun, 1.0, 1e-8);
+}
+
+TEST(Minimize, ConstraintsAreRefusedByAlgorithmsWithoutThem) {
+  MinimizeOptions o;
+  o.algorithm = "LN_BOBYQA";
+  try {
+    minimize(plane, Vec::Zero(2), Vec::Constant(2, -2.0), Vec::Constant(2, 2.0), o, {disc});
+    FAIL() << "no exception";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("LN_BOBYQA"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("constraints"), std::string::npos) << e.what();
+  }
+  o.algorithm = "LD_SLSQP";
+  EXPECT_THROW(minimize(plane, Vec::Zero(2), Vec::Constant(2, -2.0), Vec::Constant(2, 2.0), o, {disc}, 0.0),
+               InvalidArgument);
+  // A constraint that throws stops the optimiser and its exception comes out unchanged.
+  auto bad = [](const Vec&, Vec*) -> double { throw std::runtime_error("constraint failed"); };
+  EXPECT_THROW(minimize(plane, Vec::Zero(2), Vec::Constant(2, -2.0), Vec::Constant(2, 2.0), o, {bad}),
+               std::runtime_error);
+  auto nan = [](const Vec&, Vec* g) {
+    if (g) g->setZero();
+    return std::nan("");
+  };
+  EXPECT_THROW(minimize(plane, Vec::Zero(2), Vec::Constant(2, -2.0), Vec::Constant(2, 2.0), o, {nan}),
+               InvalidArgument);
+}
+
 }  // namespace
 }  // namespace stridemap

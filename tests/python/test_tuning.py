@@ -139,3 +139,92 @@ def test_progress_bar_does_not_change_the_result(capsys):
     np.testing.assert_array_equal(a.x, b.x)
     np.testing.assert_array_equal(a.history, b.history)
     assert "tune (LN_BOBYQA)" in capsys.readouterr().err
+
+
+def test_a_failed_stride_at_a_trial_point_is_infeasible_not_a_crash():
+    # f = (x - 0.5)^2 where the "stride" succeeds (|x| <= 0.8), StrideError elsewhere.
+    # DIRECT samples the whole interval, so it meets the failures; the minimum is at 0.5.
+    def f(x):
+        if abs(x[0]) > 0.8:
+            raise sm.StrideError(f"fell at x = {x[0]}")
+        return (x[0] - 0.5) ** 2
+
+    r = sm.tune(f, [0.0], [(-1, 1)], algorithm="GN_DIRECT_L", max_evaluations=300, xtol=1e-6)
+    assert r.failures > 0
+    assert abs(r.x[0] - 0.5) < 1e-3
+    failed = np.abs(r.history_x[:, 0]) > 0.8
+    assert failed.sum() == r.failures
+    # A failed point is worse than every feasible value seen before it.
+    for i in np.flatnonzero(failed):
+        assert r.history[i] > np.max(r.history[:i][~failed[:i]])
+    r = sm.tune(f, [0.0], [(-1, 1)], algorithm="GN_DIRECT_L", max_evaluations=300, penalty=7.0)
+    assert np.all(r.history[np.abs(r.history_x[:, 0]) > 0.8] == 7.0)
+    with pytest.raises(ValueError, match="x0"):
+        sm.tune(f, [0.9], [(-1, 1)])
+    with pytest.raises(ValueError, match="penalty"):
+        sm.tune(f, [0.0], [(-1, 1)], penalty=float("inf"))
+
+
+def test_constraints_give_the_lagrange_point():
+    # min x + y on the unit disc: -(1, 1)/sqrt(2) (the constraint is active there).
+    obj = lambda x: (x[0] + x[1], np.ones(2))                  # noqa: E731
+    disc = lambda x: (x @ x - 1.0, 2 * np.asarray(x))         # noqa: E731
+    r = sm.tune(obj, [0.0, 0.0], [(-2, 2), (-2, 2)], algorithm="LD_SLSQP", gradient=True,
+                constraints=[disc], xtol=1e-12, constraint_tol=1e-12)
+    assert np.allclose(r.x, -np.sqrt(0.5), atol=1e-8)
+    assert r.fun == pytest.approx(-np.sqrt(2), abs=1e-8)
+    assert abs(r.max_constraint) < 1e-8
+    r = sm.tune(lambda x: x[0] + x[1], [0.0, 0.0], [(-2, 2), (-2, 2)], algorithm="LN_COBYLA",
+                constraints=[lambda x: x @ x - 1.0], max_evaluations=2000, xtol=1e-10)
+    assert np.allclose(r.x, -np.sqrt(0.5), atol=1e-5)
+    with pytest.raises(ValueError, match="constraints.*LN_BOBYQA|LN_BOBYQA.*constraints"):
+        sm.tune(lambda x: x[0], [0.0], [(-1, 1)], constraints=[lambda x: x[0]])
+    with pytest.raises(TypeError, match="constraints"):
+        sm.tune(lambda x: x[0], [0.0], [(-1, 1)], algorithm="LN_COBYLA", constraints=[1.0])
+
+
+def test_minimax_solves_the_kink_exactly_with_gradients():
+    # max((x-1)^2 + y^2, (x+1)^2 + y^2) has its minimum 1 at (0, 0), on the kink of the max.
+    # The epigraph form is smooth: SLSQP lands on it to the tolerance.
+    f1 = lambda x: ((x[0] - 1) ** 2 + x[1] ** 2, np.array([2 * (x[0] - 1), 2 * x[1]]))   # noqa: E731
+    f2 = lambda x: ((x[0] + 1) ** 2 + x[1] ** 2, np.array([2 * (x[0] + 1), 2 * x[1]]))   # noqa: E731
+    for algorithm in ("LD_SLSQP", "LD_MMA"):
+        r = sm.tuning.minimax([f1, f2], [0.7, 0.3], [(-3, 3), (-3, 3)], algorithm=algorithm,
+                              max_evaluations=500, xtol=1e-12)
+        assert np.abs(r.x).max() < 1e-6, algorithm
+        # Near (0, 0), f_1,2 = 1 -+ 2x + x^2 + y^2: |x|, |y| < 1e-6 bounds |f - 1| by 2.1e-6.
+        assert r.fun == pytest.approx(1.0, abs=2.1e-6), algorithm
+        assert r.values == pytest.approx([1.0, 1.0], abs=2.1e-6)    # both active at the minimax
+        assert r.history[0] == pytest.approx(max(f1([0.7, 0.3])[0], f2([0.7, 0.3])[0]))
+    v1 = lambda x: (x[0] - 1) ** 2 + x[1] ** 2   # noqa: E731
+    v2 = lambda x: (x[0] + 1) ** 2 + x[1] ** 2   # noqa: E731
+    r = sm.tuning.minimax([v1, v2], [0.7, 0.3], [(-3, 3), (-3, 3)], algorithm="LN_COBYLA",
+                          max_evaluations=2000, xtol=1e-10)
+    assert r.fun == pytest.approx(1.0, abs=1e-6)
+    with pytest.raises(ValueError, match="objectives"):
+        sm.tuning.minimax([], [0.0], [(-1, 1)])
+    with pytest.raises(ValueError, match="t_bounds"):
+        sm.tuning.minimax([v1], [0.0, 0.0], [(-1, 1), (-1, 1)], algorithm="LN_COBYLA", t_bounds=(5, 6))
+
+
+def test_minimax_over_two_gaits_with_exact_spectral_radius_gradients(level_gait):
+    # The robust gain c of (32)-(33) for two gaits. The root loci (an independent 301-gain
+    # sweep) bound the minimax from above; here the 1.2 m/s gait dominates (the 1.24 m/s one
+    # is below it at its optimum), so the KKT conditions say the minimax is the 1.2 m/s
+    # gait's own minimum, with the other constraint inactive.
+    g, P = level_gait
+    m = g.model
+    g2 = sm.find_gait(m, forward_speed=1.24, touchdown=(0.172, 0.26))
+    P2 = sm.ReturnMap(m, sm.policies.SymmetricTouchdown(g2, c=0.5))
+    f1 = sm.tuning.SpectralRadius(P, g.z, "c", trivial=(1.0, 1.0))
+    f2 = sm.tuning.SpectralRadius(P2, g2.z, "c", trivial=(1.0, 1.0))
+    rl1, rl2 = sm.root_locus(g), sm.root_locus(g2)
+    grid = np.maximum(rl1.spectral_radius, rl2.spectral_radius)
+    r = sm.tuning.minimax([f1, f2], [0.5], [(-0.99, 0.99)], xtol=1e-10)
+    assert r.fun <= grid.min() + 1e-9
+    assert abs(r.x[0] - rl1.c[np.argmin(grid)]) <= 0.01
+    assert r.values[1] < r.values[0] - 1e-3                        # inactive
+    alone = sm.tune(f1.value_and_gradient, [0.5], [(-0.99, 0.99)], algorithm="LD_SLSQP", gradient=True,
+                    xtol=1e-10)
+    assert r.fun == pytest.approx(alone.fun, abs=1e-9)
+    assert np.max(np.abs(r.eigenvalues)) == pytest.approx(r.fun, abs=1e-12)

@@ -2,6 +2,7 @@
 
 #include <nlopt.h>
 
+#include <algorithm>
 #include <cmath>
 #include <exception>
 
@@ -51,6 +52,44 @@ double callback(unsigned n, const double* x, double* grad, void* data) {
   d->result->history_f.push_back(value);
   d->result->history_x.push_back(d->x);
   ++d->result->evaluations;
+  return value;
+}
+
+// One inequality constraint c(x) <= 0: its callback records failures like the objective's.
+struct ConstraintData {
+  const Objective* c;
+  Data* owner;
+};
+
+double constraint_callback(unsigned n, const double* x, double* grad, void* data) {
+  auto* cd = static_cast<ConstraintData*>(data);
+  Data* d = cd->owner;
+  if (d->error) {  // an earlier callback failed: NLopt is stopping
+    if (grad) std::fill(grad, grad + n, 0.0);
+    return 0.0;
+  }
+  Vec xv = Eigen::Map<const Vec>(x, n);
+  double value = 0.0;
+  try {
+    Vec g;
+    if (grad) g.setZero(n);
+    value = (*cd->c)(xv, grad ? &g : nullptr);
+    if (!std::isfinite(value))
+      throw InvalidArgument("constraints", "a constraint returned " + std::to_string(value) +
+                                               " (a non-finite value)");
+    if (grad) {
+      if (g.size() != static_cast<Eigen::Index>(n) || !g.allFinite())
+        throw InvalidArgument("constraints", "a constraint's gradient: expected " + std::to_string(n) +
+                                                 " finite values");
+      Eigen::Map<Vec>(grad, n) = g;
+    }
+  } catch (...) {
+    d->error = std::current_exception();
+    nlopt_force_stop(d->opt);
+    if (grad) std::fill(grad, grad + n, 0.0);
+    return 0.0;
+  }
+  ++d->result->constraint_evaluations;
   return value;
 }
 
@@ -110,7 +149,17 @@ std::string nlopt_code_message(int code) {
 
 MinimizeResult minimize(const Objective& f, const Vec& x0, const Vec& lower, const Vec& upper,
                         const MinimizeOptions& options) {
+  return minimize(f, x0, lower, upper, options, {}, 1e-8);
+}
+
+MinimizeResult minimize(const Objective& f, const Vec& x0, const Vec& lower, const Vec& upper,
+                        const MinimizeOptions& options, const std::vector<Objective>& inequality,
+                        double constraint_tolerance) {
   options.validate();
+  if (!(constraint_tolerance > 0) || !std::isfinite(constraint_tolerance))
+    throw InvalidArgument("constraint_tolerance", "must be finite and > 0");
+  for (const Objective& c : inequality)
+    if (!c) throw InvalidArgument("constraints", "an empty constraint function");
   const Eigen::Index n = x0.size();
   if (n < 1) throw InvalidArgument("x0", "expected at least one parameter");
   if (!x0.allFinite()) throw InvalidArgument("x0", "must be finite");
@@ -144,6 +193,18 @@ MinimizeResult minimize(const Objective& f, const Vec& x0, const Vec& lower, con
   check(nlopt_set_ftol_abs(opt, options.ftol_abs), "nlopt_set_ftol_abs");
   check(nlopt_set_stopval(opt, options.stopval), "nlopt_set_stopval");
   if (options.initial_step.size()) check(nlopt_set_initial_step(opt, options.initial_step.data()), "nlopt_set_initial_step");
+  std::vector<ConstraintData> constraint_data;
+  constraint_data.reserve(inequality.size());
+  for (const Objective& c : inequality) {
+    constraint_data.push_back(ConstraintData{&c, &data});
+    const nlopt_result r =
+        nlopt_add_inequality_constraint(opt, constraint_callback, &constraint_data.back(), constraint_tolerance);
+    if (r == NLOPT_INVALID_ARGS)
+      throw InvalidArgument("constraints", "the algorithm " + options.algorithm +
+                                               " does not accept inequality constraints (use LD_SLSQP, LD_MMA, "
+                                               "LD_CCSAQ, LN_COBYLA, GN_ISRES or AUGLAG)");
+    check(r, "nlopt_add_inequality_constraint");
+  }
   if (!options.local_algorithm.empty()) {
     local = nlopt_create(algorithm_of(options.local_algorithm, "local_algorithm"), static_cast<unsigned>(n));
     if (!local) throw ConvergenceError("nlopt_create failed for " + options.local_algorithm);
@@ -164,6 +225,10 @@ MinimizeResult minimize(const Objective& f, const Vec& x0, const Vec& lower, con
   if (result.evaluations == 0) throw ConvergenceError("nlopt_optimize returned without evaluating the objective");
   result.x = x;
   result.fun = fval;
+  if (!inequality.empty()) {  // the constraints at the result, evaluated once more
+    result.max_constraint = -HUGE_VAL;
+    for (const Objective& c : inequality) result.max_constraint = std::max(result.max_constraint, c(x, nullptr));
+  }
   result.code = static_cast<int>(code);
   result.message = nlopt_code_message(code);
   return result;

@@ -12,6 +12,12 @@
 ///   NLOPT_OUT_OF_MEMORY (-3) throw ConvergenceError naming the code;
 /// - an exception thrown by the objective stops the optimiser (NLOPT_FORCED_STOP) and is
 ///   rethrown unchanged after it returns.
+/// Inequality constraints c_i(x) <= 0 (same signature as the objective; gradients are asked
+/// for when the algorithm uses them) are accepted by the algorithms NLopt allows them for
+/// (LD_SLSQP, LD_MMA, LD_CCSAQ, LN_COBYLA, GN_ISRES, GN_ORIG_DIRECT(_L), AUGLAG); any other
+/// algorithm given constraints is an InvalidArgument. They turn a minimax problem
+/// min_x max_k f_k(x) into a smooth one, min_{x,t} t with f_k(x) - t <= 0 (the epigraph form),
+/// which the gradient-based algorithms solve exactly where the f_k are smooth.
 /// The objective must be finite at every point it returns; a non-finite value is an
 /// InvalidArgument naming x (a failed stride should be mapped to a finite penalty by the
 /// objective itself, since NLopt's algorithms do not accept infinities).
@@ -49,6 +55,8 @@ struct MinimizeResult {
   int evaluations = 0;             ///< objective evaluations
   std::vector<double> history_f;   ///< f at every evaluation, in order
   std::vector<Vec> history_x;      ///< x at every evaluation, in order
+  int constraint_evaluations = 0;  ///< evaluations of the constraints (all of them, together)
+  double max_constraint = 0.0;     ///< max_i c_i(x) at the result (0 without constraints)
 };
 
 /// Whether @p algorithm (an NLopt name) is known to this NLopt, and whether it uses gradients.
@@ -62,5 +70,11 @@ std::string nlopt_code_message(int code);
 /// Minimises @p f over lower <= x <= upper from @p x0 (clipped to the bounds).
 MinimizeResult minimize(const Objective& f, const Vec& x0, const Vec& lower, const Vec& upper,
                         const MinimizeOptions& options);
+
+/// The same, subject to @p inequality constraints c_i(x) <= 0, each satisfied to
+/// @p constraint_tolerance (> 0) at NLopt's stopping point.
+MinimizeResult minimize(const Objective& f, const Vec& x0, const Vec& lower, const Vec& upper,
+                        const MinimizeOptions& options, const std::vector<Objective>& inequality,
+                        double constraint_tolerance = 1e-8);
 
 }  // namespace stridemap
