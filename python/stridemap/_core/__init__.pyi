@@ -641,6 +641,9 @@ class MinimizeResult:
     def code(self) -> int:
         ...
     @property
+    def constraint_evaluations(self) -> int:
+        ...
+    @property
     def evaluations(self) -> int:
         ...
     @property
@@ -651,6 +654,9 @@ class MinimizeResult:
         ...
     @property
     def history_x(self) -> list[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]]:
+        ...
+    @property
+    def max_constraint(self) -> float:
         ...
     @property
     def message(self) -> str:
@@ -808,7 +814,7 @@ def fix_parameter(index: typing.SupportsInt | typing.SupportsIndex, target: typi
     """
     Extra equation alpha[index] = target.
     """
-def minimize(f: collections.abc.Callable, x0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], lower: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], upper: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], use_gradient: bool, algorithm: str, local_algorithm: str, max_evaluations: typing.SupportsInt | typing.SupportsIndex, xtol_rel: typing.SupportsFloat | typing.SupportsIndex, ftol_rel: typing.SupportsFloat | typing.SupportsIndex, ftol_abs: typing.SupportsFloat | typing.SupportsIndex, stopval: typing.SupportsFloat | typing.SupportsIndex, initial_step: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> ...:
+def minimize(f: collections.abc.Callable, x0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], lower: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], upper: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], use_gradient: bool, algorithm: str, local_algorithm: str, max_evaluations: typing.SupportsInt | typing.SupportsIndex, xtol_rel: typing.SupportsFloat | typing.SupportsIndex, ftol_rel: typing.SupportsFloat | typing.SupportsIndex, ftol_abs: typing.SupportsFloat | typing.SupportsIndex, stopval: typing.SupportsFloat | typing.SupportsIndex, initial_step: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], constraints: collections.abc.Sequence[collections.abc.Callable] = [], constraint_tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-08) -> ...:
     """
     Bound-constrained minimisation over NLopt (see stridemap.tune).
     """
