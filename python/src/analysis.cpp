@@ -48,27 +48,22 @@ void init_analysis(py::module_& m) {
         o.ftol_abs = ftol_abs;
         o.stopval = stopval;
         o.initial_step = initial_step;
-        // The objective is Python: it runs with the GIL held (no release around NLopt).
-        // With use_gradient, f(x) returns (value, gradient); otherwise the value.
-        Objective obj = [&](const Vec& x, Vec* grad) -> double {
-          py::object r = f(x);
-          if (!use_gradient) return r.cast<double>();
-          auto t = r.cast<py::tuple>();
-          if (t.size() != 2) throw InvalidArgument("objective", "expected (value, gradient) with gradient=True");
-          if (grad) *grad = t[1].cast<Vec>();
-          return t[0].cast<double>();
-        };
-        // Constraints c(x) <= 0 follow the same convention: (value, gradient) with use_gradient.
-        std::vector<Objective> inequality;
-        for (const py::function& c : constraints)
-          inequality.emplace_back([c, use_gradient](const Vec& x, Vec* grad) -> double {
-            py::object r = c(x);
+        // The objective and the constraints c(x) <= 0 are Python: they run with the GIL held
+        // (no release around NLopt). With use_gradient, each returns (value, gradient);
+        // otherwise the value.
+        auto wrap = [use_gradient](const py::function& fn, const char* what) -> Objective {
+          return [fn, use_gradient, what](const Vec& x, Vec* grad) -> double {
+            py::object r = fn(x);
             if (!use_gradient) return r.cast<double>();
             auto t = r.cast<py::tuple>();
-            if (t.size() != 2) throw InvalidArgument("constraints", "expected (value, gradient) with gradient=True");
+            if (t.size() != 2) throw InvalidArgument(what, "expected (value, gradient) with gradient=True");
             if (grad) *grad = t[1].cast<Vec>();
             return t[0].cast<double>();
-          });
+          };
+        };
+        const Objective obj = wrap(f, "objective");
+        std::vector<Objective> inequality;
+        for (const py::function& c : constraints) inequality.push_back(wrap(c, "constraints"));
         return minimize(obj, x0, lower, upper, o, inequality, constraint_tolerance);
       },
       py::arg("f"), py::arg("x0"), py::arg("lower"), py::arg("upper"), py::arg("use_gradient"),

@@ -81,6 +81,29 @@ def algorithms():
     return list(_core.minimize_algorithms())
 
 
+def _start_and_bounds(x0, bounds):
+    """x0 as a vector and bounds as an (n, 2) array, checked."""
+    x0 = check.vector("x0", x0)
+    n = len(x0)
+    if n == 0:
+        raise ValueError("x0: expected at least one parameter")
+    try:
+        b = np.array(bounds, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"bounds: expected {n} (lower, upper) pairs of numbers, got {bounds!r}") from None
+    if b.shape != (n, 2):
+        raise ValueError(f"bounds: expected {n} (lower, upper) pairs, got shape {b.shape}")
+    if not np.all(np.isfinite(b)) or not np.all(b[:, 0] < b[:, 1]):
+        raise ValueError(f"bounds: each pair must be finite with lower < upper, got {b.tolist()}")
+    return x0, b
+
+
+def _algorithm(algorithm):
+    if not isinstance(algorithm, str):
+        raise TypeError(f"algorithm: expected an NLopt algorithm name, got {algorithm!r}")
+    check.choice("algorithm", algorithm, algorithms())
+
+
 def tune(objective, x0, bounds, *, algorithm="LN_BOBYQA", gradient=None, max_evaluations=200,
          xtol=1e-8, ftol=0.0, stopval=None, initial_step=None, local_algorithm=None, progress=False,
          constraints=(), constraint_tol=1e-8, penalty=None):
@@ -104,21 +127,9 @@ def tune(objective, x0, bounds, *, algorithm="LN_BOBYQA", gradient=None, max_eva
     """
     if not callable(objective):
         raise TypeError(f"objective: expected a callable f(x) -> float, got {objective!r}")
-    x0 = check.vector("x0", x0)
+    x0, b = _start_and_bounds(x0, bounds)
     n = len(x0)
-    if n == 0:
-        raise ValueError("x0: expected at least one parameter")
-    try:
-        b = np.array(bounds, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"bounds: expected {n} (lower, upper) pairs of numbers, got {bounds!r}") from None
-    if b.shape != (n, 2):
-        raise ValueError(f"bounds: expected {n} (lower, upper) pairs, got shape {b.shape}")
-    if not np.all(np.isfinite(b)) or not np.all(b[:, 0] < b[:, 1]):
-        raise ValueError(f"bounds: each pair must be finite with lower < upper, got {b.tolist()}")
-    if not isinstance(algorithm, str):
-        raise TypeError(f"algorithm: expected an NLopt algorithm name, got {algorithm!r}")
-    check.choice("algorithm", algorithm, algorithms())
+    _algorithm(algorithm)
     if local_algorithm is not None:
         check.choice("local_algorithm", local_algorithm, algorithms())
     max_evaluations = check.count("max_evaluations", max_evaluations)
@@ -237,13 +248,9 @@ def minimax(objectives, x0, bounds, *, algorithm="LD_SLSQP", max_evaluations=200
     for f in objectives:
         if not callable(f):
             raise TypeError(f"objectives: expected SpectralRadius objectives or callables, got {f!r}")
-    x0 = check.vector("x0", x0)
+    x0, b = _start_and_bounds(x0, bounds)
     n = len(x0)
-    if n == 0:
-        raise ValueError("x0: expected at least one parameter")
-    if not isinstance(algorithm, str):
-        raise TypeError(f"algorithm: expected an NLopt algorithm name, got {algorithm!r}")
-    check.choice("algorithm", algorithm, algorithms())
+    _algorithm(algorithm)
     uses_gradient = _core.minimize_algorithm_uses_gradient(algorithm)
     fns = [f.value_and_gradient if (uses_gradient and isinstance(f, SpectralRadius)) else f
            for f in objectives]
@@ -283,13 +290,6 @@ def minimax(objectives, x0, bounds, *, algorithm="LD_SLSQP", max_evaluations=200
         t_lo, t_hi = (check.finite("t_bounds", t) for t in t_bounds)
         if not t_lo < t_hi or not t_lo <= F0 <= t_hi:
             raise ValueError(f"t_bounds: expected lower < upper around max_k f_k(x0) = {F0}, got {t_bounds!r}")
-    try:
-        b = np.array(bounds, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"bounds: expected {n} (lower, upper) pairs of numbers, got {bounds!r}") from None
-    if b.shape != (n, 2):
-        raise ValueError(f"bounds: expected {n} (lower, upper) pairs, got shape {b.shape}")
-
     def epigraph(y):
         if uses_gradient:
             g = np.zeros(n + 1)
