@@ -32,7 +32,7 @@ from .minitaur import (ALPHA_SETS, DLQR_Q_4_4, DLQR_R_4_4, MOTOR_LIMITS, MotorLi
                        _controller, _on_terrain, stride_diagnostics, thesis_tables)
 
 __all__ = ["StepDownTrial", "step_down_trial", "max_step_down_within_limits", "StepDownDesign",
-           "StepDownObjective", "UNTUNED_X"]
+           "StepDownObjective", "UNTUNED_X", "TUNED_X", "TUNED_STEP_DOWN"]
 
 
 @dataclass(frozen=True)
@@ -271,3 +271,20 @@ class StepDownObjective:
             if m_hi > 1.0 >= m_lo:
                 lo += (hi - lo) * (1.0 - m_lo) / (m_hi - m_lo)
         return -lo
+
+
+#: The tuned parameters of :class:`StepDownDesign` (k, l, log10_q_velocity,
+#: log10_r_stiffness, log10_r_pivot, log10_r_length, log10_r_angle). Found by
+#: ``sm.tune(StepDownObjective(), UNTUNED_X, StepDownDesign.bounds, ...)``: GN_CRS2_LM (200
+#: evaluations, with the bisection capped at 6 cm) reached the cap at
+#: (1970.23509, 0.20623, 1.35096, 1.29023, 2.0, 1.83309, -0.2931); LN_BOBYQA from there (100
+#: evaluations, 290 s on 2 shared cores, code 5: the evaluation budget) with the cap at
+#: 10 cm gave this x, objective -0.06456 (6.46 cm interpolated to margin 1). NLopt's CRS2
+#: is not seeded: another 200-evaluation run reached 4.82 cm.
+TUNED_X = (1961.5596468579115, 0.20654981593151192, 1.2508992296939576, 1.3468031467498411, 2.0,
+           1.6767741653146853, -0.4286177264728786)
+
+#: The largest step down (m) :data:`TUNED_X` recovers from within the limits, to 1 mm
+#: (:func:`max_step_down_within_limits` with dense_dt = 5e-4 gives 0.06406): at 6.4 cm the
+#: peak torque is 3.497 N m, at 6.5 cm 3.52 N m (stride 2, posterior stance).
+TUNED_STEP_DOWN = 0.064
