@@ -286,5 +286,5 @@ TUNED_X = (1961.5596468579115, 0.20654981593151192, 1.2508992296939576, 1.346803
 
 #: The largest step down (m) :data:`TUNED_X` recovers from within the limits, to 1 mm
 #: (:func:`max_step_down_within_limits` with dense_dt = 5e-4 gives 0.06406): at 6.4 cm the
-#: peak torque is 3.497 N m, at 6.5 cm 3.52 N m (stride 2, posterior stance).
+#: peak torque is 3.4975 N m (stride 3, posterior stance), at 6.5 cm 3.518 N m (stride 2).
 TUNED_STEP_DOWN = 0.064
