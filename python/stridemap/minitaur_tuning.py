@@ -19,7 +19,10 @@ Quick start::
     from stridemap import minitaur_tuning as mt
     design = mt.StepDownDesign()
     C = design.controller(mt.TUNED_X)
-    print(mt.max_step_down_within_limits(C))
+    print(mt.max_step_down_within_limits(C))            # 0.064 m (untuned: 0.022 m)
+    print(mt.step_down_trial(C, 0.041).peak_torque)      # 3.116 N m (untuned: 4.910 N m)
+    f = mt.StepDownObjective(design)                     # x -> -(largest step within the limits)
+    r = sm.tune(f, mt.TUNED_X, design.bounds, max_evaluations=12)
 """
 import math
 from dataclasses import dataclass
@@ -28,7 +31,7 @@ import numpy as np
 
 from . import _core
 from . import _validate as check
-from .minitaur import (ALPHA_SETS, DLQR_Q_4_4, DLQR_R_4_4, MOTOR_LIMITS, MotorLimits, VirtualPivot, VppDlqr,
+from .minitaur import (ALPHA_SETS, DLQR_Q_4_4, DLQR_R_4_4, MOTOR_LIMITS, Minitaur, MotorLimits, VirtualPivot, VppDlqr,
                        _controller, _on_terrain, stride_diagnostics, thesis_tables)
 
 __all__ = ["StepDownTrial", "step_down_trial", "max_step_down_within_limits", "StepDownDesign",
@@ -43,7 +46,7 @@ class StepDownTrial:
     recovered: bool              #: no failure and |z_N - z*| < tol
     distance: float              #: |z_N - z*| (inf when a stride failed)
     failure: str                 #: the StrideError's message, or "" when every stride ran
-    peak_torque: float           #: N m, over the strides that ran
+    peak_torque: float           #: N m, over every stride (NaN when a stride failed)
     peak_friction_ratio: float   #: |GRF_h / GRF_v|
     peak_speed: float            #: rad/s
     torque_at: tuple             #: (stride, phase) of the peak torque (stride 0 is the first)
@@ -69,8 +72,9 @@ def step_down_trial(controller, depth, *, at=0.2, strides=100, tol=1e-3, dense_d
     for ``strides`` strides over a step down of ``depth`` (m, >= 0) at x = ``at`` (m), as
     :func:`stridemap.minitaur.recovers` does, and evaluates the motor torques and friction
     ratio of every stride (:func:`stridemap.minitaur.stride_diagnostics`, sampled every
-    ``dense_dt`` s and at every event). A stride that fails ends the trial: it does not
-    recover, and the peaks are those of the strides before it."""
+    ``dense_dt`` s and at every event). A stride that fails (fall, double stance, phase
+    order) ends the trial: it does not recover, ``failure`` holds the error's message and
+    the peaks are NaN."""
     _controller(controller)
     depth = check.nonnegative("depth", depth)
     at = check.finite("at", at)
@@ -166,9 +170,10 @@ class StepDownDesign:
 
     def __init__(self, *, rtol=1e-12):
         self.rtol = check.positive("rtol", rtol)
-        self.model = _core_minitaur()
+        self.model = Minitaur()
 
-    def x(self, x):
+    def validate(self, x):
+        """x as a vector of the design's parameters; ValueError when it is not one."""
         x = check.vector("x", x, len(self.names))
         if not x[0] > 0:
             raise ValueError(f"x: the stiffness k = x[0] must be > 0, got {x[0]:g}")
@@ -181,7 +186,7 @@ class StepDownDesign:
         gait cannot be solved for, StrideError when a stride fails."""
         from .gait import fixed_point
         from .return_map import ReturnMap
-        x = self.x(x)
+        x = self.validate(x)
         k, l = float(x[0]), float(x[1])
         P = ReturnMap(self.model, VirtualPivot(k, k, 0.0, 0.0, l, 1.8294), rtol=self.rtol, atol=self.rtol)
         fp = fixed_point(P, _Z_4_1, tol=1e-10)
@@ -194,11 +199,6 @@ class StepDownDesign:
     def forward_speed(self, controller):
         """The gait's forward speed: the torso's xd at posterior liftoff (m/s)."""
         return float(controller.P.lift(controller.z_star)[0][3])
-
-
-def _core_minitaur():
-    from .minitaur import Minitaur
-    return Minitaur()
 
 
 #: The thesis' controller in :class:`StepDownDesign`'s parameters: (4.1)'s gait
@@ -257,7 +257,7 @@ class StepDownObjective:
 
     def __call__(self, x):
         infeasible = 0.0 if self.depth is None else self.penalty
-        C = self._feasible_controller(self.design.x(x))
+        C = self._feasible_controller(self.design.validate(x))
         if C is None:
             return infeasible
         if self.depth is not None:
