@@ -275,8 +275,9 @@ class StepDownObjective:
 
 #: The tuned parameters of :class:`StepDownDesign` (k, l, log10_q_velocity,
 #: log10_r_stiffness, log10_r_pivot, log10_r_length, log10_r_angle). Found by
-#: ``sm.tune(StepDownObjective(), UNTUNED_X, StepDownDesign.bounds, ...)``: GN_CRS2_LM (200
-#: evaluations, with the bisection capped at 6 cm) reached the cap at
+#: ``sm.tune(StepDownObjective(), UNTUNED_X, StepDownDesign.bounds, ...)``: GN_CRS2_LM (with
+#: the bisection then capped at 6 cm; a 200-evaluation run, stopped after 165 once it had
+#: reached the cap at evaluation 129) at
 #: (1970.23509, 0.20623, 1.35096, 1.29023, 2.0, 1.83309, -0.2931); LN_BOBYQA from there (100
 #: evaluations, 290 s on 2 shared cores, code 5: the evaluation budget) with the cap at
 #: 10 cm gave this x, objective -0.06456 (6.46 cm interpolated to margin 1). NLopt's CRS2
