@@ -143,7 +143,7 @@ def max_step_down_within_limits(controller, *, upper=0.1, resolution=1e-3, limit
     return _bisect(controller, upper, resolution, _limits(limits), kwargs)[0]
 
 
-#: The (4.1) passive fixed point refined by this library: the gait of Table 4.1.
+#: The passive fixed point (4.1) as the thesis gives it (4 decimals): the start of the gait solve.
 _Z_4_1 = np.array(thesis_tables()["passive_fixed_point_4_1"]["state"])
 
 
