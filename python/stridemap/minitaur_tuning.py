@@ -281,7 +281,8 @@ class StepDownObjective:
 #: (1970.23509, 0.20623, 1.35096, 1.29023, 2.0, 1.83309, -0.2931); LN_BOBYQA from there (100
 #: evaluations, 290 s on 2 shared cores, code 5: the evaluation budget) with the cap at
 #: 10 cm gave this x, objective -0.06456 (6.46 cm interpolated to margin 1). NLopt's CRS2
-#: is not seeded: another 200-evaluation run reached 4.82 cm.
+#: is not seeded: another run (CRS2 200 evaluations, 4.82 cm, then BOBYQA 100) ended at
+#: 6.6 cm (to 1 mm) on a gait 8% faster than (4.1)'s; this x is a local optimum.
 TUNED_X = (1961.5596468579115, 0.20654981593151192, 1.2508992296939576, 1.3468031467498411, 2.0,
            1.6767741653146853, -0.4286177264728786)
 
