@@ -98,7 +98,10 @@ void init_pronking(py::module_& m) {
       .def_readwrite("apex_height", &PronkControlGains::apex_height)
       .def_readwrite("speed_gain", &PronkControlGains::speed_gain)
       .def_readwrite("energy_gain", &PronkControlGains::energy_gain)
-      .def_readwrite("max_gamma_dif", &PronkControlGains::max_gamma_dif);
+      .def_readwrite("max_gamma_dif", &PronkControlGains::max_gamma_dif)
+      .def_readwrite("seed_law_gain", &PronkControlGains::seed_law_gain)
+      .def_readwrite("pitch_gain", &PronkControlGains::pitch_gain)
+      .def_readwrite("pitch_rate_gain", &PronkControlGains::pitch_rate_gain);
 
   py::class_<PronkPitchControl, StridePolicy, std::shared_ptr<PronkPitchControl>>(
       m, "PronkPitchControl",

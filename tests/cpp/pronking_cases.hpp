@@ -115,7 +115,7 @@ inline ModelCase pronking_case() {
   p_end[Pronking::kHadF] = 1.0;
   c.sections.push_back({sys->apex_section(), vec({0.29, 0.02, 0.8, 0.1, 0.15, 0.13}), p_end, x_end});
 
-  // The controller (default gains, pitch control on and off) at its events.
+  // The controller (default gains, pitch control on and off, with pitch feedback) at its events.
   const int td_b = sys->guard_touchdown(Pronking::kBack), td_f = sys->guard_touchdown(Pronking::kFront);
   const int lo_b = sys->guard_liftoff(Pronking::kBack), lo_f = sys->guard_liftoff(Pronking::kFront);
   // A liftoff state near the controlled gait: legs behind, rising, one clock at 0.
@@ -138,6 +138,13 @@ inline ModelCase pronking_case() {
   wrong.damping *= 1.1;
   c.policies.push_back({"PronkPitchControl(10% model error)",
                         std::make_shared<PronkPitchControl>(*sys, wrong, gains, true), events});
+  stridemap::PronkControlGains fb = gains;  // the seed's law weighted, with pitch feedback
+  fb.seed_law_gain = 0.6;
+  fb.pitch_gain = 0.8;
+  fb.pitch_rate_gain = 0.03;
+  c.policies.push_back({"PronkPitchControl(pitch feedback)",
+                        std::make_shared<PronkPitchControl>(*sys, stridemap::PronkingParameters(), fb, true),
+                        events});
   c.policies.push_back({"PronkPitchControl(pitch control off)",
                         std::make_shared<PronkPitchControl>(*sys, stridemap::PronkingParameters(), gains, false),
                         events});

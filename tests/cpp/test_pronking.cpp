@@ -111,6 +111,20 @@ TEST_P(PronkingMap, ControlledStrideJacobiansMatchFiniteDifferences) {
   check_map(map, v({0.2864, -0.0012, 0.7003, 0.0325, 0.1492, 0.1956}));
 }
 
+TEST_P(PronkingMap, PitchFeedbackStrideJacobiansMatchFiniteDifferences) {
+  // The seed's law weighted and the feedback of the predicted touchdown pitch state:
+  // dP/dalpha includes d/d(seed_law_gain, pitch_gain, pitch_rate_gain).
+  auto s = std::make_shared<Pronking>();
+  stridemap::PronkControlGains g;
+  g.seed_law_gain = 0.6;
+  g.pitch_gain = 0.8;
+  g.pitch_rate_gain = 0.03;
+  const ReturnMap map(s,
+                      std::make_shared<PronkPitchControl>(*s, stridemap::PronkingParameters(), g, true),
+                      s->apex_section(), tight(GetParam()));
+  check_map(map, v({0.2864, -0.0012, 0.7003, 0.0325, 0.1492, 0.1956}));
+}
+
 INSTANTIATE_TEST_SUITE_P(BothIntegrators, PronkingMap,
                          ::testing::Values(stridemap::IntegratorKind::kCvodes,
                                            stridemap::IntegratorKind::kArkode,

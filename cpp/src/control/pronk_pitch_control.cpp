@@ -164,7 +164,12 @@ void command_t(const CRefT<T>& x, const CRefT<T>& q, const CRefT<T>& th, bool pi
     const T smax = sin(0.5 * th[C::kMaxGammaDif]);
     if (value_of(s) > value_of(smax)) s = smax;
     if (value_of(s) < -value_of(smax)) s = -smax;
-    gdif = 2.0 * asin(s);
+    // The seed's law, weighted, plus the feedback of the predicted touchdown pitch state.
+    gdif = th[C::kSeedLawGain] * (2.0 * asin(s)) + th[C::kPitchGain] * theta_td +
+           th[C::kPitchRateGain] * thetad_td;
+    const T gmax = th[C::kMaxGammaDif];
+    if (value_of(gdif) > value_of(gmax)) gdif = gmax;
+    if (value_of(gdif) < -value_of(gmax)) gdif = -gmax;
   }
   gb = gbar + 0.5 * gdif;
   gf = gbar - 0.5 * gdif;
@@ -194,7 +199,8 @@ Vec theta_values(const PronkingParameters& c, const PronkControlGains& g) {
   Vec v(C::kNumTheta);
   v << c.body_mass, c.body_inertia, c.half_hip_spacing, c.leg_length, c.stiffness, c.damping,
       c.leg_mass, c.leg_inertia, c.leg_com, c.gravity, g.speed_gain, g.energy_gain,
-      g.forward_speed, g.apex_height, g.max_gamma_dif;
+      g.forward_speed, g.apex_height, g.max_gamma_dif, g.seed_law_gain, g.pitch_gain,
+      g.pitch_rate_gain;
   return v;
 }
 
@@ -204,7 +210,8 @@ PronkPitchControl::PronkPitchControl(const Pronking& plant, const PronkingParame
                                      const PronkControlGains& g, bool pitch_control)
     : StridePolicy({"body_mass", "body_inertia", "half_hip_spacing", "leg_length", "stiffness",
                     "damping", "leg_mass", "leg_inertia", "leg_com", "gravity", "speed_gain",
-                    "energy_gain", "forward_speed", "apex_height", "max_gamma_dif"},
+                    "energy_gain", "forward_speed", "apex_height", "max_gamma_dif", "seed_law_gain",
+                    "pitch_gain", "pitch_rate_gain"},
                    theta_values(cm, g)),
       td_b_(plant.guard_touchdown(Pronking::kBack)),
       td_f_(plant.guard_touchdown(Pronking::kFront)),

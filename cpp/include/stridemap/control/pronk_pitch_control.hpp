@@ -16,6 +16,11 @@ struct PronkControlGains {
   double speed_gain = 0.15;      ///< K_v: touchdown-angle correction per speed error, rad/(m/s)
   double energy_gain = 0.5;      ///< K_E: fraction of the energy error corrected per stance
   double max_gamma_dif = 10.0 * M_PI / 180.0;  ///< limit of |gamma_dif| (seed section V), rad
+  /// Leg-positioning pitch feedback added to the seed's law (ours; the defaults 1, 0, 0
+  /// are the seed's controller):
+  double seed_law_gain = 1.0;    ///< w: weight of the seed's (18) in gamma_dif, 1
+  double pitch_gain = 0.0;       ///< k_theta: gamma_dif per predicted touchdown pitch, rad/rad
+  double pitch_rate_gain = 0.0;  ///< k_thetad: gamma_dif per predicted touchdown pitch rate, s
 };
 
 /// The stride policy. It acts at two events:
@@ -47,9 +52,15 @@ struct PronkControlGains {
 ///    (pitch_coefficients);
 ///  - thetad_lo,des = -(D1 + D2) gammad_lo / D3 with gammad_lo = -xd / L (20)-(21),
 ///    D_i at (theta_td, gamma_lo, gamma_lo), gamma_lo = gamma_bar - xd T_s / L (11);
-///  - gamma_dif = 2 asin((thetad_lo,des - a0) / a1) (18), limited to |gamma_dif| <=
-///    max_gamma_dif (the argument of asin is clipped, which is the same); zero when
-///    pitch control is off.
+///  - gamma_seed = 2 asin((thetad_lo,des - a0) / a1) (18), limited to |gamma_seed| <=
+///    max_gamma_dif (the argument of asin is clipped, which is the same);
+///  - gamma_dif = w gamma_seed + k_theta theta_td + k_thetad thetad_td, limited to
+///    |gamma_dif| <= max_gamma_dif (a zero derivative where it saturates); zero when
+///    pitch control is off. With the defaults w = 1, k_theta = k_thetad = 0 this is the
+///    seed's controller. The feedback of the predicted touchdown pitch state (ours) is
+///    linear in the state the seed's law already predicts, so it stays a leg-positioning
+///    law (the touchdown angles are its only pitch input); its gains are tuned on the
+///    exact apex map (python/stridemap/pronk_tuning.py, docs/pronking.md).
 ///
 /// tau (our design), set at the touchdown: the torque that returns a fraction K_E of
 /// the energy error and the estimated damping loss in one stance, tau = (K_E (E_cmd -
@@ -66,7 +77,7 @@ struct PronkControlGains {
 /// Parameters theta: the controller's model (body_mass, body_inertia,
 /// half_hip_spacing, leg_length, stiffness, damping, leg_mass, leg_inertia,
 /// leg_com, gravity), then speed_gain, energy_gain, forward_speed, apex_height,
-/// max_gamma_dif.
+/// max_gamma_dif, seed_law_gain, pitch_gain, pitch_rate_gain.
 class PronkPitchControl final : public StridePolicy {
  public:
   PronkPitchControl(const Pronking& plant, const PronkingParameters& controller_model,
@@ -82,7 +93,7 @@ class PronkPitchControl final : public StridePolicy {
   enum Theta {
     kBodyMass = 0, kBodyInertia, kHalfHipSpacing, kLegLength, kStiffness, kDamping, kLegMass,
     kLegInertia, kLegCom, kGravity, kSpeedGain, kEnergyGain, kForwardSpeed, kApexHeight,
-    kMaxGammaDif, kNumTheta
+    kMaxGammaDif, kSeedLawGain, kPitchGain, kPitchRateGain, kNumTheta
   };
 
   /// a0 and a1 of (17): the pitch rate at t = T_st of the linear double-stance pitch
