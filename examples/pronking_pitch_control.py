@@ -9,7 +9,9 @@ speed error and the failure message) to the JSON file:
 
 Scenarios: k = 14 kN/m (Fig 4), k = 7 kN/m (Fig 5), k = 7 kN/m with the controller's
 body mass, stiffness and damping overestimated by 10 % (Fig 7), k = 14 kN/m without pitch
-control (gamma_dif = 0), and k = 14 kN/m over the reduced range 0.6 to 1.0 m/s.
+control (gamma_dif = 0), and k = 14 kN/m over the reduced range 0.6 to 1.0 m/s, all with
+the seed's controller; then the first three again (``tuned_...``) with the leg-positioning
+pitch feedback tuned by ``sm.tune`` (TUNED_GAINS below, stridemap.pronk_tuning).
 """
 import argparse
 import json
@@ -21,6 +23,16 @@ import numpy as np
 
 import stridemap as sm
 from stridemap import pronk_scenarios as ps
+from stridemap import pronk_tuning as pt
+
+
+#: (seed_law_gain, pitch_gain, pitch_rate_gain) of the tuned controller, found by
+#: stridemap.pronk_tuning.tune_pitch_feedback(): a coarse grid of 48 points, then sm.tune
+#: (LN_BOBYQA) on the worst peak |apex pitch| of the three staircase scenarios below (a fall
+#: is infeasible), then sm.tune again with initial pitches of -0.5, 0 and 0.5 deg and the
+#: quick staircase too (return code 1 both times); tests/python/test_pronk_tuning.py
+#: re-runs a quick version of that search.
+TUNED_GAINS = pt.TUNED_GAINS
 
 
 def scenarios(quick):
@@ -28,6 +40,9 @@ def scenarios(quick):
     hold = 6 if quick else 12
     full = ps.speed_profile(0.35, 1.3, hold=hold, ramp_strides=ramp, steps=5)
     reduced = ps.speed_profile(0.6, 1.0, hold=hold, ramp_strides=ramp, steps=5)
+    # The tuned controller's claim is about the seed's staircase: it runs in full in both
+    # modes (64 strides take well under a second).
+    seed = ps.speed_profile(0.35, 1.3, hold=12, ramp_strides=40, steps=5)
     k14 = sm.models.Pronking(stiffness=14000.0)
     k7 = sm.models.Pronking(stiffness=7000.0)
     wrong = {"body_mass": 13.0 * 1.1, "stiffness": 7000.0 * 1.1, "damping": 20.0 * 1.1}
@@ -37,12 +52,15 @@ def scenarios(quick):
         "k7_full_range_10pct_model_error": (k7, full, {"controller_model": wrong}),
         "k14_full_range_no_pitch_control": (k14, full, {"pitch_control": False}),
         "k14_0.6_to_1.0": (k14, reduced, {}),
+        "tuned_k14_full_range": (k14, seed, TUNED_GAINS),
+        "tuned_k7_full_range": (k7, seed, TUNED_GAINS),
+        "tuned_k7_full_range_10pct_model_error": (k7, seed, {"controller_model": wrong, **TUNED_GAINS}),
     }
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="shorter speed profiles")
+    ap.add_argument("--quick", action="store_true", help="shorter speed profiles (not for the tuned runs)")
     ap.add_argument("--json", type=pathlib.Path, default=None, help="write the results here")
     args = ap.parse_args(argv)
     out = {}
@@ -51,7 +69,7 @@ def main(argv=None):
         s = r.summary()
         s["failure"] = r.failure
         out[name] = s
-        print(f"{name:36s} strides {s['strides']:3d} fell {str(s['fell']):5s} "
+        print(f"{name:38s} strides {s['strides']:3d} fell {str(s['fell']):5s} "
               f"max|pitch| {s['max_abs_apex_pitch_deg']:6.2f} deg  max|gamma_dif| "
               f"{s['max_abs_gamma_dif_deg']:6.2f} deg  speeds {s['speed_range_m_s'][0]:.2f}-"
               f"{s['speed_range_m_s'][1]:.2f} m/s  steady speed error {s['max_steady_speed_error_m_s']:.3f} m/s")

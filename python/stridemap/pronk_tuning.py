@@ -1,0 +1,166 @@
+"""Tuning the pronk's leg-positioning pitch feedback (seed 000) with :func:`stridemap.tune`.
+
+The policy :class:`~stridemap.policies.PronkPitchControl` commands
+
+    gamma_dif = seed_law_gain * (18) + pitch_gain * theta_td + pitch_rate_gain * thetad_td,
+
+limited to ``|gamma_dif| <= 10 deg``, with the touchdown pitch state (theta_td, thetad_td)
+predicted at liftoff from the conserved angular momentum (the seed's own prediction). The
+touchdown angles stay the only pitch input: no hip torque acts on the pitch.
+
+The objective (:class:`StaircasePitch`) simulates the seed's speed staircase, stride by stride
+on the exact apex map, for every scenario of :func:`tuning_scenarios` (k = 14 kN/m, k = 7 kN/m,
+and k = 7 kN/m with the controller's 10 % overestimates of Fig 7; each with the example's
+staircase and with its quick one, whose steps come twice as often), and returns the worst
+peak |apex pitch| in degrees. A scenario that falls is infeasible: it scores ``fall_penalty_deg``
+plus the strides it did not run (finite, so NLopt goes on, and ordered so that a run that
+lasts longer scores better). The objective is a max of peaks, not smooth: tune it with a
+derivative-free algorithm.
+"""
+import numpy as np
+
+from . import _validate as check
+from . import pronk_scenarios as ps
+from .pronk_control import PronkPitchControl
+
+__all__ = ["GAINS", "TUNED_X", "TUNED_GAINS", "tuning_scenarios", "StaircasePitch", "steady_spectral_radius",
+           "tune_pitch_feedback", "start_state"]
+
+#: The tuned parameters, in the order of x.
+GAINS = ("seed_law_gain", "pitch_gain", "pitch_rate_gain")
+
+#: The tuned gains (seed_law_gain, pitch_gain, pitch_rate_gain): tune_pitch_feedback() with
+#: its defaults. Stage 1: 48 grid points, best (0.5, 0, 0.03) at 2.21 deg, then LN_BOBYQA,
+#: code 1 after 73 evaluations, 1.398 deg. Stage 2: LN_BOBYQA, code 1 after 70 evaluations,
+#: 2.259 deg worst over the six staircases from initial pitches of -0.5, 0 and 0.5 deg. At
+#: these gains the nominal runs (initial pitch 0) peak at 1.74 deg on the seed's staircase.
+#: tests/python/test_pronk_tuning.py re-runs a quick version of stage 1.
+TUNED_X = (0.4994578405760039, 0.20192049729307396, 0.019910952983102165)
+TUNED_GAINS = dict(zip(GAINS, TUNED_X))
+
+#: The controller's 10 % overestimates of Fig 7 (for the k = 7 kN/m plant).
+MODEL_ERROR_K7 = {"body_mass": 13.0 * 1.1, "stiffness": 7000.0 * 1.1, "damping": 20.0 * 1.1}
+
+
+def tuning_scenarios(steps="both"):
+    """``{name: (model, speeds, run_scenario kwargs)}``: the 0.35 -> 1.3 m/s staircase at
+    k = 14 kN/m, at k = 7 kN/m and at k = 7 kN/m with the 10 % model error. ``steps``:
+    ``"seed"``, the staircase of Fig 4 as the example runs it (12 strides at each end, a step
+    every 8 strides, 64 strides); ``"fast"``, the example's quick staircase (6 strides at each
+    end, a step every 4 strides, 32 strides; names end in ``_fast_steps``); ``"both"``."""
+    from .pronking import Pronking
+    check.choice("steps", steps, ("seed", "fast", "both"))
+    profiles = {"seed": ("", 12, 40), "fast": ("_fast_steps", 6, 20)}
+    chosen = ("seed", "fast") if steps == "both" else (steps,)
+    k14 = Pronking(stiffness=14000.0)
+    k7 = Pronking(stiffness=7000.0)
+    out = {}
+    for key in chosen:
+        suffix, hold, ramp = profiles[key]
+        speeds = ps.speed_profile(0.35, 1.3, hold=hold, ramp_strides=ramp, steps=5)
+        out["k14_full_range" + suffix] = (k14, speeds, {})
+        out["k7_full_range" + suffix] = (k7, speeds, {})
+        out["k7_full_range_10pct_model_error" + suffix] = (k7, speeds, {"controller_model": dict(MODEL_ERROR_K7)})
+    return out
+
+
+class StaircasePitch:
+    """``x = (seed_law_gain, pitch_gain, pitch_rate_gain) -> worst peak |apex pitch|`` (deg)
+    over the scenarios (see the module). ``last`` holds the summaries of the last call."""
+
+    def __init__(self, scenarios=None, *, initial_pitch_deg=(0.0,), fall_penalty_deg=90.0,
+                 speed_integral_gain=0.3):
+        self.scenarios = tuning_scenarios() if scenarios is None else dict(scenarios)
+        if not self.scenarios:
+            raise ValueError("scenarios: expected at least one")
+        self.initial_pitch_deg = tuple(check.vector("initial_pitch_deg", initial_pitch_deg))
+        if not self.initial_pitch_deg:
+            raise ValueError("initial_pitch_deg: expected at least one initial pitch")
+        self.fall_penalty_deg = check.positive("fall_penalty_deg", fall_penalty_deg)
+        self.speed_integral_gain = check.finite("speed_integral_gain", speed_integral_gain)
+        self.last = {}
+
+    def gains(self, x):
+        x = check.vector("x", x, len(GAINS))
+        return dict(zip(GAINS, (float(v) for v in x)))
+
+    def run(self, x):
+        """``{(name, initial pitch in deg): ScenarioResult}`` at the gains x."""
+        g = self.gains(x)
+        out = {}
+        for name, (model, speeds, kw) in self.scenarios.items():
+            for th0 in self.initial_pitch_deg:
+                z0 = start_state(model, speeds[0], np.radians(th0))
+                out[name, th0] = ps.run_scenario(model, speeds, z0, speed_integral_gain=self.speed_integral_gain,
+                                                 **kw, **g)
+        return out
+
+    def __call__(self, x):
+        worst = 0.0
+        self.last = {}
+        for key, r in self.run(x).items():
+            s = r.summary()
+            self.last[key] = s
+            if r.fell:
+                v = self.fall_penalty_deg + (len(self.scenarios[key[0]][1]) - r.strides)
+            else:
+                v = s["max_abs_apex_pitch_deg"]
+            worst = max(worst, v)
+        return float(worst)
+
+
+def start_state(model, speed, pitch=0.0):
+    """The apex state a scenario starts from (as :func:`~stridemap.pronk_scenarios.run_scenario`
+    by default, with the initial pitch ``pitch`` in rad): apex 0.29 m, the command's speed, both
+    legs at the neutral angle of (27)."""
+    q = dict(zip(model.parameter_names, model.parameter_values))
+    gam = float(np.arcsin(min(0.9, speed * np.pi * np.sqrt(q["body_mass"] / (2 * q["stiffness"]))
+                              / (2 * q["leg_length"]))))
+    return [0.29, float(pitch), float(speed), 0.0, gam, gam]
+
+
+def steady_spectral_radius(model, speed, x, *, controller_model=None, z0=None, strides=120):
+    """Spectral radius of the exact ``DP`` of the controlled apex map at the steady pronk for
+    the constant command ``speed`` and the gains x (the steady state found by iterating the
+    map, as :func:`~stridemap.pronk_scenarios.steady_gait`). Returns (radius, z)."""
+    g = dict(zip(GAINS, (float(v) for v in check.vector("x", x, len(GAINS)))))
+    pol = PronkPitchControl(speed, 0.29, controller_model=controller_model, **g)
+    if z0 is None:
+        z0 = start_state(model, speed)
+    z, eig, _ = ps.steady_gait(model, pol, z0, strides=strides)
+    return float(np.max(np.abs(eig))), z
+
+
+#: The coarse grid that starts the search: from the seed's gains (1, 0, 0) every scenario
+#: falls, so a local method has no slope to follow (the objective is the fall penalty).
+GRID = ((0.0, 0.5, 1.0), (-1.0, 0.0, 0.5, 1.0), (-0.03, 0.0, 0.03, 0.1))
+
+#: The box of the search.
+BOUNDS = ((0.0, 1.5), (-2.0, 2.0), (-0.15, 0.15))
+
+
+def tune_pitch_feedback(*, max_evaluations=300, grid=GRID, bounds=BOUNDS, robust=True):
+    """Tunes (seed_law_gain, pitch_gain, pitch_rate_gain) in two stages with
+    :func:`stridemap.tune` (LN_BOBYQA, initial step (0.1, 0.2, 0.01), within ``bounds``):
+
+    1. the best point of the coarse ``grid``, then BOBYQA, on the seed's staircase
+       (``StaircasePitch(tuning_scenarios("seed"))``);
+    2. if ``robust``, BOBYQA from there on both staircases, each started at the initial
+       pitches -0.5, 0 and +0.5 deg (``StaircasePitch(initial_pitch_deg=(-0.5, 0, 0.5))``).
+       Stage 1 alone can end on a fragile trajectory: at its gains the model-error loop
+       is still chaotic (see docs/pronking.md); stage 2 trades a little of the nominal peak
+       for gains whose runs do not depend on rounding.
+
+    Returns ``(results, grid_best_x, grid_best_value, grid_evaluations)`` with ``results``
+    the TuneResult of each stage."""
+    from .tuning import tune
+    nominal = StaircasePitch(tuning_scenarios("seed"))
+    pts = np.array(np.meshgrid(*grid, indexing="ij")).reshape(len(grid), -1).T
+    vals = np.array([nominal(p) for p in pts])
+    i = int(np.argmin(vals))
+    step = [0.1, 0.2, 0.01]
+    results = [tune(nominal, pts[i], bounds, max_evaluations=max_evaluations, initial_step=step)]
+    if robust:
+        wide = StaircasePitch(initial_pitch_deg=(-0.5, 0.0, 0.5))
+        results.append(tune(wide, results[0].x, bounds, max_evaluations=max_evaluations, initial_step=step))
+    return results, pts[i], float(vals[i]), len(pts)

@@ -1,0 +1,121 @@
+"""The tuned leg-positioning pitch controller of the pronk (seed 000): its claims checked by
+simulation of the speed staircase, the exact parameter Jacobian of its new gains, and a quick
+re-run of the tuner (docs/pronking.md, "Tuned leg-positioning pitch control")."""
+import math
+
+import numpy as np
+import pytest
+
+import stridemap as sm
+from stridemap import pronk_scenarios as ps
+from stridemap import pronk_tuning as pt
+
+from fd import five_point_jacobian
+
+SEED_GAINS = (1.0, 0.0, 0.0)
+
+
+@pytest.fixture(scope="module")
+def tuned_runs():
+    return {name: r for (name, _), r in pt.StaircasePitch().run(pt.TUNED_X).items()}
+
+
+def test_the_defaults_are_the_seed_controller():
+    m = sm.models.Pronking()
+    x = np.array([0.2, 0.245, 0.02, 0.75, 0.65, 0.3, 0.0, 0.003])
+    p = np.array(m.initial_p())
+    seed = sm.policies.PronkPitchControl(0.8, 0.29).build(m)
+    same = sm.policies.PronkPitchControl(0.8, 0.29, seed_law_gain=1.0, pitch_gain=0.0,
+                                         pitch_rate_gain=0.0).build(m)
+    fb = sm.policies.PronkPitchControl(0.8, 0.29, **pt.TUNED_GAINS).build(m)
+    assert seed.touchdown_command(x, p) == same.touchdown_command(x, p)
+    gb, gf = fb.touchdown_command(x, p)
+    assert abs(gb - gf) <= math.radians(10) + 1e-12
+    assert (gb - gf) != pytest.approx(seed.touchdown_command(x, p)[0] - seed.touchdown_command(x, p)[1])
+
+
+def test_tuned_controller_meets_the_seed_bounds_over_the_staircase(tuned_runs):
+    # The claim, by simulation: the seed's staircase at k = 14 and 7 kN/m and at 7 kN/m with
+    # the 10 % model error runs to its end with |apex pitch| <= 2 deg (measured 1.02, 1.43,
+    # 1.74 deg) and |gamma_dif| <= 10 deg (measured at most 6.3 deg). The quick staircase
+    # (steps twice as often, not the seed's) stays within 2.05 deg (measured 1.02, 1.64 and
+    # 2.004 deg with the model error: the one run above 2 deg).
+    assert len(tuned_runs) == 6
+    for name, r in tuned_runs.items():
+        s = r.summary()
+        assert not r.fell, (name, r.failure)
+        assert r.strides == len(pt.tuning_scenarios()[name][1]), name
+        bound = 2.05 if name.endswith("_fast_steps") else 2.0
+        assert s["max_abs_apex_pitch_deg"] <= bound, (name, s)
+        assert s["max_abs_gamma_dif_deg"] <= 10.0 + 1e-9, (name, s)
+        # The command is tracked: the reached speeds span the staircase (within 0.25 m/s;
+        # measured 0.24-1.40 m/s).
+        lo, hi = s["speed_range_m_s"]
+        assert lo > 0.35 - 0.25 and 1.3 - 1e-3 < hi < 1.3 + 0.25, (name, s)
+
+
+def test_the_model_error_run_is_not_chaotic_under_the_tuned_controller():
+    # The seed controller's 10 % model-error loop is chaotic (runs 1e-9 apart diverge, a
+    # quarter fall). Under the tuned gains, 12 initial pitches perturbed by 1e-9 all stay
+    # up, and their peak pitches agree to 0.01 deg (measured: 60 runs, spread < 1e-3 deg).
+    name = "k7_full_range_10pct_model_error"
+    model, speeds, kw = pt.tuning_scenarios("seed")[name]
+    rng = np.random.default_rng(1)
+    peaks = []
+    for _ in range(12):
+        z0 = pt.start_state(model, speeds[0], 1e-9 * rng.standard_normal())
+        r = ps.run_scenario(model, speeds, z0, speed_integral_gain=0.3, **kw, **pt.TUNED_GAINS)
+        assert not r.fell, r.failure
+        peaks.append(r.summary()["max_abs_apex_pitch_deg"])
+    assert max(peaks) <= 2.0 and max(peaks) - min(peaks) < 0.01, peaks
+
+
+def test_the_seed_gains_are_infeasible_points_not_a_crash():
+    # At the seed's gains every staircase falls (the k = 14 kN/m one survives but pitches
+    # 10.4 deg in the seed's staircase; k = 7 kN/m falls at 1.3 m/s): the objective returns
+    # the finite fall penalty, so NLopt can go on.
+    v = pt.StaircasePitch()(SEED_GAINS)
+    assert math.isfinite(v) and v > 90.0
+
+
+def test_parameter_jacobian_of_the_new_gains_matches_central_differences():
+    m = sm.models.Pronking()
+    P = sm.ReturnMap(m, sm.policies.PronkPitchControl(0.8, 0.29, **pt.TUNED_GAINS), rtol=1e-12, atol=1e-12)
+    z = np.array([0.2864, -0.0012, 0.7003, 0.0325, 0.1492, 0.1956])
+    idx = [len(P.alpha_names) - 1 - P.alpha_names[::-1].index(n) for n in pt.GAINS]
+    _, _, dPda = P.parameter_jacobian(z)
+    a0 = np.array(P.alpha)
+
+    def f(x):
+        a = a0.copy()
+        a[idx] = x
+        return P(z, a)
+
+    fd = five_point_jacobian(f, a0[idx], 1e-4)
+    assert np.all(np.abs(dPda[:, idx] - fd) <= 1e-6 + 1e-5 * np.abs(fd)), (dPda[:, idx], fd)
+    assert np.abs(dPda[:, idx]).max() > 1e-2       # the gains do act on the apex map
+
+
+def test_steady_gaits_of_the_tuned_controller_are_stable():
+    # Eigenvalues, besides the simulation: the exact DP at the steady pronk for a constant
+    # command (the policy alone, no outer speed loop), where iterating the map from the
+    # cold start settles: k = 14 kN/m at 0.35, 0.8 and 1.3 m/s (measured radii 0.51, 0.64,
+    # 0.75), k = 7 kN/m at 0.6 and 0.8 m/s (0.71, 0.65).
+    for k, v in ((14000.0, 0.35), (14000.0, 0.8), (14000.0, 1.3), (7000.0, 0.6), (7000.0, 0.8)):
+        m = sm.models.Pronking(stiffness=k)
+        rho, z = pt.steady_spectral_radius(m, v, pt.TUNED_X, strides=300)
+        P = sm.ReturnMap(m, sm.policies.PronkPitchControl(v, 0.29, **pt.TUNED_GAINS))
+        assert np.max(np.abs(P(z) - z)) < 1e-6, (k, v)
+        assert rho < 0.8, (k, v, rho)
+
+
+def test_a_quick_rerun_of_the_tuner_reaches_the_bound():
+    # Stage 1 of tune_pitch_feedback with a grid of 8 points and 40 BOBYQA evaluations
+    # (the stored gains came from 48 points, BOBYQA to convergence and a robust second
+    # stage) finds gains that meet 2 deg on the seed's three staircases without a fall
+    # (measured 1.398 deg).
+    rs, x0, v0, n = pt.tune_pitch_feedback(max_evaluations=40, grid=((0.5, 1.0), (0.0, 0.5), (0.0, 0.03)),
+                                           robust=False)
+    (r,) = rs
+    assert n == 8 and r.evaluations <= 40 and r.code in (1, 3, 4, 5)
+    assert r.fun <= 2.0 and r.fun <= v0, (r.x, r.fun)
