@@ -147,9 +147,10 @@ def tune_pitch_feedback(*, max_evaluations=300, grid=GRID, bounds=BOUNDS, robust
        (``StaircasePitch(tuning_scenarios("seed"))``);
     2. if ``robust``, BOBYQA from there on both staircases, each started at the initial
        pitches -0.5, 0 and +0.5 deg (``StaircasePitch(initial_pitch_deg=(-0.5, 0, 0.5))``).
-       Stage 1 alone can end on a fragile trajectory: at its gains the model-error loop
-       is still chaotic (see docs/pronking.md); stage 2 trades a little of the nominal peak
-       for gains whose runs do not depend on rounding.
+       Stage 1 fits the one staircase: its gains fail the quicker one, and tuned on both
+       from the level start only, the gains sit on a fragile (chaotic) model-error
+       trajectory (see docs/pronking.md). Stage 2 trades a little of the nominal peak for
+       gains whose runs do not depend on rounding.
 
     Returns ``(results, grid_best_x, grid_best_value, grid_evaluations)`` with ``results``
     the TuneResult of each stage."""
