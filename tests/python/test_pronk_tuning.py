@@ -119,3 +119,9 @@ def test_a_quick_rerun_of_the_tuner_reaches_the_bound():
     (r,) = rs
     assert n == 8 and r.evaluations <= 40 and r.code in (1, 3, 4, 5)
     assert r.fun <= 2.0 and r.fun <= v0, (r.x, r.fun)
+
+
+@pytest.mark.parametrize("name", pt.GAINS)
+def test_a_non_finite_gain_is_named(name):
+    with pytest.raises(ValueError, match=name):
+        sm.policies.PronkPitchControl(**{name: float("nan")})
