@@ -91,6 +91,9 @@ def test_parameter_jacobian_of_the_new_gains_matches_central_differences():
         a[idx] = x
         return P(z, a)
 
+    # Five-point stencil, h = 1e-4: truncation O(h^4) and integration noise ~1e-12 / h, far
+    # below the budget (measured worst difference 9e-10; the largest entry, d gamma_b_td /
+    # d seed_law_gain, is 0.027: the gains act on the touchdown angles the apex carries).
     fd = five_point_jacobian(f, a0[idx], 1e-4)
     assert np.all(np.abs(dPda[:, idx] - fd) <= 1e-6 + 1e-5 * np.abs(fd)), (dPda[:, idx], fd)
     assert np.abs(dPda[:, idx]).max() > 1e-2       # the gains do act on the apex map
