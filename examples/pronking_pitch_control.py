@@ -11,7 +11,8 @@ Scenarios: k = 14 kN/m (Fig 4), k = 7 kN/m (Fig 5), k = 7 kN/m with the controll
 body mass, stiffness and damping overestimated by 10 % (Fig 7), k = 14 kN/m without pitch
 control (gamma_dif = 0), and k = 14 kN/m over the reduced range 0.6 to 1.0 m/s, all with
 the seed's controller; then the first three again (``tuned_...``) with the leg-positioning
-pitch feedback tuned by ``sm.tune`` (TUNED_GAINS below, stridemap.pronk_tuning).
+pitch feedback tuned by ``sm.tune`` (TUNED_GAINS below, stridemap.pronk_tuning), always
+on the seed's staircase (also with ``--quick``).
 """
 import argparse
 import json
