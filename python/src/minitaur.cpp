@@ -45,7 +45,14 @@ void init_minitaur(py::module_& m) {
            "Motor angles (q1, q2) of the virtual leg (length, phi).")
       .def("motor_torques", &FiveBarLeg::motor_torques, py::arg("q1"), py::arg("q2"),
            py::arg("axial_force"), py::arg("leg_torque"),
-           "tau = J^T F (2.2) for F = (axial force N, torque about theta_v N m).");
+           "tau = J^T F (2.2) for F = (axial force N, torque about theta_v N m).")
+      .def(py::pickle([](const FiveBarLeg& l) { return py::make_tuple(l.upper, l.lower, l.foot); },
+                      [](const py::tuple& t) {
+                        if (t.size() != 3) throw InvalidArgument("state", "invalid FiveBarLeg pickle state");
+                        FiveBarLeg l{t[0].cast<double>(), t[1].cast<double>(), t[2].cast<double>()};
+                        l.validate();
+                        return l;
+                      }));
 
   py::class_<Terrain>(m, "Terrain", "Piecewise-flat ground height h(x).")
       .def(py::init<>())
@@ -55,7 +62,12 @@ void init_minitaur(py::module_& m) {
                   "A step down of depth (m) at x = at (m).")
       .def("height", &Terrain::height, py::arg("x"))
       .def_property_readonly("edges", &Terrain::edges)
-      .def_property_readonly("heights", &Terrain::heights);
+      .def_property_readonly("heights", &Terrain::heights)
+      .def(py::pickle([](const Terrain& g) { return py::make_tuple(g.edges(), g.heights()); },
+                      [](const py::tuple& t) {
+                        if (t.size() != 2) throw InvalidArgument("state", "invalid Terrain pickle state");
+                        return Terrain(t[0].cast<std::vector<double>>(), t[1].cast<std::vector<double>>());
+                      }));
 
   py::class_<Minitaur, HybridSystem, std::shared_ptr<Minitaur>>(
       m, "Minitaur",
@@ -132,7 +144,22 @@ void init_minitaur(py::module_& m) {
             return Minitaur::leg_angle(parse_leg(leg), x, p, gx, gp);
           },
           py::arg("leg"), py::arg("x"), py::arg("p"),
-          "Angle of the toe-to-hip vector of a leg whose toe is at p's toe slots, rad.");
+          "Angle of the toe-to-hip vector of a leg whose toe is at p's toe slots, rad.")
+      // Pickling: the parameter struct (parameter_names order), the leg and the terrain.
+      .def(py::pickle(
+          [](const Minitaur& mi) { return py::make_tuple(mi.parameters(), mi.leg(), mi.terrain()); },
+          [](const py::tuple& t) {
+            if (t.size() != 3) throw InvalidArgument("state", "invalid Minitaur pickle state");
+            const Vec v = t[0].cast<Vec>();
+            if (v.size() != 5) throw InvalidArgument("state", "invalid Minitaur pickle state");
+            MinitaurParameters q;
+            q.mass = v[0];
+            q.inertia = v[1];
+            q.hip_spacing = v[2];
+            q.gravity = v[3];
+            q.start_x = v[4];
+            return std::make_shared<Minitaur>(q, t[1].cast<FiveBarLeg>(), t[2].cast<Terrain>());
+          }));
 
   py::class_<VirtualPivot, StridePolicy, std::shared_ptr<VirtualPivot>>(
       m, "VirtualPivot",

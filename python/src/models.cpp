@@ -17,7 +17,15 @@ void init_models(py::module_& m) {
              if (name == "apex") return s.apex_section();
              throw InvalidArgument("section", "unknown section '" + name + "' (known: apex)");
            },
-           py::arg("name") = "apex");
+           py::arg("name") = "apex")
+      // Pickling (sweeps send models to worker processes): the physical parameters.
+      .def(py::pickle([](const Slip& s) { return py::make_tuple(s.parameters()); },
+                      [](const py::tuple& t) {
+                        if (t.size() != 1) throw InvalidArgument("state", "invalid SLIP pickle state");
+                        const Vec v = t[0].cast<Vec>();
+                        if (v.size() != 4) throw InvalidArgument("state", "invalid SLIP pickle state");
+                        return std::make_shared<Slip>(v[0], v[1], v[2], v[3]);
+                      }));
 
   py::class_<Bounding, HybridSystem, std::shared_ptr<Bounding>>(
       m, "Bounding",
@@ -64,7 +72,22 @@ void init_models(py::module_& m) {
                                        x, p, gx, gp);
           },
           py::arg("leg"), py::arg("x"), py::arg("p"),
-          "Angle of a stance leg from the vertical (toe ahead positive), rad.");
+          "Angle of a stance leg from the vertical (toe ahead positive), rad.")
+      // Pickling: the parameter struct, in the order of parameter_names.
+      .def(py::pickle([](const Bounding& b) { return py::make_tuple(b.parameters()); },
+                      [](const py::tuple& t) {
+                        if (t.size() != 1) throw InvalidArgument("state", "invalid Bounding pickle state");
+                        const Vec v = t[0].cast<Vec>();
+                        if (v.size() != 6) throw InvalidArgument("state", "invalid Bounding pickle state");
+                        BoundingParameters q;
+                        q.mass = v[0];
+                        q.inertia = v[1];
+                        q.hip_to_com = v[2];
+                        q.leg_length = v[3];
+                        q.stiffness = v[4];
+                        q.gravity = v[5];
+                        return std::make_shared<Bounding>(q);
+                      }));
 }
 
 }  // namespace stridemap::bindings

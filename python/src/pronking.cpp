@@ -89,7 +89,28 @@ void init_pronking(py::module_& m) {
             return py::make_tuple(g, gd);
           },
           py::arg("leg"), py::arg("x"), py::arg("p"),
-          "(gamma, gammad) of a leg whose toe is at its toe slot.");
+          "(gamma, gammad) of a leg whose toe is at its toe slot.")
+      // Pickling: the parameter struct (parameter_names order) and the mass form.
+      .def(py::pickle(
+          [](const Pronking& s) { return py::make_tuple(s.parameters(), s.seed_mass_form()); },
+          [](const py::tuple& t) {
+            if (t.size() != 2) throw InvalidArgument("state", "invalid Pronking pickle state");
+            const Vec v = t[0].cast<Vec>();
+            if (v.size() != 11) throw InvalidArgument("state", "invalid Pronking pickle state");
+            PronkingParameters q;
+            q.body_mass = v[0];
+            q.body_inertia = v[1];
+            q.half_hip_spacing = v[2];
+            q.leg_length = v[3];
+            q.stiffness = v[4];
+            q.damping = v[5];
+            q.leg_mass = v[6];
+            q.leg_inertia = v[7];
+            q.leg_com = v[8];
+            q.gravity = v[9];
+            q.positioning_time = v[10];
+            return std::make_shared<Pronking>(q, t[1].cast<bool>());
+          }));
 
   py::class_<PronkControlGains>(m, "PronkControlGains",
                                 "Gains and set points of the pronking controller.")

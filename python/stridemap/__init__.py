@@ -35,6 +35,7 @@ from .continuation import Family, continue_family
 from .closed_loop import RootLocus, root_locus
 from .factored import FactoredMap
 from . import tuning
+from . import sweep
 from .tuning import tune, TuneResult
 from .stride_lqr import StrideLqr
 

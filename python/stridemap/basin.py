@@ -740,16 +740,30 @@ def iterate(closed_loop, Z0, *, S=None, tol=1e-4, max_strides=300, threads=None,
 
 
 def sampling_estimate(closed_loop, S, rho_max, *, samples=200, distribution="level", tol=1e-4,
-                      max_strides=300, seed=0, threads=None, progress=False):
+                      max_strides=300, seed=0, threads=None, progress=False, client=None, store=None,
+                      chunks=None):
     """The true closed loop iterated (batch, all cores) from ``samples`` initial states
     ``z* + dx`` with ``V(dx) = dx' S dx <= rho_max`` (see :func:`sample_ellipsoid`);
     a sample converges when V has dropped by ``tol`` within ``max_strides`` strides with
     every stride completed. Returns the converged set and the largest sublevel set of V
-    that it contains (the smallest V of a non-converged sample)."""
+    that it contains (the smallest V of a non-converged sample).
+
+    With ``client`` (a ``dask.distributed.Client``), ``store`` (a zarr path, resumable)
+    or ``chunks`` (samples per task) the samples run chunked through
+    :mod:`stridemap.sweep`: chunk k draws its samples from the generator seeded
+    ``(seed, k)``, so the estimate depends on ``chunks`` but not on the engine."""
     F = _closed_loop(closed_loop)
     S = check.array("S", S, (F.dim, F.dim))
     rho_max = check.positive("rho_max", rho_max)
     samples = check.count("samples", samples)
+    if client is not None or store is not None or chunks is not None:
+        from .sweep import basin_sampling
+        check.choice("distribution", distribution, ("volume", "level"))
+        return basin_sampling(F, S, rho_max, samples=samples, distribution=distribution,
+                              tol=check.positive("tol", tol),
+                              max_strides=check.count("max_strides", max_strides, minimum=0),
+                              seed=check.count("seed", seed, minimum=0, maximum=None), threads=threads,
+                              progress=progress, client=client, store=store, chunks=chunks)
     dx0 = sample_ellipsoid(S, rho_max, samples, seed, distribution=distribution)
     conv, status, strides, _ = iterate(F, F.z_star + dx0, S=S, tol=tol, max_strides=max_strides,
                                        threads=threads, progress=progress)

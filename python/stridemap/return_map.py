@@ -38,6 +38,10 @@ class Trajectory:
     z: list = field(default_factory=list)        #: section states z_0, z_1, ..., z_strides
 
 
+def _rebuild(cls, model, policy, section, options):
+    return cls(model, policy, section, **options)
+
+
 def _as_vector(name, value, n):
     return check.vector(name, value, n, finite=False)
 
@@ -77,6 +81,8 @@ class ReturnMap:
         opt.max_steps = check.count("max_steps", max_steps, maximum=check.LONG_MAX)
         opt.max_events = check.count("max_events", max_events)
         opt.validate()
+        self._options = dict(integrator=integrator, rtol=rtol, atol=atol, max_phase_time=max_phase_time,
+                             max_steps=max_steps, max_step=max_step, max_events=max_events)
         self.model = model
         self.policy = policy
         self.section_name = section
@@ -86,6 +92,11 @@ class ReturnMap:
         self._phase_names = model.phase_names
         self._guard_names = model.guard_names
         self.integrator = integrator
+
+    def __reduce__(self):
+        """Pickles as its construction: model, policy, section and options (the models
+        pickle their parameters; sm.sweep sends maps to Dask workers)."""
+        return (_rebuild, (type(self), self.model, self.policy, self.section_name, self._options))
 
     # -- description -------------------------------------------------------------
     @property

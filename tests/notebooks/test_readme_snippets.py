@@ -242,6 +242,22 @@ def tuning(ns):
 
 
 #: The checks of each block, keyed by a line only that block contains.
+def sweeps(ns):
+    atlas, again, remote = ns["atlas"], ns["again"], ns["remote"]
+    assert dict(atlas.sizes) == {"forward_speed": 3, "touchdown_anterior": 2, "touchdown_posterior": 1,
+                                 "coordinate": 5, "mode": 5}
+    assert (atlas.status == 0).all()
+    # "> 1 everywhere": the non-trivial radius of every passive gait (notebook 01)
+    assert float(atlas.spectral_radius.min()) > 1
+    # "True True": from the store and from the cluster, value for value
+    assert again.identical(atlas) and remote.identical(atlas)
+    # the first point of a chunk is sm.find_gait's own gait; every point has the speed asked
+    g = sm.find_gait(sm.models.Bounding(), 1.15, (0.19, 0.26))
+    np.testing.assert_array_equal(atlas.z.values[0, 0, 0], g.z)
+    np.testing.assert_allclose(atlas.z.sel(coordinate="xd").values.squeeze(-1),
+                               np.repeat([[1.15], [1.2], [1.25]], 2, axis=1), atol=1e-9)
+
+
 CHECKS = {
     "g = sm.find_gait(m, forward_speed=1.2, touchdown=(0.165, 0.26))": quick_start,
     "gs = sm.find_gait(slip, forward_speed=3.0, touchdown=0.3)": capabilities,
@@ -252,6 +268,7 @@ CHECKS = {
     "pol = sm.policies.VirtualPivot(": minitaur,
     "T, g, est = basin.minitaur_estimate(C)": basins,
     "print(W.max_stride(1.15, 0.0153, 0.3, 0.8))": walking,
+    "atlas = sm.sweep.gaits(sm.models.Bounding, grid, chunks=3, store=store, progress=False)": sweeps,
 }
 
 
