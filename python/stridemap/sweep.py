@@ -171,9 +171,10 @@ def _model_factory(model):
 
 
 class _GaitKernel:
-    """The gait at every point of a chunk, each from its predecessor's (warm start; a
-    point whose warm start fails, and the first, by :func:`~stridemap.find_gait`'s
-    continuation from a seed)."""
+    """The gait at every point of a chunk, each from its predecessors' (warm start: the
+    secant through the last two gaits along the grid line, or the last gait; a point whose
+    warm start fails, and the first, by :func:`~stridemap.find_gait`'s continuation from a
+    seed)."""
 
     def __init__(self, model, policy, section, extra, options, request):
         self.cls, self.base = _model_factory(model)
@@ -187,7 +188,7 @@ class _GaitKernel:
         from .gait import find_gait
         tr = None
         rows, status, message = [], np.zeros(n, np.int64), [""] * n
-        previous = None
+        previous, last = None, []   # the last gait; the last two (point, z) for the predictor
         for i in range(n):
             p = {k: float(v[i]) for k, v in points.items()}
             try:
@@ -197,7 +198,7 @@ class _GaitKernel:
                 g = None
                 if previous is not None and type(previous.model) is type(model):
                     try:
-                        g = find_gait(model, p["forward_speed"], td, guess=previous.z, section=self.section,
+                        g = find_gait(model, p["forward_speed"], td, guess=_predict(last, p), section=self.section,
                                       **self.options)
                     except _core.StrideError:
                         g = None
@@ -206,6 +207,7 @@ class _GaitKernel:
                 if g is None:
                     g = find_gait(model, p["forward_speed"], td, section=self.section, **self.options)
                 previous = g
+                last = [*last[-1:], (p, np.array(g.z))]
                 rows.append(self._row(g, tr))
             except (KeyboardInterrupt, SystemExit):
                 raise
@@ -248,6 +250,20 @@ class _GaitKernel:
                 raise ValueError(f"extra: names {sorted(clash)} clash with the sweep's variables")
             row.update({k: np.asarray(v) for k, v in more.items()})
         return row
+
+
+def _predict(last, p):
+    """The warm start at point ``p``: the secant through the last two gaits of the chunk
+    where they and ``p`` lie on one line of the grid (the same single quantity changing),
+    else the last gait."""
+    (p1, z1) = last[-1]
+    if len(last) == 2:
+        p0, z0 = last[0]
+        moved = [k for k in p if p0[k] != p1[k]]
+        if len(moved) == 1 and all(p[k] == p1[k] for k in p if k != moved[0]):
+            k = moved[0]
+            return z1 + (z1 - z0) * (p[k] - p1[k]) / (p1[k] - p0[k])
+    return z1
 
 
 def _run_chunk(kernel, grid, k, start, stop):
