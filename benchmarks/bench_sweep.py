@@ -56,7 +56,7 @@ def strides(a, b):
 
 
 def nothing(a, b):
-    return {"a": a}
+    return {"value": a}
 
 
 def timed(f, repeats):

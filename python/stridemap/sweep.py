@@ -379,6 +379,10 @@ def _execute(kernel, grid, *, chunks, store, client, progress, threads, fingerpr
 
     def take(k, start, stop, d, s, m):
         for name, a in d.items():
+            if name not in data and (name in grid or name in ("status", "message", "done")
+                                     or name.startswith("grid_")):
+                raise ValueError(f"the per-point result names {name!r}, which is a grid name or a name "
+                                 "the sweep keeps for itself (status, message, done, grid_*): rename it")
             if name not in data:
                 data[name] = np.full((n, *a.shape[1:]), _fill(a.dtype), dtype=a.dtype)
             data[name][start:stop] = a

@@ -179,6 +179,8 @@ def test_bad_gait_grids_raise_value_error_naming_them():
         sm.sweep.gaits(sm.models.Bounding, {**base, "stiffness": [np.nan]}, progress=False)
     with pytest.raises(ValueError, match="chunks"):
         sm.sweep.run(sweep_points.closed_form, GRID, chunks=0, progress=False)
+    with pytest.raises(ValueError, match="'x', which is a grid name"):
+        sm.sweep.run(lambda x: {"x": x}, {"x": [1.0]}, progress=False)
     with pytest.raises(TypeError, match="model"):
         sm.sweep.gaits(object, base, progress=False)
 
