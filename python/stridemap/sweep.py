@@ -35,9 +35,8 @@ import json
 import math
 import os
 import pickle
-import threading
 import time
-from concurrent.futures import ThreadPoolExecutor, as_completed, FIRST_COMPLETED, wait
+from concurrent.futures import ThreadPoolExecutor, as_completed
 
 import numpy as np
 
@@ -178,10 +177,16 @@ class _GaitKernel:
 
     def __init__(self, model, policy, section, extra, options, request):
         self.cls, self.base = _model_factory(model)
+        self.instance = model if isinstance(model, _core.HybridSystem) else None
         self.request = tuple(request)   # forward_speed and the gait parameters: not model parameters
         self.policy, self.section, self.extra, self.options = policy, section, extra, options
 
     def model_at(self, params):
+        """The model at a point: the instance given where no model parameter is swept,
+        else the class with the swept parameters over the base ones (the constructor's
+        defaults for anything else, e.g. the Minitaur's leg and terrain)."""
+        if not params and self.instance is not None:
+            return self.instance
         return self.cls(**{**self.base, **params})
 
     def __call__(self, points, n):
