@@ -584,12 +584,22 @@ def gaits(model, grid, *, policy=None, section=None, store=None, client=None, ch
                     spectral_radius=np.full(n, np.nan), period=np.full(n, np.nan), energy=np.full(n, np.nan))
     ds = _dataset(grid, data, status, message, dict(z=("coordinate",), eigenvalues=("mode",)),
                   dict(model=cls.__name__, section=section, chunks=chunks, sweep=fp[1],
-                       policy=repr(policy) if policy is not None else "passive",
+                       policy=_describe_policy(policy),
                        spectral_radius="of the non-trivial eigenvalues"))
     ds = ds.assign_coords(coordinate=("coordinate", list(P0.coordinates)))
     if alias:
         ds = ds.rename(alias)
     return ds
+
+
+def _describe_policy(policy):
+    """The policy for the attributes: its repr, or a function's qualified name (a repr
+    with an address would differ between equal runs)."""
+    if policy is None:
+        return "passive"
+    if hasattr(policy, "build"):
+        return repr(policy)
+    return f"{getattr(policy, '__module__', '')}.{getattr(policy, '__qualname__', type(policy).__name__)}"
 
 
 def open_store(store):
