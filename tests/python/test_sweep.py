@@ -265,6 +265,12 @@ def test_local_cluster_equals_in_process(client, counter):
     local = sm.sweep.gaits(sm.models.Bounding, GAIT_GRID, chunks=2, progress=False)
     remote = sm.sweep.gaits(sm.models.Bounding, GAIT_GRID, chunks=2, client=client, progress=False)
     xr.testing.assert_identical(remote, local)
+    # a closed loop whose policy is a lambda (cloudpickle) too
+    point = {"forward_speed": [1.2], "touchdown_anterior": [0.165], "touchdown_posterior": [0.26]}
+    runs = [sm.sweep.gaits(sm.models.Bounding, point, policy=lambda g: sm.policies.SymmetricTouchdown(g, 0.26),
+                           chunks=1, progress=False, **kw) for kw in ({}, {"client": client})]
+    xr.testing.assert_identical(runs[1], runs[0])
+    assert float(runs[0].spectral_radius.squeeze()) < 1   # (32)-(33) stabilises this gait (notebook 01)
     # the tasks ran in the worker processes, not here
     reset(counter)
     sm.sweep.run(sweep_points.closed_form, GRID, chunks=2, client=client, progress=False)
