@@ -27,4 +27,8 @@ Workspace& thread_workspace();
 void require_vector(const char* name, const Vec& v, Eigen::Index n);
 void require_index(const char* name, int i, int n);
 
+/// The parameter vector of a model's pickle state (parameters, then @p items - 1 more
+/// entries): checks the tuple's size and the vector's (@p n), naming @p model otherwise.
+Vec pickle_parameters(const py::tuple& state, std::size_t items, Eigen::Index n, const char* model);
+
 }  // namespace stridemap::bindings

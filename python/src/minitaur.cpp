@@ -149,9 +149,7 @@ void init_minitaur(py::module_& m) {
       .def(py::pickle(
           [](const Minitaur& mi) { return py::make_tuple(mi.parameters(), mi.leg(), mi.terrain()); },
           [](const py::tuple& t) {
-            if (t.size() != 3) throw InvalidArgument("state", "invalid Minitaur pickle state");
-            const Vec v = t[0].cast<Vec>();
-            if (v.size() != 5) throw InvalidArgument("state", "invalid Minitaur pickle state");
+            const Vec v = pickle_parameters(t, 3, 5, "Minitaur");
             MinitaurParameters q;
             q.mass = v[0];
             q.inertia = v[1];

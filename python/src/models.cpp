@@ -21,9 +21,7 @@ void init_models(py::module_& m) {
       // Pickling (sweeps send models to worker processes): the physical parameters.
       .def(py::pickle([](const Slip& s) { return py::make_tuple(s.parameters()); },
                       [](const py::tuple& t) {
-                        if (t.size() != 1) throw InvalidArgument("state", "invalid SLIP pickle state");
-                        const Vec v = t[0].cast<Vec>();
-                        if (v.size() != 4) throw InvalidArgument("state", "invalid SLIP pickle state");
+                        const Vec v = pickle_parameters(t, 1, 4, "SLIP");
                         return std::make_shared<Slip>(v[0], v[1], v[2], v[3]);
                       }));
 
@@ -76,9 +74,7 @@ void init_models(py::module_& m) {
       // Pickling: the parameter struct, in the order of parameter_names.
       .def(py::pickle([](const Bounding& b) { return py::make_tuple(b.parameters()); },
                       [](const py::tuple& t) {
-                        if (t.size() != 1) throw InvalidArgument("state", "invalid Bounding pickle state");
-                        const Vec v = t[0].cast<Vec>();
-                        if (v.size() != 6) throw InvalidArgument("state", "invalid Bounding pickle state");
+                        const Vec v = pickle_parameters(t, 1, 6, "Bounding");
                         BoundingParameters q;
                         q.mass = v[0];
                         q.inertia = v[1];

@@ -19,6 +19,14 @@ void require_index(const char* name, int i, int n) {
     throw InvalidArgument(name, "must be in [0, " + std::to_string(n) + "), got " + std::to_string(i));
 }
 
+Vec pickle_parameters(const py::tuple& state, std::size_t items, Eigen::Index n, const char* model) {
+  const std::string what = std::string("invalid ") + model + " pickle state";
+  if (state.size() != items) throw InvalidArgument("state", what);
+  const Vec v = state[0].cast<Vec>();
+  if (v.size() != n) throw InvalidArgument("state", what);
+  return v;
+}
+
 }  // namespace stridemap::bindings
 
 PYBIND11_MODULE(_core, m) {

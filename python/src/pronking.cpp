@@ -94,9 +94,7 @@ void init_pronking(py::module_& m) {
       .def(py::pickle(
           [](const Pronking& s) { return py::make_tuple(s.parameters(), s.seed_mass_form()); },
           [](const py::tuple& t) {
-            if (t.size() != 2) throw InvalidArgument("state", "invalid Pronking pickle state");
-            const Vec v = t[0].cast<Vec>();
-            if (v.size() != 11) throw InvalidArgument("state", "invalid Pronking pickle state");
+            const Vec v = pickle_parameters(t, 2, 11, "Pronking");
             PronkingParameters q;
             q.body_mass = v[0];
             q.body_inertia = v[1];

@@ -373,6 +373,17 @@ def test_models_pickle_and_round_trip_equal(model):
     np.testing.assert_array_equal(P2(z), P1(z))
 
 
+@pytest.mark.parametrize("cls, state", [(sm.models.SLIP, (np.zeros(3),)),
+                                         (sm.models.Bounding, (np.zeros(6), 1)),
+                                         (sm.models.Pronking, (np.zeros(10), True)),
+                                         (sm.models.Minitaur, (np.zeros(5),))])
+def test_a_corrupt_pickle_state_is_a_named_error(cls, state):
+    # a parameter vector of the wrong size, or a state tuple of the wrong length
+    obj = cls.__new__(cls)
+    with pytest.raises(ValueError, match=f"state.*invalid {cls.__name__} pickle state"):
+        obj.__setstate__(state)
+
+
 def test_return_maps_and_policies_pickle_and_round_trip_equal():
     g = sm.find_gait(sm.models.Bounding(), 1.2, (0.165, 0.26))
     policies = [(sm.models.Bounding(), sm.policies.FixedTouchdown(anterior=0.2, posterior=0.26)),
