@@ -14,51 +14,44 @@
 
 namespace stridemap {
 
-/// Apex: h = x[i], the vertical velocity, fires at the top of a flight (+ to -). It
-/// keeps the phase and the state: a no-op unless it ends the stride (a section's end
-/// guard).
-class ApexGuard final : public Guard {
+/// A guard on one coordinate, h = x[i], with its exact gradient and rate; what its
+/// crossing does (the target phase, the status) is left to the derived guard.
+class CoordinateGuard : public Guard {
  public:
-  ApexGuard(std::string name, int vertical_velocity)
-      : Guard(std::move(name), CrossingDirection::kDecreasing), i_(vertical_velocity) {}
-  double value(const CRef& x, const CRef&) const override { return x[i_]; }
-  void gradient(const CRef&, const CRef&, VRef hx, VRef hp) const override {
+  CoordinateGuard(std::string name, int coordinate, StrideStatus status = StrideStatus::kOk)
+      : Guard(std::move(name), CrossingDirection::kDecreasing, status), i_(coordinate) {}
+  double value(const CRef& x, const CRef&) const final { return x[i_]; }
+  void gradient(const CRef&, const CRef&, VRef hx, VRef hp) const final {
     hx.setZero();
     hp.setZero();
     hx[i_] = 1.0;
   }
   void value_and_rate(const CRef& x, const CRef&, const CRef& f, double& h, double& hdot, VRef,
-                      VRef) const override {
+                      VRef) const final {
     h = x[i_];
     hdot = f[i_];
   }
-  int target_phase(int from) const override { return from; }
 
  private:
   int i_;
 };
 
+/// Apex: h = x[i], the vertical velocity, fires at the top of a flight (+ to -). It
+/// keeps the phase and the state: a no-op unless it ends the stride (a section's end
+/// guard).
+class ApexGuard final : public CoordinateGuard {
+ public:
+  ApexGuard(std::string name, int vertical_velocity) : CoordinateGuard(std::move(name), vertical_velocity) {}
+  int target_phase(int from) const override { return from; }
+};
+
 /// Ground contact of a point that must stay above the ground: h = x[i], its height,
 /// fires (+ to -) as the failure @p status (a fall, by default); it ends the stride.
-class GroundGuard final : public Guard {
+class GroundGuard final : public CoordinateGuard {
  public:
   GroundGuard(std::string name, int height, StrideStatus status = StrideStatus::kFell)
-      : Guard(std::move(name), CrossingDirection::kDecreasing, status), i_(height) {}
-  double value(const CRef& x, const CRef&) const override { return x[i_]; }
-  void gradient(const CRef&, const CRef&, VRef hx, VRef hp) const override {
-    hx.setZero();
-    hp.setZero();
-    hx[i_] = 1.0;
-  }
-  void value_and_rate(const CRef& x, const CRef&, const CRef& f, double& h, double& hdot, VRef,
-                      VRef) const override {
-    h = x[i_];
-    hdot = f[i_];
-  }
+      : CoordinateGuard(std::move(name), height, status) {}
   int target_phase(int) const override { return -1; }
-
- private:
-  int i_;
 };
 
 /// A point of a pitched rigid body's mid-line reaches the ground (a failure, a fall by
