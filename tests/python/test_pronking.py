@@ -238,8 +238,9 @@ class SeedBoundNotMet(AssertionError):
 
 
 @pytest.mark.xfail(strict=True, raises=SeedBoundNotMet,
-                   reason="seed disagreement: over the full 0.35-1.3 m/s range our model and controller exceed "
-                          "2 deg of apex pitch (k = 14 kN/m) or fall (k = 7 kN/m); see docs/pronking.md")
+                   reason="seed disagreement: over the full 0.35-1.3 m/s range our model under the seed's law "
+                          "(15)-(21) exceeds 2 deg of apex pitch (k = 14 kN/m) or falls (k = 7 kN/m); the tuned "
+                          "leg-positioning law meets the bounds (test_pronk_tuning.py); see docs/pronking.md")
 @pytest.mark.parametrize("k", [14000.0, 7000.0])
 def test_scenario_full_speed_range_meets_the_seed_bounds(k):
     full = ps.speed_profile(0.35, 1.3)
