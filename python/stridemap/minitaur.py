@@ -32,7 +32,7 @@ from .traits import ModelTraits, Seed, register
 __all__ = [
     "Minitaur", "VirtualPivot", "FiveBarLeg", "Terrain", "MotorLimits", "MOTOR_LIMITS",
     "DLQR_Q_4_4", "DLQR_R_4_4", "StrideDiagnostics", "stride_diagnostics", "VppDlqr",
-    "ALPHA_SETS", "PHASE_ORDER", "recovers", "max_step_down", "thesis_tables",
+    "ALPHA_SETS", "PHASE_ORDER", "stepped_map", "recovers", "max_step_down", "thesis_tables",
 ]
 
 def thesis_tables():
@@ -361,6 +361,16 @@ def _controller(controller):
     return controller
 
 
+def stepped_map(controller, depth, at):
+    """The return map of ``controller`` (a :class:`VppDlqr`) on its own model with the
+    ground stepping down by ``depth`` (m, >= 0) at x = ``at`` (m); flat ground for 0."""
+    _controller(controller)
+    depth = check.nonnegative("depth", depth)
+    at = check.finite("at", at)
+    terrain = _core.Terrain.step(at, depth) if depth > 0 else _core.Terrain()
+    return _on_terrain(controller.P, terrain)
+
+
 def recovers(controller, depth, *, at=0.2, strides=100, tol=1e-3):
     """Whether the closed loop ``controller`` (a :class:`VppDlqr`) returns to within
     ``tol`` of its fixed point after ``strides`` strides when the ground steps down by
@@ -368,13 +378,9 @@ def recovers(controller, depth, *, at=0.2, strides=100, tol=1e-3):
     stride runs on the controller's own model (its parameters, leg and integration
     options) with the step added. A stride that fails (fall, double stance, phase
     order) counts as not recovering."""
-    _controller(controller)
-    depth = check.nonnegative("depth", depth)
-    at = check.finite("at", at)
+    Ps = stepped_map(controller, depth, at)
     strides = check.count("strides", strides)
     tol = check.positive("tol", tol)
-    terrain = _core.Terrain.step(at, depth) if depth > 0 else _core.Terrain()
-    Ps = _on_terrain(controller.P, terrain)
     try:
         z = controller.run(controller.z_star, strides, P=Ps)
     except _core.StrideError:

@@ -32,7 +32,7 @@ import numpy as np
 from . import _core
 from . import _validate as check
 from .minitaur import (ALPHA_SETS, DLQR_Q_4_4, DLQR_R_4_4, MOTOR_LIMITS, Minitaur, MotorLimits, VirtualPivot, VppDlqr,
-                       _controller, _on_terrain, stride_diagnostics, thesis_tables)
+                       _controller, stepped_map, stride_diagnostics, thesis_tables)
 
 __all__ = ["StepDownTrial", "step_down_trial", "max_step_down_within_limits", "StepDownDesign",
            "StepDownObjective", "UNTUNED_X", "TUNED_X", "TUNED_STEP_DOWN"]
@@ -75,14 +75,11 @@ def step_down_trial(controller, depth, *, at=0.2, strides=100, tol=1e-3, dense_d
     ``dense_dt`` s and at every event). A stride that fails (fall, double stance, phase
     order) ends the trial: it does not recover, ``failure`` holds the error's message and
     the peaks are NaN."""
-    _controller(controller)
-    depth = check.nonnegative("depth", depth)
-    at = check.finite("at", at)
+    Ps = stepped_map(controller, depth, at)
+    depth = float(depth)
     strides = check.count("strides", strides)
     tol = check.positive("tol", tol)
     dense_dt = check.nonnegative("dense_dt", dense_dt)
-    terrain = _core.Terrain.step(at, depth) if depth > 0 else _core.Terrain()
-    Ps = _on_terrain(controller.P, terrain)
     try:
         d = stride_diagnostics(Ps, controller.z_star, strides, alphas=controller.alpha, dense_dt=dense_dt)
     except _core.StrideError as e:
