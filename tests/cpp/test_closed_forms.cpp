@@ -531,5 +531,84 @@ TEST(SimultaneousGuards, BothFireInPhaseGuardOrderDeterministically) {
   }
 }
 
+// --- Masks and other events in one step -------------------------------------------
+
+/// A level guard h = y masked at the start (y0 = -0.01 below the ground, rising at
+/// yd0 = 1 with xd = 1) and a no-op mark at x = X: the level guard must fire once,
+/// on the way down at the closed-form time t_d = (v + sqrt(v^2 + 2 g y0)) / g, and
+/// the mark once at t = X, wherever X falls relative to the instant at which the
+/// level guard rises out of its mask (y = guard_tol). Before the fix of the native
+/// backend, a mark inside the step in which the mask rose fired the level guard at
+/// the mark (the mask was lifted at its rise, after the mark, and the guard, still
+/// below zero at the mark, counted as at zero there).
+SimulationResult masked_level_run(Flow f, double X, const SimulationOptions& o) {
+  LevelAndMark sys(f == Flow::kClosedForm, 9.81, X);
+  return run(sys, vec4(0.0, -0.01, 1.0, 1.0), 0.5, o);
+}
+
+/// The mark at X, then the level guard at t_level. Event times to within 10 tol:
+/// the ODE backends' state errors are ~tol (CVODES at 1e-10: 1.1e-10 s on t_level,
+/// measured) and |yd| ~ 1 m/s at the crossing.
+void check_mark_then_level(const SimulationResult& r, double X, double t_level, double tol) {
+  ASSERT_EQ(r.events.size(), 2u);
+  EXPECT_EQ(r.events[0].guard, LevelAndMark::kMarkGuard);
+  EXPECT_NEAR(r.events[0].t, X, 10.0 * tol);
+  EXPECT_EQ(r.events[1].guard, LevelAndMark::kLevelGuard);
+  EXPECT_NEAR(r.events[1].t, t_level, 10.0 * tol);
+  EXPECT_EQ(r.phase, LevelAndMark::kAfter);
+}
+
+TEST(Masks, AMaskRisingAfterAnEarlierEventOfTheSameStepStaysMasked) {
+  const double g = 9.81, y0 = -0.01, v = 1.0;
+  const double t_down = (v + std::sqrt(v * v + 2.0 * g * y0)) / g;
+  const double t_rise = (v - std::sqrt(v * v + 2.0 * g * y0)) / g;  // y = 0 on the way up
+  for (Flow f : kAllFlows) {
+    // The marks before the rise, at the default tolerances (long steps of the
+    // native backend, which integrates the quadratic flow exactly) and tight ones.
+    for (double frac : {0.3, 0.45, 0.6, 0.75, 0.9, 0.99}) {
+      for (double tol : {1e-10, 1e-12}) {
+        SCOPED_TRACE(std::string(flow_name(f)) + ", X = " + std::to_string(frac) + " t_rise, tol 1e" +
+                     std::to_string(static_cast<int>(std::lround(std::log10(tol)))));
+        SimulationOptions o = tight(f);
+        o.rtol = o.atol = tol;
+        const double X = frac * t_rise;
+        check_mark_then_level(masked_level_run(f, X, o), X, t_down, tol);
+      }
+    }
+  }
+}
+
+TEST(SimultaneousGuards, AGuardWithinGuardTolMovingAwayDoesNotFireWithAnotherEvent) {
+  // The body rises to its apex y_max = v^2 / (2 g) at t_a = v / g, under a level
+  // guard h = c - y with c = y_max + guard_tol / 2: h comes down to guard_tol / 2
+  // at the apex and rises again, never reaching zero. A mark 2 us after the apex
+  // finds h = guard_tol / 2 + g (2 us)^2 / 2 = 0.7 guard_tol, within guard_tol of
+  // zero but moving away: only the mark fires, and the run ends in flight. A mark
+  // 2 us before the apex finds the guard as close to zero, moving towards it: the
+  // two fire together (the simultaneity that guard_tol is for).
+  const double g = 9.81, v = 1.0;
+  const double t_a = v / g, y_max = v * v / (2.0 * g);
+  for (Flow f : kAllFlows) {
+    SCOPED_TRACE(flow_name(f));
+    const SimulationOptions o = tight(f);
+    const double c = y_max + 0.5 * o.guard_tol;
+    {
+      LevelAndMark sys(f == Flow::kClosedForm, g, t_a + 2e-6, -1.0, c);
+      const SimulationResult r = run(sys, vec4(0.0, 0.0, 1.0, v), 0.3, o);
+      ASSERT_EQ(r.events.size(), 1u);
+      EXPECT_EQ(r.events[0].guard, LevelAndMark::kMarkGuard);
+      EXPECT_EQ(r.phase, LevelAndMark::kFlight);
+    }
+    {
+      LevelAndMark sys(f == Flow::kClosedForm, g, t_a - 2e-6, -1.0, c);
+      const SimulationResult r = run(sys, vec4(0.0, 0.0, 1.0, v), 0.3, o);
+      ASSERT_EQ(r.events.size(), 1u);
+      EXPECT_EQ(r.events[0].guard, LevelAndMark::kLevelGuard);
+      EXPECT_NEAR(r.events[0].t, t_a - 2e-6, 1e-10);
+      EXPECT_EQ(r.phase, LevelAndMark::kAfter);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace stridemap_test

@@ -285,6 +285,60 @@ TEST(Dop853, RootExactlyAtAStepEndFires) {
   EXPECT_EQ(s.steps(), 1);
 }
 
+/// y = t with two roots: root 0 a mask, 0.6 - y watched rising (dir +1) until it
+/// crosses, then armed as the guard it stands in for, 0.8 - y (decreasing);
+/// root 1 the plain function 0.4 - y. Counts the unmask calls and where they came.
+class MaskedClock final : public OdeProblem {
+ public:
+  void rhs(double, const double*, double* ydot) override { ydot[0] = 1.0; }
+  void roots(double, const double* y, double* g) override {
+    g[0] = armed ? 0.8 - y[0] : y[0] - 0.6;
+    g[1] = 0.4 - y[0];
+  }
+  bool root_rates(double, const double*, const double* ydot, double* gdot) override {
+    gdot[0] = armed ? -ydot[0] : ydot[0];
+    gdot[1] = -ydot[0];
+    return true;
+  }
+  bool is_mask(int i) const override { return i == 0 && !armed; }
+  bool unmask(int i, double t, const double*) override {
+    if (i != 0) return false;
+    armed = true;
+    ++unmasks;
+    t_unmask = t;
+    return true;
+  }
+  bool armed = false;
+  int unmasks = 0;
+  double t_unmask = 0.0;
+};
+
+TEST(Dop853, AMaskRisingAfterAnEarlierRootOfTheStepIsNotArmedBeforeIt) {
+  // One step of size 1 holds the root of 0.4 - y at 0.4 and the rise of the mask at
+  // 0.6. The step is cut at 0.4, where the mask has not risen: it must not be armed
+  // there (arming it early let its guard fire while still beyond zero). Going on,
+  // the mask is armed at 0.6 and its guard fires at 0.8.
+  MaskedClock c;
+  Dop853Solver s(1, 2);
+  const double y0[1] = {0.0};
+  const int dirs[2] = {+1, -1};
+  s.start(c, 0.0, y0, dirs, 10.0, 1e-10, 1e-10, 1000, 0.0, 1, 1.0);
+  double t = 0.0, y[1];
+  int found[2];
+  ASSERT_EQ(s.advance(false, t, y), OdeStop::kRoot);
+  EXPECT_NEAR(t, 0.4, 1e-13);
+  EXPECT_EQ(c.unmasks, 0);
+  s.root_info(found);
+  EXPECT_EQ(found[0], 0);
+  EXPECT_EQ(found[1], -1);
+  ASSERT_EQ(s.advance(false, t, y), OdeStop::kRoot);
+  EXPECT_EQ(c.unmasks, 1);
+  EXPECT_NEAR(c.t_unmask, 0.6, 1e-13);
+  EXPECT_NEAR(t, 0.8, 1e-13);
+  s.root_info(found);
+  EXPECT_EQ(found[0], -1);
+}
+
 /// |a - b| in units in the last place of b.
 double ulps(double a, double b) {
   const double ulp = std::nextafter(std::abs(b), INFINITY) - std::abs(b);

@@ -157,6 +157,68 @@ TEST(PronkingReturnMap, SimultaneousTouchdownTakesTheDoubleStanceBranch) {
   }
 }
 
+/// Stride 7 of the seed's staircase (0.35 -> 1.3 m/s) at k = 7 kN/m under the tuned
+/// leg-positioning law (python/stridemap/pronk_tuning.py TUNED_X), started from a
+/// pitch of -0.7 deg with the outer speed loop gain 0.3: the apex state and the
+/// command of that stride, bit for bit (hex).
+Vec staircase_stride7_z() {
+  return v({0x1.174b6abfcec59p-2, 0x1.ed825cc8bcf66p-7, 0x1.2bf07003ff185p-4, 0x1.5abccec500543p-2,
+            0x1.27ac3401d206dp-1, 0x1.44e702f8744c7p-1});
+}
+
+std::shared_ptr<const PronkPitchControl> staircase_policy(const Pronking& plant) {
+  stridemap::PronkControlGains g;
+  g.forward_speed = 0x1.d578b881fe1a5p-3;
+  g.apex_height = 0.29;
+  g.speed_gain = 0.15;
+  g.energy_gain = 0.5;
+  g.seed_law_gain = 0x1.ff71e04c04d4fp-2;
+  g.pitch_gain = 0x1.9d887e6220609p-3;
+  g.pitch_rate_gain = 0x1.463896f941698p-6;
+  stridemap::PronkingParameters q;
+  q.stiffness = 7000.0;
+  return std::make_shared<PronkPitchControl>(plant, q, g);
+}
+
+TEST(PronkingReturnMap, ABackLegJustOffTheGroundDoesNotTouchDownAtTheFrontLegsPositioning) {
+  // The stride lifts the back leg 1.8 ms before the front leg's positioning ends
+  // (a no-op event); the back toe, which leaves the ground compressed, is then still
+  // 1 mm below it, its touchdown guard masked. The native backend at its default
+  // tolerance used to lift that mask at the end of the long step that held both
+  // instants, and the touchdown guard, below zero at the positioning, fired there:
+  // an invented touchdown, then an apex before the legs were positioned, reported
+  // as a fall. Every backend and tolerance must see the same stride: flight,
+  // stance_back, double_stance, stance_back, flight, and the same apex (CVODES at
+  // 1e-12 the reference; the default tolerance's error is ~1e-9).
+  stridemap::PronkingParameters q;
+  q.stiffness = 7000.0;
+  auto s = std::make_shared<Pronking>(q);
+  const auto policy = staircase_policy(*s);
+  SimulationOptions ref_opt = tight();
+  const ReturnMap ref(s, policy, s->apex_section(), ref_opt);
+  Workspace ws;
+  const StrideEvaluation r = ref.evaluate(staircase_stride7_z(), Derivatives::kNone, ws);
+  const std::vector<int> phases{Pronking::kFlight, Pronking::kStanceB, Pronking::kDouble,
+                                Pronking::kStanceB, Pronking::kFlight};
+  ASSERT_EQ(r.simulation.phases, phases);
+  for (auto kind : {stridemap::IntegratorKind::kDop853, stridemap::IntegratorKind::kCvodes,
+                    stridemap::IntegratorKind::kArkode}) {
+    for (double tol : {1e-9, 1e-10, 1e-11, 1e-12}) {
+      SCOPED_TRACE(std::string(stridemap::integrator_name(kind)) + " at " + std::to_string(tol));
+      SimulationOptions o;
+      o.integrator = kind;
+      o.rtol = o.atol = tol;
+      const ReturnMap map(s, policy, s->apex_section(), o);
+      const StrideEvaluation e = map.evaluate(staircase_stride7_z(), Derivatives::kNone, ws);
+      EXPECT_EQ(e.simulation.phases, phases);
+      // Against CVODES at 1e-13, the largest errors measured on this stride were
+      // 9.5e-8 (CVODES at 1e-9) and 4e-8 (ARKODE, its dense-output noise); the
+      // reference at 1e-12 is within 4e-11. A wrong event moves z by far more.
+      EXPECT_LT((e.z - r.z).cwiseAbs().maxCoeff(), 3e-7);
+    }
+  }
+}
+
 TEST(PronkingPhysics, DoubleStanceConservesEnergyWithoutDampingAndTorque) {
   // b = 0 and tau = 0: the stance (1)-(3) is conservative with the energy of
   // Pronking::energy (seed mass form and lumped form alike); the drift over a

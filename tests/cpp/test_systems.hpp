@@ -25,6 +25,12 @@
 ///    level c); one guard "level": h = s (y - c) (s = +1 or -1) with a chosen
 ///    crossing direction, from phase "flight" to the terminal phase "after"
 ///    (free fall, no guards).
+///  - LevelAndMark: state (x, y, xd, yd) under gravity (parameters gravity, mark
+///    X, level c); phase "flight" with the guards level: h = s (y - c) (s = +1 or
+///    -1; + to -, into the terminal phase "after") and mark: h = X - x (+ to -, a
+///    no-op event back into "flight"), in that order. With s = +1, c = 0 and a
+///    start below the ground, rising, the level guard is masked until y has risen
+///    above guard_tol, and fires on the way down.
 #include <cmath>
 #include <memory>
 #include <string>
@@ -339,6 +345,59 @@ class LevelCrossing final : public HybridSystem {
     add_phase(free_fall(closed_form && !after_ode, "after", {}, kGravity));
   }
   std::string name() const override { return "LevelCrossing"; }
+};
+
+// ---------------------------------------------------------------------------
+
+class LevelAndMark final : public HybridSystem {
+ public:
+  static constexpr int kGravity = 0, kMark = 1, kLevel = 2;
+  static constexpr int kFlight = 0, kAfter = 1;
+  static constexpr int kLevelGuard = 0, kMarkGuard = 1;
+
+  /// h = s (y - c), into "after".
+  class Level final : public Guard {
+   public:
+    explicit Level(double sign) : Guard("level", CrossingDirection::kDecreasing), s_(sign) {}
+    double value(const CRef& x, const CRef& p) const override { return s_ * (x[1] - p[kLevel]); }
+    void gradient(const CRef&, const CRef&, VRef hx, VRef hp) const override {
+      hx.setZero();
+      hp.setZero();
+      hx[1] = s_;
+      hp[kLevel] = -s_;
+    }
+    int target_phase(int) const override { return kAfter; }
+
+   private:
+    double s_;
+  };
+
+  /// h = X - x, a no-op event.
+  class Mark final : public Guard {
+   public:
+    Mark() : Guard("mark", CrossingDirection::kDecreasing) {}
+    double value(const CRef& x, const CRef& p) const override { return p[kMark] - x[0]; }
+    void gradient(const CRef&, const CRef&, VRef hx, VRef hp) const override {
+      hx.setZero();
+      hp.setZero();
+      hx[0] = -1.0;
+      hp[kMark] = 1.0;
+    }
+    int target_phase(int from) const override { return from; }
+  };
+
+  LevelAndMark(bool closed_form, double gravity, double mark, double sign = 1.0, double level = 0.0) {
+    set_states({"x", "y", "xd", "yd"});
+    Vec v(3);
+    v << gravity, mark, level;
+    set_parameters({"gravity", "mark", "level"}, v);
+    set_internal({}, Vec());
+    add_guard(std::make_unique<Level>(sign));
+    add_guard(std::make_unique<Mark>());
+    add_phase(free_fall(closed_form, "flight", {kLevelGuard, kMarkGuard}, kGravity));
+    add_phase(free_fall(closed_form, "after", {}, kGravity));
+  }
+  std::string name() const override { return "LevelAndMark"; }
 };
 
 }  // namespace stridemap_test

@@ -171,6 +171,7 @@ Dop853Solver::Dop853Solver(int n, int nroots, Dop853Controller controller)
   found_.assign(ur, 0);
   event_.assign(ur, 0);
   t_event_.assign(ur, kInf);
+  t_unmask_.assign(ur, kInf);
   sigma_.assign(ur, 1.0);
 }
 
@@ -431,6 +432,58 @@ double Dop853Solver::locate(int i, double a, double Ga, double b, double Gb, dou
   return b;
 }
 
+double Dop853Solver::first_crossing(int i, double a0, double b0, double h, bool rates) {
+  const auto ui = static_cast<std::size_t>(i);
+  const double sg = sigma_[ui];
+  const double Ga = sg * g_prev_[ui], Gb = sg * g_[ui];
+  // Values within this band of zero are rounding noise of the root function.
+  const double noise = 1e-14 * std::max(1.0, std::abs(Ga));
+  if (event_[ui] == 1) {
+    const double guess = rates ? a0 + h * hermite_root(Ga, Gb, sg * gd_prev_[ui] * h, sg * gd_[ui] * h)
+                               : a0 + h * Ga / (Ga - Gb);
+    return locate(i, a0, Ga, b0, Gb, guess);
+  }
+  if (event_[ui] == 2) {
+    // The extremum: the zero of the signed rate R (R(a0) < 0 < R(b0)) along the
+    // interpolant, by Anderson-Bjorck regula falsi on R.
+    double a = a0, b = b0, Ra = sg * gd_prev_[ui], Rb = sg * gd_[ui];
+    int side = 0;
+    for (int it = 0; it < 100 && b - a > 1e-9 * h; ++it) {
+      double t = b - Rb * (b - a) / (Rb - Ra);
+      if (!(t > a && t < b)) t = 0.5 * (a + b);
+      const double Rt = signed_rate(i, t);
+      if (Rt < 0.0) {
+        if (side == 1) {
+          const double m = 1.0 - Rt / Ra;
+          Rb *= m > 0.0 ? m : 0.5;
+        }
+        a = t;
+        Ra = Rt;
+        side = 1;
+      } else {
+        if (side == -1) {
+          const double m = 1.0 - Rt / Rb;
+          Ra *= m > 0.0 ? m : 0.5;
+        }
+        b = t;
+        Rb = Rt;
+        side = -1;
+      }
+      if (Rt == 0.0) break;
+    }
+    const double tm = 0.5 * (a + b);
+    const double Gm = signed_root(i, tm);
+    return Gm < -noise ? locate(i, a0, Ga, tm, Gm, a0 + (tm - a0) * Ga / (Ga - Gm)) : kInf;
+  }
+  // No rates: interior points of the interpolant.
+  for (double frac : {0.25, 0.5, 0.75}) {
+    const double tm = a0 + frac * h;
+    const double Gm = signed_root(i, tm);
+    if (Gm < -noise) return locate(i, a0, Ga, tm, Gm, a0 + (tm - a0) * Ga / (Ga - Gm));
+  }
+  return kInf;
+}
+
 bool Dop853Solver::check_roots() {
   if (nroots_ == 0) return false;
   g_prev_.swap(g_);
@@ -464,85 +517,60 @@ bool Dop853Solver::check_roots() {
   if (!any) return false;
   build_dense();
   const double a0 = t_prev_, b0 = t_;
-  // Masks first: a mask that crosses is armed where it crosses (the problem
-  // switches root i to the root function it guards, watched decreasing), and
-  // the armed function is checked over the rest of the step.
+  const double t_tol = root_time_tolerance(b0, h);
+  // Masks first: where each crossing mask rises through its threshold. A mask is
+  // armed (the problem switches root i to the root function it guards, watched
+  // decreasing) only once the events before its rise are known: the step is cut
+  // at the earliest event, and a mask that rises after that instant is still
+  // masked there (arming it early would let its guard fire while it is still
+  // beyond zero). Such a mask is found again when the integration goes on.
   for (int i = 0; i < nroots_; ++i) {
     const auto ui = static_cast<std::size_t>(i);
     if (event_[ui] != 1 || !problem_->is_mask(i)) continue;
     const double sg = sigma_[ui], Ga = sg * g_prev_[ui], Gb = sg * g_[ui];
-    const double tu = locate(i, a0, Ga, b0, Gb,
-                             rates ? a0 + h * hermite_root(Ga, Gb, sg * gd_prev_[ui] * h, sg * gd_[ui] * h)
-                                   : a0 + h * Ga / (Ga - Gb));
-    dense_at(tu, scratch_.data(), nullptr, n_);
-    if (!problem_->unmask(i, tu, scratch_.data())) continue;  // reported as a root instead
-    dir_[ui] = -1;
-    sigma_[ui] = 1.0;
-    g_[ui] = problem_->root(i, t_, y_.data(), groot_.data());
-    const double Gu = problem_->root(i, tu, scratch_.data(), groot_.data());
-    event_[ui] = Gu > 0.0 && g_[ui] <= 0.0 ? 4 : 0;  // 4: a crossing of the armed function in [tu, t1]
-    t_event_[ui] = tu;  // the start of the armed interval, for case 4
+    t_unmask_[ui] = locate(i, a0, Ga, b0, Gb,
+                           rates ? a0 + h * hermite_root(Ga, Gb, sg * gd_prev_[ui] * h, sg * gd_[ui] * h)
+                                 : a0 + h * Ga / (Ga - Gb));
+    event_[ui] = 5;  // 5: a mask that rises in this step, not armed yet
   }
   double t_first = kInf;
   for (int i = 0; i < nroots_; ++i) {
     const auto ui = static_cast<std::size_t>(i);
-    if (!event_[ui]) continue;
-    const double sg = sigma_[ui];
-    const double Ga = sg * g_prev_[ui], Gb = sg * g_[ui];
-    // Values within this band of zero are rounding noise of the root function.
-    const double noise = 1e-14 * std::max(1.0, std::abs(Ga));
-    double ti = kInf;
-    if (event_[ui] == 1) {
-      const double guess = rates ? a0 + h * hermite_root(Ga, Gb, sg * gd_prev_[ui] * h, sg * gd_[ui] * h)
-                                 : a0 + h * Ga / (Ga - Gb);
-      ti = locate(i, a0, Ga, b0, Gb, guess);
-    } else if (event_[ui] == 4) {
-      const double tu = t_event_[ui];
-      const double Gu = signed_root(i, tu);
-      ti = locate(i, tu, Gu, b0, Gb, tu + (b0 - tu) * Gu / (Gu - Gb));
-    } else if (event_[ui] == 2) {
-      // The extremum: the zero of the signed rate R (R(a0) < 0 < R(b0)) along the
-      // interpolant, by Anderson-Bjorck regula falsi on R.
-      double a = a0, b = b0, Ra = sg * gd_prev_[ui], Rb = sg * gd_[ui];
-      int side = 0;
-      for (int it = 0; it < 100 && b - a > 1e-9 * h; ++it) {
-        double t = b - Rb * (b - a) / (Rb - Ra);
-        if (!(t > a && t < b)) t = 0.5 * (a + b);
-        const double Rt = signed_rate(i, t);
-        if (Rt < 0.0) {
-          if (side == 1) {
-            const double m = 1.0 - Rt / Ra;
-            Rb *= m > 0.0 ? m : 0.5;
-          }
-          a = t;
-          Ra = Rt;
-          side = 1;
-        } else {
-          if (side == -1) {
-            const double m = 1.0 - Rt / Rb;
-            Ra *= m > 0.0 ? m : 0.5;
-          }
-          b = t;
-          Rb = Rt;
-          side = -1;
-        }
-        if (Rt == 0.0) break;
-      }
-      const double tm = 0.5 * (a + b);
-      const double Gm = signed_root(i, tm);
-      if (Gm < -noise) ti = locate(i, a0, Ga, tm, Gm, a0 + (tm - a0) * Ga / (Ga - Gm));
-    } else {
-      for (double frac : {0.25, 0.5, 0.75}) {
-        const double tm = a0 + frac * h;
-        const double Gm = signed_root(i, tm);
-        if (Gm < -noise) {
-          ti = locate(i, a0, Ga, tm, Gm, a0 + (tm - a0) * Ga / (Ga - Gm));
-          break;
-        }
-      }
+    if (!event_[ui] || event_[ui] == 5) continue;
+    t_event_[ui] = first_crossing(i, a0, b0, h, rates);
+    t_first = std::min(t_first, t_event_[ui]);
+  }
+  // Arm the rising masks in the order of their rise, while they rise no later
+  // than the earliest event found so far; an armed function that crosses over
+  // the rest of the step is an event of its own.
+  for (;;) {
+    int next = -1;
+    for (int i = 0; i < nroots_; ++i) {
+      const auto ui = static_cast<std::size_t>(i);
+      if (event_[ui] == 5 && (next < 0 || t_unmask_[ui] < t_unmask_[static_cast<std::size_t>(next)])) next = i;
     }
-    t_event_[ui] = ti;
-    t_first = std::min(t_first, ti);
+    if (next < 0) break;
+    const auto un = static_cast<std::size_t>(next);
+    const double tu = t_unmask_[un];
+    event_[un] = 0;
+    if (tu > t_first + 2.0 * t_tol) continue;  // rises after the step's cut: still masked there
+    dense_at(tu, scratch_.data(), nullptr, n_);
+    if (!problem_->unmask(next, tu, scratch_.data())) {
+      // The problem reports its masks as roots: the rise is an event.
+      event_[un] = 1;
+      t_event_[un] = tu;
+      t_first = std::min(t_first, tu);
+      continue;
+    }
+    dir_[un] = -1;
+    sigma_[un] = 1.0;
+    g_[un] = problem_->root(next, t_, y_.data(), groot_.data());
+    const double Gu = problem_->root(next, tu, scratch_.data(), groot_.data());
+    if (Gu > 0.0 && g_[un] <= 0.0) {  // a crossing of the armed function in [tu, t1]
+      event_[un] = 4;
+      t_event_[un] = locate(next, tu, Gu, b0, g_[un], tu + (b0 - tu) * Gu / (Gu - g_[un]));
+      t_first = std::min(t_first, t_event_[un]);
+    }
   }
   if (!std::isfinite(t_first)) return false;
   t_root_ = t_first;

@@ -550,17 +550,33 @@ class Run {
 
   /// Among the guards of the current phase that are at zero now, the one to
   /// fire: failures first, then in the phase's guard order; m_.reported marks
-  /// the slots the root finder reported.
-  int select_fired() const {
-    const auto& gl = sys_.phase(phase_).guards();
+  /// the slots the root finder reported. A guard it did not report counts as at
+  /// zero when it is at or past zero (s h <= 0), or within guard_tol of zero and
+  /// moving towards it (s dh/dt < 0): a guard that has just risen out of its mask
+  /// (s h = guard_tol, rising) is not at zero.
+  int select_fired() {
+    const Phase& ph = sys_.phase(phase_);
+    const auto& gl = ph.guards();
     int failure = -1, transition = -1;
+    bool have_f = false;
     for (std::size_t i = 0; i < gl.size(); ++i) {
       if (m_.masked[i]) continue;
       const Guard& g = sys_.guard(gl[i]);
       bool at_zero = m_.reported[i] != 0;
       if (!at_zero) {
-        const double h = g.value(m_.x, m_.p);
-        at_zero = m_.sign[i] == 0.0 ? std::abs(h) <= opt_.guard_tol : m_.sign[i] * h <= opt_.guard_tol;
+        const double h = g.value(m_.x, m_.p), s = m_.sign[i];
+        if (s == 0.0) {
+          at_zero = std::abs(h) <= opt_.guard_tol;
+        } else if (s * h <= 0.0) {
+          at_zero = true;
+        } else if (s * h <= opt_.guard_tol) {
+          if (!have_f) {
+            ph.vector_field(m_.x, m_.p, m_.f);
+            have_f = true;
+          }
+          g.gradient(m_.x, m_.p, m_.hx, m_.hp);
+          at_zero = s * m_.hx.dot(m_.f) < 0.0;
+        }
       }
       if (!at_zero) continue;
       if (g.is_failure()) {
@@ -608,6 +624,16 @@ class Run {
     for (;;) {
       y.head(nx_) = m_.x;
       if (sens_) Eigen::Map<Mat>(y.data() + nx_, nx_, nc_) = m_.S.topRows(nx_);
+      // A mask that has already risen past guard_tol where the integration
+      // (re)starts is armed now: the backends detect its rise only as a crossing.
+      for (std::size_t i = 0; i < gl.size(); ++i) {
+        if (!m_.masked[i]) continue;
+        const double h = sys_.guard(gl[i]).value(m_.x, m_.p), s = m_.sign[i];
+        if ((s == 0.0 ? std::abs(h) : s * h) > opt_.guard_tol) {
+          m_.masked[i] = 0;
+          if (s == 0.0) m_.sign[i] = h > 0.0 ? 1.0 : -1.0;
+        }
+      }
       std::fill(m_.dirs.begin(), m_.dirs.end(), 0);
       for (std::size_t i = 0; i < gl.size(); ++i) m_.dirs[i] = m_.masked[i] ? 1 : -1;
       try {

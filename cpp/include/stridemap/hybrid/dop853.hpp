@@ -93,6 +93,9 @@ class Dop853Solver final : public OdeSolver {
   double signed_root(int i, double t);
   double signed_rate(int i, double t);
   bool check_roots();
+  /// The first event time of root i (not a rising mask) in the step [a0, b0] of
+  /// size h, by the kind event_[i] of its sign pattern; +inf if it has none.
+  double first_crossing(int i, double a0, double b0, double h, bool rates);
   double locate(int i, double a, double Ga, double b, double Gb, double guess);
 
   int n_, nroots_;
@@ -116,7 +119,7 @@ class Dop853Solver final : public OdeSolver {
   std::vector<double> g_prev_, g_, gd_prev_, gd_, groot_, gdroot_;
   std::vector<int> found_;
   std::vector<char> event_;
-  std::vector<double> t_event_, sigma_;
+  std::vector<double> t_event_, t_unmask_, sigma_;
 };
 
 }  // namespace stridemap
