@@ -91,7 +91,8 @@ void init_analysis(py::module_& m) {
       .def_readonly("parameter_jacobian", &StrideEvaluation::parameter_jacobian)
       .def_readonly("period", &StrideEvaluation::period)
       .def_readonly("period_gradient", &StrideEvaluation::period_gradient)
-      .def_readonly("simulation", &StrideEvaluation::simulation);
+      .def_readonly("simulation", &StrideEvaluation::simulation)
+      .def_readonly("failure_refuted", &StrideEvaluation::failure_refuted);
 
   py::class_<ReturnMap, std::shared_ptr<ReturnMap>>(m, "ReturnMap", "Poincare return map P(z, alpha).")
       .def(py::init<std::shared_ptr<const HybridSystem>, std::shared_ptr<const StridePolicy>,
@@ -213,6 +214,7 @@ void init_analysis(py::module_& m) {
             d["z"] = out.z;
             d["status"] = out.status;
             d["message"] = out.message;
+            d["refuted"] = std::vector<int>(out.refuted.begin(), out.refuted.end());
             d["period"] = out.period;
             if (jacobian) d["jacobians"] = out.jacobians;
             return d;

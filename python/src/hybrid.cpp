@@ -12,6 +12,11 @@ void init_hybrid(py::module_& m) {
       .value("arkode", IntegratorKind::kArkode)
       .value("dop853", IntegratorKind::kDop853);
 
+  py::enum_<FailureCheck>(m, "FailureCheck", "How a ReturnMap confirms a failed stride.")
+      .value("none", FailureCheck::kNone)
+      .value("tighter", FailureCheck::kTighter)
+      .value("other_backend", FailureCheck::kOtherBackend);
+
   py::class_<SimulationOptions>(m, "SimulationOptions", "Options of a hybrid simulation.")
       .def(py::init<>())
       .def_readwrite("integrator", &SimulationOptions::integrator)
@@ -25,6 +30,7 @@ void init_hybrid(py::module_& m) {
       .def_readwrite("dense_dt", &SimulationOptions::dense_dt)
       .def_readwrite("max_samples", &SimulationOptions::max_samples)
       .def_readwrite("sensitivity_error_control", &SimulationOptions::sensitivity_error_control)
+      .def_readwrite("confirm_failures", &SimulationOptions::confirm_failures)
       .def("validate", &SimulationOptions::validate);
 
   py::class_<HybridSystem, std::shared_ptr<HybridSystem>>(m, "HybridSystem",

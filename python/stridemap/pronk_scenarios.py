@@ -113,11 +113,13 @@ def steady_gait(model, policy, z0, strides=60, tol=1e-9):
 
 def run_scenario(model, speeds, z0=None, *, apex_height=0.29, speed_integral_gain=0.5,
                  pitch_control=True, controller_model=None, speed_gain=0.15, energy_gain=0.5,
-                 seed_law_gain=1.0, pitch_gain=0.0, pitch_rate_gain=0.0):
+                 seed_law_gain=1.0, pitch_gain=0.0, pitch_rate_gain=0.0, map_options=None):
     """Runs ``len(speeds)`` strides of ``model`` under :class:`PronkPitchControl` with the
     commanded speed ``speeds[n]`` at stride n. Stops at the first failed stride
     (``fell=True``). ``seed_law_gain``, ``pitch_gain`` and ``pitch_rate_gain`` are the
-    policy's leg-positioning pitch feedback (the defaults are the seed's controller)."""
+    policy's leg-positioning pitch feedback (the defaults are the seed's controller).
+    ``map_options``: keyword arguments of the :class:`ReturnMap` (integrator, rtol, atol,
+    confirm_failures, ...; default: its defaults)."""
     _pronking(model)
     speeds = check.vector("speeds", speeds)
     if len(speeds) == 0:
@@ -127,7 +129,9 @@ def run_scenario(model, speeds, z0=None, *, apex_height=0.29, speed_integral_gai
                                energy_gain=energy_gain, pitch_control=pitch_control,
                                controller_model=controller_model, seed_law_gain=seed_law_gain,
                                pitch_gain=pitch_gain, pitch_rate_gain=pitch_rate_gain)
-    P = ReturnMap(model, policy)
+    if map_options is not None and not isinstance(map_options, dict):
+        raise TypeError(f"map_options: expected a dict of ReturnMap options, got {type(map_options).__name__}")
+    P = ReturnMap(model, policy, **(map_options or {}))
     iv = _alpha_index(P, "forward_speed")
     alpha = P.alpha
     if z0 is None:

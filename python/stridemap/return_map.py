@@ -10,6 +10,9 @@ from .traits import traits_of
 
 __all__ = ["ReturnMap", "Stride", "Trajectory", "STATUS"]
 
+#: The values of ``ReturnMap(confirm_failures=...)``.
+CONFIRM_FAILURES = ("tighter", "other_backend", "none")
+
 #: Names of the per-sample status codes returned by :meth:`ReturnMap.batch`.
 STATUS = dict(_core.STATUS_NAMES)
 
@@ -23,6 +26,9 @@ class Stride:
     events: list                       #: dicts: guard, time, from, to, x, p
     jacobian: np.ndarray = None        #: dP/dz, if computed
     parameter_jacobian: np.ndarray = None  #: dP/dalpha, if computed (columns: alpha_names)
+    #: the first run of the stride failed and the confirming run (``confirm_failures``)
+    #: completed it: this is the confirming run's stride
+    failure_refuted: bool = False
 
 
 @dataclass
@@ -59,11 +65,18 @@ class ReturnMap:
     backends "cvodes" and "arkode", the references, for stiff or large models),
     ``rtol``/``atol`` (1e-10),
     ``max_phase_time`` (s), ``max_steps`` per phase, ``max_step`` (s, 0: unbounded),
-    ``max_events`` per stride.
+    ``max_events`` per stride, ``confirm_failures``: how a failed stride is confirmed
+    before it is reported (a failure is reported only when a second run fails too; when
+    the second run completes, its stride is the result): ``"tighter"`` (the default:
+    the same backend at tolerances / 100, not below 1e-13), ``"other_backend"`` (CVODES
+    for dop853, dop853 for the SUNDIALS backends, at the same tolerances) or ``"none"``.
+    A confirmed failure's message says ``confirmed by ...``; a refuted one sets
+    :attr:`Stride.failure_refuted` (and the ``refuted`` count of :meth:`batch`).
     """
 
     def __init__(self, model, policy=None, section=None, *, integrator="dop853", rtol=1e-10,
-                 atol=1e-10, max_phase_time=5.0, max_steps=50000, max_step=0.0, max_events=40):
+                 atol=1e-10, max_phase_time=5.0, max_steps=50000, max_step=0.0, max_events=40,
+                 confirm_failures="tighter"):
         if not isinstance(model, _core.HybridSystem):
             raise TypeError(f"model: expected a stridemap model, got {type(model).__name__}")
         if policy is not None and not callable(getattr(policy, "build", None)):
@@ -80,9 +93,12 @@ class ReturnMap:
         opt.max_step = check.nonnegative("max_step", max_step)
         opt.max_steps = check.count("max_steps", max_steps, maximum=check.LONG_MAX)
         opt.max_events = check.count("max_events", max_events)
+        check.choice("confirm_failures", confirm_failures, CONFIRM_FAILURES)
+        opt.confirm_failures = getattr(_core.FailureCheck, confirm_failures)
         opt.validate()
         self._options = dict(integrator=integrator, rtol=rtol, atol=atol, max_phase_time=max_phase_time,
-                             max_steps=max_steps, max_step=max_step, max_events=max_events)
+                             max_steps=max_steps, max_step=max_step, max_events=max_events,
+                             confirm_failures=confirm_failures)
         self.model = model
         self.policy = policy
         self.section_name = section
@@ -137,7 +153,7 @@ class ReturnMap:
         pjac = np.array(ev.parameter_jacobian) if ev.parameter_jacobian.size else None
         return Stride(z=np.array(ev.z), period=ev.period,
                       phases=[self._phase_names[i] for i in sim.phases], events=events,
-                      jacobian=jac, parameter_jacobian=pjac)
+                      jacobian=jac, parameter_jacobian=pjac, failure_refuted=bool(ev.failure_refuted))
 
     def evaluate(self, z, alpha=None, derivatives="none"):
         """One stride as a :class:`Stride`; ``derivatives`` in {"none", "state", "all"}."""
@@ -175,7 +191,7 @@ class ReturnMap:
             raise ValueError(f"z: the energy of this state is not finite (overflow), z = {z}")
         return e
 
-    def batch(self, Z, alphas=None, *, jacobian=False, threads=None):
+    def batch(self, Z, alphas=None, *, jacobian=False, threads=None, refuted=False):
         """Evaluates every row of ``Z`` (N, dim) in parallel, the GIL released.
 
         Returns ``(Z1, status)`` or, with ``jacobian=True``, ``(Z1, J, status)`` with J of
@@ -183,19 +199,24 @@ class ReturnMap:
         :data:`STATUS` (the row of Z1 is then NaN). ``alphas`` (N, nalpha) gives each
         sample its own parameters; a row with invalid parameters gets the status
         ``invalid_parameter``. ``threads`` defaults to all cores; more threads than cores
-        or rows are not started.
+        or rows are not started. A failed sample is confirmed as in :meth:`evaluate`
+        (``confirm_failures``); with ``refuted=True`` a last array (N,) of bools marks the
+        samples whose first run failed and whose confirming run completed.
         """
         Z = check.array("Z", Z, (None, self.dim), finite=False)
         if alphas is not None:
             alphas = check.array("alphas", alphas, (len(Z), len(self.alpha_names)), finite=False)
         threads = 0 if threads is None else check.count("threads", threads, minimum=0)
         jacobian = check.flag("jacobian", jacobian)
+        refuted = check.flag("refuted", refuted)
         out = self._map.batch(Z, alphas, jacobian, threads)
-        status = np.asarray(out["status"], dtype=int)
+        result = [np.asarray(out["z"])]
         if jacobian:
-            J = np.asarray(out["jacobians"]).reshape(Z.shape[0], self.dim, self.dim)
-            return np.asarray(out["z"]), J, status
-        return np.asarray(out["z"]), status
+            result.append(np.asarray(out["jacobians"]).reshape(Z.shape[0], self.dim, self.dim))
+        result.append(np.asarray(out["status"], dtype=int))
+        if refuted:
+            result.append(np.asarray(out["refuted"], dtype=bool))
+        return tuple(result)
 
     def simulate(self, z0, strides=1, *, dense_dt=1e-3, alpha=None, max_samples=10 ** 6):
         """Dense trajectory over ``strides`` consecutive strides from ``z0`` (for plots).

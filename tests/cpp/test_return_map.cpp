@@ -392,5 +392,94 @@ TEST(ReturnMapErrors, InvalidOptionsRaiseInvalidArgument) {
   EXPECT_THROW(ReturnMap(model, nullptr, nullptr), InvalidArgument);
 }
 
+// --- Confirmation of failed strides -------------------------------------------------
+
+TEST(FailureConfirmation, TheConfirmingRunHasTighterTolerancesOrTheOtherBackend) {
+  auto model = std::make_shared<Slip>();
+  SimulationOptions o;
+  o.rtol = 1e-10;
+  o.atol = 1e-9;
+  const ReturnMap tighter(model, nullptr, model->apex_section(), o);
+  EXPECT_EQ(tighter.confirmation_options().integrator, IntegratorKind::kDop853);
+  EXPECT_DOUBLE_EQ(tighter.confirmation_options().rtol, 1e-12);
+  EXPECT_DOUBLE_EQ(tighter.confirmation_options().atol, 1e-11);
+  EXPECT_EQ(tighter.confirmation_options().confirm_failures, FailureCheck::kNone);
+  o.rtol = o.atol = 1e-12;  // floored at 1e-13
+  EXPECT_DOUBLE_EQ(ReturnMap(model, nullptr, model->apex_section(), o).confirmation_options().rtol, 1e-13);
+  o.rtol = o.atol = 1e-14;  // already below the floor: unchanged
+  EXPECT_DOUBLE_EQ(ReturnMap(model, nullptr, model->apex_section(), o).confirmation_options().rtol, 1e-14);
+  o.confirm_failures = FailureCheck::kOtherBackend;
+  for (IntegratorKind kind : kIntegrators) {
+    o.integrator = kind;
+    const ReturnMap m(model, nullptr, model->apex_section(), o);
+    EXPECT_EQ(m.confirmation_options().integrator,
+              kind == IntegratorKind::kDop853 ? IntegratorKind::kCvodes : IntegratorKind::kDop853);
+    EXPECT_EQ(m.confirmation_options().rtol, o.rtol);
+  }
+}
+
+TEST(FailureConfirmation, AFallThatBothRunsSeeIsReportedAsConfirmed) {
+  // The bounding stride of FallingStateRaisesFallError: the posterior hip hits the
+  // ground in every run; the confirmed error names both runs.
+  for (FailureCheck check : {FailureCheck::kTighter, FailureCheck::kOtherBackend}) {
+    SimulationOptions o;
+    o.confirm_failures = check;
+    BoundingMap b(o);
+    Workspace ws;
+    try {
+      b.map->evaluate(vec({0.30, 0.0, 0.5, -3.0, 0.0}), Derivatives::kNone, ws);
+      ADD_FAILURE() << "no exception";
+    } catch (const FallError& e) {
+      EXPECT_EQ(e.status(), StrideStatus::kFell);
+      const std::string what = e.what();
+      EXPECT_NE(what.find(check == FailureCheck::kTighter ? "confirmed by dop853 at rtol 1e-12"
+                                                          : "confirmed by cvodes at rtol 1e-10"),
+                std::string::npos)
+          << what;
+      EXPECT_NE(what.find("the first run, dop853 at rtol 1e-10: fell in phase"), std::string::npos) << what;
+    }
+  }
+  // Without confirmation the first failure is reported as it is.
+  SimulationOptions o;
+  o.confirm_failures = FailureCheck::kNone;
+  BoundingMap b(o);
+  Workspace ws;
+  try {
+    b.map->evaluate(vec({0.30, 0.0, 0.5, -3.0, 0.0}), Derivatives::kNone, ws);
+    ADD_FAILURE() << "no exception";
+  } catch (const FallError& e) {
+    EXPECT_EQ(std::string(e.what()).find("confirmed"), std::string::npos);
+  }
+}
+
+TEST(FailureConfirmation, AFailureOfTheFirstRunAloneIsRefutedAndTheConfirmingStrideReturned) {
+  // CVODES needs ~80 steps per bounding stance at 1e-10, the native backend ~11: with
+  // max_steps = 40 the CVODES run fails ("more than max_steps") and the confirming
+  // native run completes. The result is the native run's stride, bit for bit, with
+  // its Jacobian.
+  SimulationOptions o;
+  o.integrator = IntegratorKind::kCvodes;
+  o.max_steps = 40;
+  o.confirm_failures = FailureCheck::kOtherBackend;
+  BoundingMap b(o);
+  SimulationOptions native = o;
+  native.integrator = IntegratorKind::kDop853;
+  native.confirm_failures = FailureCheck::kNone;
+  BoundingMap ref(native);
+  SimulationOptions alone = o;
+  alone.confirm_failures = FailureCheck::kNone;
+  BoundingMap first(alone);
+  Workspace ws;
+  const Vec z = fixed_point();
+  EXPECT_THROW(first.map->evaluate(z, Derivatives::kState, ws), IntegratorError);
+  const StrideEvaluation e = b.map->evaluate(z, Derivatives::kState, ws);
+  const StrideEvaluation r = ref.map->evaluate(z, Derivatives::kState, ws);
+  EXPECT_TRUE(e.failure_refuted);
+  EXPECT_FALSE(r.failure_refuted);
+  EXPECT_EQ(e.z, r.z);
+  EXPECT_EQ(e.jacobian, r.jacobian);
+  EXPECT_EQ(e.period, r.period);
+}
+
 }  // namespace
 }  // namespace stridemap_test

@@ -54,6 +54,29 @@ def test_tuned_controller_meets_the_seed_bounds_over_the_staircase(tuned_runs):
         assert lo > 0.35 - 0.25 and 1.3 - 1e-3 < hi < 1.3 + 0.25, (name, s)
 
 
+@pytest.mark.parametrize("options", [dict(), dict(confirm_failures="none"),
+                                     dict(integrator="cvodes", rtol=1e-12, atol=1e-12),
+                                     dict(integrator="arkode", rtol=1e-12, atol=1e-12),
+                                     dict(rtol=1e-11, atol=1e-11), dict(rtol=1e-13, atol=1e-13)],
+                         ids=["default", "unconfirmed", "cvodes-1e-12", "arkode-1e-12", "dop853-1e-11",
+                              "dop853-1e-13"])
+def test_a_start_tilted_by_minus_0_7_deg_runs_the_staircase_on_every_backend(options):
+    # k = 7 kN/m, the tuned law, the seed's staircase, outer speed loop gain 0.3, start pitch
+    # -0.7 deg. The native backend at its default tolerance used to report a fall at stride 6
+    # ("the apex came before the legs had been positioned"): it lifted the back toe's
+    # touchdown mask at the end of a step that also held the front leg's end of positioning,
+    # and a touchdown was invented there. Every backend and tolerance now runs the 64 strides,
+    # without the confirmation of failures too, to the same peak: 1.4027 deg (the 1e-12
+    # backends agree to 1e-7 deg; 1e-5 deg covers the default tolerance's ~1e-9 rad/stride).
+    m = sm.models.Pronking(stiffness=7000.0)
+    speeds = ps.speed_profile(0.35, 1.3, hold=12, ramp_strides=40, steps=5)
+    z0 = pt.start_state(m, speeds[0], math.radians(-0.7))
+    r = ps.run_scenario(m, speeds, z0, speed_integral_gain=0.3, map_options=options, **pt.TUNED_GAINS)
+    assert not r.fell, r.failure
+    assert r.strides == 64
+    assert r.summary()["max_abs_apex_pitch_deg"] == pytest.approx(1.4027416, abs=1e-5)
+
+
 def test_the_model_error_run_is_not_chaotic_under_the_tuned_controller():
     # The seed controller's 10 % model-error loop is chaotic (runs 1e-9 apart diverge, a
     # quarter fall). Under the tuned gains, 12 initial pitches perturbed by 1e-9 all stay

@@ -43,6 +43,7 @@ BatchResult batch_evaluate(const ReturnMap& map, const Mat& z, const Mat* alphas
   out.period = Vec::Constant(N, nan);
   out.status.assign(static_cast<std::size_t>(N), static_cast<int>(StrideStatus::kOk));
   out.message.assign(static_cast<std::size_t>(N), "");
+  out.refuted.assign(static_cast<std::size_t>(N), 0);
   std::atomic<Eigen::Index> next{0};
   std::atomic<bool> stop{false};  // set when the batch is cancelled or a thread cannot start
   auto cancelled = [&] { return stop.load(std::memory_order_relaxed) || (cancel && cancel->load()); };
@@ -72,6 +73,7 @@ BatchResult batch_evaluate(const ReturnMap& map, const Mat& z, const Mat* alphas
         map.evaluate_into(zi, ai, der, ws, ev);
         out.z.row(i) = ev.z.transpose();
         out.period[i] = ev.period;
+        out.refuted[si] = ev.failure_refuted ? 1 : 0;
         if (jacobian)
           for (int r = 0; r < nz; ++r) out.jacobians.block(i, r * nz, 1, nz) = ev.jacobian.row(r);
       } catch (const Interrupted&) {

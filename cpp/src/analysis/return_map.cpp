@@ -1,6 +1,9 @@
 #include "stridemap/analysis/return_map.hpp"
 
 #include <algorithm>
+#include <cstdio>
+#include <limits>
+#include <string>
 #include <memory>
 #include <utility>
 #include <vector>
@@ -17,6 +20,15 @@ ReturnMap::ReturnMap(std::shared_ptr<const HybridSystem> system,
   if (!system_) throw InvalidArgument("system", "must not be null");
   if (!section_) throw InvalidArgument("section", "must not be null");
   options_.validate();
+  confirm_options_ = options_;
+  if (options_.confirm_failures == FailureCheck::kTighter) {
+    confirm_options_.rtol = std::max(1e-2 * options_.rtol, std::min(options_.rtol, 1e-13));
+    confirm_options_.atol = std::max(1e-2 * options_.atol, std::min(options_.atol, 1e-13));
+  } else if (options_.confirm_failures == FailureCheck::kOtherBackend) {
+    confirm_options_.integrator =
+        options_.integrator == IntegratorKind::kDop853 ? IntegratorKind::kCvodes : IntegratorKind::kDop853;
+  }
+  confirm_options_.confirm_failures = FailureCheck::kNone;
   alpha_names_ = system_->parameter_names();
   const int nth = policy_ ? policy_->num_parameters() : 0;
   alpha_.resize(system_->num_parameters() + nth);
@@ -38,6 +50,12 @@ int ReturnMap::alpha_index(const std::string& name) const {
 }
 
 namespace {
+
+std::string format_tolerance(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", v);
+  return buf;
+}
 
 /// Working memory of one evaluation (lift, projection and their Jacobians).
 struct MapMemory {
@@ -103,9 +121,28 @@ void ReturnMap::evaluate_into(const Vec& z, const Vec& alpha, Derivatives deriva
       if (nth > 0) m.S0.block(nx + np, nz + nphys, nth, nth).setIdentity();
     }
   }
-  simulate_into(sys, policy_.get(), section_.get(), section_->start_phase(), m.x0, m.q0,
-                ncols > 0 ? &m.S0 : nullptr, std::numeric_limits<double>::infinity(), options_,
-                workspace, out.simulation, trajectory);
+  out.failure_refuted = false;
+  const Mat* S0 = ncols > 0 ? &m.S0 : nullptr;
+  const double t_final = std::numeric_limits<double>::infinity();
+  try {
+    simulate_into(sys, policy_.get(), section_.get(), section_->start_phase(), m.x0, m.q0, S0,
+                  t_final, options_, workspace, out.simulation, trajectory);
+  } catch (const StrideError& first) {
+    if (options_.confirm_failures == FailureCheck::kNone) throw;
+    if (trajectory) *trajectory = Trajectory();
+    try {
+      simulate_into(sys, policy_.get(), section_.get(), section_->start_phase(), m.x0, m.q0, S0,
+                    t_final, confirm_options_, workspace, out.simulation, trajectory);
+    } catch (const StrideError& second) {
+      second.raise_with_note(" (confirmed by " + std::string(integrator_name(confirm_options_.integrator)) +
+                             " at rtol " + format_tolerance(confirm_options_.rtol) + "; the first run, " +
+                             integrator_name(options_.integrator) + " at rtol " +
+                             format_tolerance(options_.rtol) + ": " + status_name(first.status()) +
+                             " in phase " + first.phase() + " at t = " + format_tolerance(first.time()) +
+                             " s)");
+    }
+    out.failure_refuted = true;
+  }
   const SimulationResult& sim = out.simulation;
   const auto p_end = sim.q.head(np);
   out.z.resize(nz);

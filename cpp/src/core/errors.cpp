@@ -46,6 +46,34 @@ StrideError::StrideError(StrideStatus status, const std::string& what, std::stri
       time_(time),
       state_(std::move(state)) {}
 
+StrideError::StrideError(Composed, StrideStatus status, const std::string& message,
+                         std::string phase, double time, Vec state)
+    : std::runtime_error(message),
+      status_(status),
+      phase_(std::move(phase)),
+      time_(time),
+      state_(std::move(state)) {}
+
+void StrideError::raise_with_note(const std::string& note) const {
+  const std::string m = std::string(what()) + note;
+  const Composed c;
+  switch (status_) {
+    case StrideStatus::kFell: throw FallError(c, status_, m, phase_, time_, state_);
+    case StrideStatus::kNoTouchdown: throw NoTouchdownError(c, status_, m, phase_, time_, state_);
+    case StrideStatus::kNoLiftoff: throw NoLiftoffError(c, status_, m, phase_, time_, state_);
+    case StrideStatus::kIntegratorFailure: throw IntegratorError(c, status_, m, phase_, time_, state_);
+    case StrideStatus::kInvalidState: throw InvalidStateError(c, status_, m, phase_, time_, state_);
+    case StrideStatus::kSectionNotReached:
+      throw SectionNotReachedError(c, status_, m, phase_, time_, state_);
+    case StrideStatus::kConstraintViolated:
+      throw ConstraintViolationError(c, status_, m, phase_, time_, state_);
+    case StrideStatus::kOk:
+    case StrideStatus::kInvalidParameter:
+    case StrideStatus::kCancelled: break;
+  }
+  throw StrideError(c, status_, m, phase_, time_, state_);
+}
+
 void StrideError::raise(StrideStatus status, const std::string& what, const std::string& phase,
                         double time, const Vec& state) {
   switch (status) {

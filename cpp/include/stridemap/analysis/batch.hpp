@@ -15,6 +15,9 @@ struct BatchResult {
   Vec period;                ///< N stride periods (NaN where failed)
   std::vector<int> status;   ///< StrideStatus per sample
   std::vector<std::string> message;  ///< failure message per sample ("" when ok)
+  /// Per sample: 1 where the first run of the stride failed and the confirming run
+  /// completed it (StrideEvaluation::failure_refuted), else 0.
+  std::vector<char> refuted;
 };
 
 /// The number of worker threads batch_evaluate() uses for @p requested threads

@@ -24,6 +24,10 @@ struct StrideEvaluation {
   double period = 0.0;     ///< stride duration, s
   Vec period_gradient;     ///< d period / d[z; alpha] (as many entries as columns computed)
   SimulationResult simulation;  ///< events, phase sequence, final state and sensitivities
+  /// The first run of this stride failed and the confirming run
+  /// (SimulationOptions::confirm_failures) completed it: the result is the
+  /// confirming run's.
+  bool failure_refuted = false;
 };
 
 /// The return map of a model, a stride policy and a section.
@@ -50,9 +54,19 @@ class ReturnMap {
   /// Index of a parameter in alpha; throws InvalidArgument if unknown.
   int alpha_index(const std::string& name) const;
   const Vec& alpha() const { return alpha_; }
+  /// The options of the run that confirms a failure (the same as options() for
+  /// FailureCheck::kNone).
+  const SimulationOptions& confirmation_options() const { return confirm_options_; }
 
   /// Evaluates P(z, alpha). Throws InvalidArgument for a wrong size or non-finite
   /// input, a StrideError subclass if the stride fails.
+  ///
+  /// A failed stride is confirmed before it is reported (options().confirm_failures):
+  /// the stride is run again with the confirmation options (confirmation_options());
+  /// if that run fails too, its failure is thrown (the more accurate of the two, with
+  /// "confirmed by ..." in the message); if it completes, its stride is the result
+  /// and StrideEvaluation::failure_refuted is set. Failures of the lift (a z outside
+  /// the section's domain) are not re-run: they do not depend on the integration.
   StrideEvaluation evaluate(const Vec& z, const Vec& alpha, Derivatives derivatives,
                             Workspace& workspace, Trajectory* trajectory = nullptr) const;
   /// As evaluate(), into @p out, reusing its storage: once @p out and @p workspace
@@ -69,7 +83,7 @@ class ReturnMap {
   std::shared_ptr<const HybridSystem> system_;
   std::shared_ptr<const StridePolicy> policy_;
   std::shared_ptr<const Section> section_;
-  SimulationOptions options_;
+  SimulationOptions options_, confirm_options_;
   std::vector<std::string> alpha_names_;
   Vec alpha_;
 };

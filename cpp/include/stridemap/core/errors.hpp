@@ -45,6 +45,16 @@ class StrideError : public std::runtime_error {
   /// Throws the subclass of StrideError that matches @p status.
   [[noreturn]] static void raise(StrideStatus status, const std::string& what,
                                  const std::string& phase, double time, const Vec& state);
+  /// Throws this error again (its subclass, phase, time and state) with @p note
+  /// appended to its message.
+  [[noreturn]] void raise_with_note(const std::string& note) const;
+
+  /// Tag of the constructor that takes an already composed message (for
+  /// raise_with_note()).
+  struct Composed {};
+  StrideError(Composed, StrideStatus status, const std::string& message, std::string phase,
+              double time, Vec state);
+
 
  private:
   StrideStatus status_;

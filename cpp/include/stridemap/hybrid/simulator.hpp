@@ -44,6 +44,15 @@ namespace stridemap {
 /// resolves nothing the integrator's dense output can show.
 constexpr double kMinDenseDt = 1e-6;
 
+/// How a ReturnMap confirms a failed stride before it reports it (simulate()
+/// itself reports every failure as it happens).
+enum class FailureCheck {
+  kNone,      ///< report the first failure
+  kTighter,   ///< re-run the stride on the same backend at rtol, atol / 100 (not below 1e-13)
+  kOtherBackend,  ///< re-run on another backend at the same tolerances: CVODES for the
+                  ///< native DOP853, DOP853 for CVODES and ARKODE
+};
+
 /// Options of a simulation.
 struct SimulationOptions {
   IntegratorKind integrator = IntegratorKind::kDop853;  ///< the ODE backend (dop853.hpp, ode_solver.hpp)
@@ -64,6 +73,10 @@ struct SimulationOptions {
   /// sensitivities of a model with sharp transients (the pronk's leg
   /// trajectories: relative error of DP 6e-7 instead of 3e-10 at 1e-10).
   bool sensitivity_error_control = true;
+  /// How ReturnMap confirms a failed stride (analysis/return_map.hpp): a failure is
+  /// reported only when the confirming run fails too; when it completes, its stride
+  /// is the result. Default: kTighter.
+  FailureCheck confirm_failures = FailureCheck::kTighter;
   /// Throws InvalidArgument naming the first invalid option.
   void validate() const;
 };
