@@ -26,9 +26,10 @@ from . import models, plotting, policies
 from . import constrained, walking
 from . import basin
 from .return_map import ReturnMap, Stride, Trajectory, STATUS
-from .gait import Gait, find_gait, fixed_point
+from .gait import Gait, MultipleGaitsWarning, fixed_point
 from . import traits
-from .gait_search import GaitSearch, find_gaits
+from .gait_class import gait_class
+from .gait_search import GaitSearch, NoGaitError, find_gait, find_gaits
 from .stability import stability, dlqr
 from . import closed_loop, continuation, determinant, factored
 from .continuation import Family, continue_family
@@ -51,7 +52,7 @@ def cmake_dir():
 
 __all__ = [
     "models", "plotting", "policies", "constrained", "walking", "ReturnMap", "Stride", "Trajectory",
-    "STATUS", "Gait", "find_gait", "find_gaits", "GaitSearch", "traits", "fixed_point", "stability", "dlqr", "closed_loop", "continuation",
+    "STATUS", "Gait", "MultipleGaitsWarning", "gait_class", "find_gait", "find_gaits", "GaitSearch", "NoGaitError", "traits", "fixed_point", "stability", "dlqr", "closed_loop", "continuation",
     "determinant", "factored", "Family", "continue_family", "RootLocus", "root_locus", "FactoredMap",
     "StrideError", "FallError", "NoTouchdownError",
     "NoLiftoffError", "IntegratorError", "InvalidStateError", "SectionNotReachedError",

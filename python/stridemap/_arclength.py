@@ -85,6 +85,20 @@ class GaitEquations:
             jac.append(row[None, :])
         return np.concatenate(rows), np.vstack(jac), r
 
+    def value(self, u):
+        """(F, P(z) - z) without the derivatives (one stride without its variational
+        equations: the trial points of a line search)."""
+        n = self.n
+        z, w = u[:n], u[n:]
+        r = self.P(z, self.alpha(u)) - z
+        rows = [r]
+        if self.speed is not None:
+            v0, dv = self.speed
+            rows.append([self.forward_speed(z) - v0 - np.dot(dv, w)])
+        for k, (c, dc) in self.coordinates.items():
+            rows.append([z[k] - c - np.dot(dc, w)])
+        return np.concatenate(rows), r
+
     def in_domain(self, u):
         return bool(self.traits.in_domain(self.P, u[:self.n], self.alpha(u)))
 

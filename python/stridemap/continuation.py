@@ -120,6 +120,12 @@ class Family:
     folds: list = field(default_factory=list)              #: dicts index, parameter
     stability_changes: list = field(default_factory=list)  #: see :func:`stability_changes`
     stop_reason: str = ""
+    #: the gait class of each point (:mod:`stridemap.gait_class`)
+    gait_classes: list = field(default_factory=list)
+    #: where the class changes (a phase appears or vanishes, e.g. the flight between the
+    #: stances shrinks to nothing and a double stance opens): dicts index (between points
+    #: index and index + 1), before, after
+    class_changes: list = field(default_factory=list)
 
     def __len__(self):
         return len(self.gaits)
@@ -127,7 +133,8 @@ class Family:
     def __repr__(self):
         return (f"Family({self.parameter}: {len(self)} gaits, {self.values.min():.4g} .. "
                 f"{self.values.max():.4g}, {len(self.folds)} folds, "
-                f"{len(self.stability_changes)} stability changes; stop: {self.stop_reason})")
+                f"{len(self.stability_changes)} stability changes, {len(self.class_changes)} gait-class changes; "
+                f"stop: {self.stop_reason})")
 
 
 class _Problem:
@@ -319,5 +326,8 @@ def _assemble(pb, points, reason):
         abs_det=np.array([g.abs_det for g in gaits]),
         symmetry_residual=np.array([g.symmetry_residual for g in gaits]),
         residual=np.array([g.residual for g in gaits]), arclength=np.array(ss), slope=slopes,
-        folds=folds, stability_changes=stability_changes(list(nontriv), vals), stop_reason=reason)
+        folds=folds, stability_changes=stability_changes(list(nontriv), vals), stop_reason=reason,
+        gait_classes=[g.gait_class for g in gaits],
+        class_changes=[dict(index=i, before=a.gait_class, after=b.gait_class)
+                       for i, (a, b) in enumerate(zip(gaits, gaits[1:])) if a.gait_class != b.gait_class])
     return fam

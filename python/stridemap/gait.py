@@ -1,11 +1,11 @@
 """Periodic gaits: fixed points of return maps.
 
 :func:`fixed_point` is the general solver (Gauss-Newton with Levenberg-Marquardt
-damping on the exact Jacobians, or NLopt SLSQP under bounds). :func:`find_gait`
-finds the passive gait of a model at a requested forward speed and touchdown
-angles, by pseudo-arclength continuation from a built-in seed gait when no guess is
-given (through folds of the homotopy). Everything model-specific comes from the
-model's traits (:mod:`stridemap.traits`).
+damping on the exact Jacobians, or NLopt SLSQP under bounds). :class:`Gait` is a
+passive gait with its stability and class; the requests (:func:`check_request`,
+:func:`solve_request`) are those of :func:`~stridemap.find_gait` and
+:func:`~stridemap.find_gaits` (:mod:`stridemap.gait_search`). Everything
+model-specific comes from the model's traits (:mod:`stridemap.traits`).
 """
 from dataclasses import dataclass
 
@@ -14,11 +14,17 @@ import numpy as np
 from . import _core
 from . import _validate as check
 from . import _arclength
+from .gait_class import format_class, gait_class
 from .return_map import ReturnMap
 from .stability import stability
 from .traits import traits_of
 
-__all__ = ["Gait", "find_gait", "fixed_point", "FixedPoint"]
+__all__ = ["Gait", "fixed_point", "FixedPoint", "MultipleGaitsWarning"]
+
+
+class MultipleGaitsWarning(UserWarning):
+    """:func:`~stridemap.find_gait` returned one of several gaits that answer a request
+    (:func:`~stridemap.find_gaits` lists them all)."""
 
 
 @dataclass
@@ -110,11 +116,16 @@ class Gait:
     residual: float = float("nan")           #: max |P(z) - z| at the solution
     nontrivial_eigenvalues: np.ndarray = None  #: eigenvalues without the traits' trivial ones
     nontrivial_spectral_radius: float = float("nan")  #: their largest modulus
+    gait_class: tuple = ()        #: the cycle of phases of the stride (:func:`stridemap.gait_class.gait_class`)
+    #: how many other gaits of the accepted classes answer the request (``None``: not searched)
+    alternatives: object = None
+    found_by: str = ""            #: "guess", "continuation" or "search" (:func:`~stridemap.find_gait`)
 
     def __repr__(self):
         ev = ", ".join(f"{e:.4g}" for e in self.eigenvalues)
+        others = "" if not self.alternatives else f", {self.alternatives} other gaits at this request"
         return (f"Gait({self.model.name}, xd={self.forward_speed:.4g} m/s, touchdown={tuple(round(a, 5) for a in self.touchdown)}, "
-                f"period={self.period:.4g} s, eigenvalues=[{ev}])")
+                f"period={self.period:.4g} s, eigenvalues=[{ev}], class {format_class(self.gait_class)}{others})")
 
 
 def remove_trivial(eigenvalues, trivial):
@@ -158,7 +169,8 @@ def _describe(P, z, residual):
                 forward_speed=forward_speed(P, z), period=st.period, energy=P.energy(z), jacobian=A,
                 eigenvalues=s.eigenvalues, spectral_radius=s.spectral_radius, abs_det=s.abs_determinant,
                 phases=st.phases, events=st.events, residual=residual, nontrivial_eigenvalues=w,
-                nontrivial_spectral_radius=float(np.max(np.abs(w))) if len(w) else 0.0, **extra)
+                nontrivial_spectral_radius=float(np.max(np.abs(w))) if len(w) else 0.0,
+                gait_class=gait_class(st.phases), **extra)
 
 
 def passive_map(model, touchdown, section=None, **options):
@@ -209,145 +221,3 @@ def solve_request(P, z0, v, td, tol, max_iterations=50):
     if u is None:
         raise _core.ConvergenceError(f"no fixed point near the guess: {res}")
     return u, res
-
-
-def find_gait(model, forward_speed, touchdown, *, guess=None, section=None, tol=1e-8, max_points=400, **options):
-    """The passive gait of ``model`` with forward speed ``forward_speed`` (m/s) and gait
-    parameters ``touchdown`` (rad; the names are ``model.traits.gait_parameters``:
-    ``(anterior, posterior)`` touchdown angles for the bounding model, a number for the
-    SLIP, ``(back, front)`` for the pronk, ``(theta_td_p, theta_td_a)`` for the Minitaur).
-
-    Passive gaits form a family in (z, gait parameters) with one fixed-point equation
-    redundant by energy conservation; fixing the speed isolates a gait. Without
-    ``guess`` (a section state or a :class:`Gait`), the gait is reached from the nearest
-    built-in seed gait (traits: ``seeds``) by pseudo-arclength continuation of the
-    homotopy that moves speed, gait parameters and model parameters linearly from the
-    seed's to the request's (so folds of the homotopy are passed), at most
-    ``max_points`` continuation points per seed. Raises
-    :class:`~stridemap.ConvergenceError` naming how far it got when no gait is found.
-    ``options`` go to :class:`ReturnMap` (integrator, rtol, ...).
-    """
-    tr, v, td = check_request(model, forward_speed, touchdown)
-    tol = check.positive("tol", tol)
-    max_points = check.count("max_points", max_points, minimum=2)
-    target = tr.default_section if section is None else check.choice("section", section, tr.sections)
-    P = passive_map(model, td, tr.default_section, **options)
-    if guess is not None:
-        z0 = check.array("guess", guess.z if isinstance(guess, Gait) else guess, ndim=1)
-        if target != tr.default_section and z0.shape != (P.dim,):
-            P_t = passive_map(model, td, target, **options)
-            z, res = solve_request(P_t, check.vector("guess", z0, P_t.dim), v, td, tol)
-            return _describe(P_t, z, res)
-        z, res = solve_request(P, check.vector("guess", z0, P.dim), v, td, tol)
-    else:
-        z, res = _homotopy(model, tr, P, v, td, tol, max_points)
-    gait = _describe(P, z, res)
-    if target == tr.default_section:
-        return gait
-    P_t = passive_map(model, td, target, **options)
-    z, res = solve_request(P_t, tr.to_section(gait, target), v, td, tol)
-    return _describe(P_t, z, res)
-
-
-def _seed_distance(model, tr, v, td):
-    """Distance of a seed from the request: speed in 0.1 m/s, gait parameters in
-    0.02 rad, model parameters in 5% units."""
-    params = np.asarray(model.parameter_values)
-
-    def distance(seed):
-        q = np.asarray(seed.parameters)
-        return (abs(seed.speed - v) / 0.1 + np.sum(np.abs(np.asarray(seed.gait_parameters) - td)) / 0.02
-                + np.sum(_relative_change(q, params)) / 0.05)
-    return distance
-
-
-def _relative_change(a, b):
-    """|b - a| relative to the larger of |a| and |b| (0 where both are 0)."""
-    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-    d = np.maximum(np.abs(a), np.abs(b))
-    return np.divide(np.abs(b - a), d, out=np.zeros_like(d), where=d > 0)
-
-
-def _homotopy(model, tr, P, v, td, tol, max_points):
-    """Pseudo-arclength continuation in the homotopy parameter s from the nearest seed
-    (s = 0) to the request (s = 1); the next seeds are tried if it fails."""
-    if not tr.seeds:
-        raise _core.ConvergenceError(f"find_gait: {model.name} has no built-in seed gaits; pass guess=")
-    seeds = sorted(tr.seeds, key=_seed_distance(model, tr, v, td))
-    reports = []
-    # The path from a seed may have to leave in the direction of decreasing s first:
-    # the bounding family of the 1.2 m/s seed in gamma_p ends (touchdown pitch 0-)
-    # above the seed and folds back below it (near 0.2506 rad) onto the high-pitch
-    # branch that carries the gaits at larger gamma_p.
-    for seed in seeds[:2]:
-        for direction in (1, -1):
-            try:
-                return _homotopy_from(tr, P, seed, v, td, tol, max_points, direction)
-            except _core.ConvergenceError as err:
-                reports.append(str(err))
-    raise _core.ConvergenceError(
-        f"no gait found near the request (forward_speed={v}, touchdown={td}): " + "; ".join(reports)
-        + "; pass guess=")
-
-
-def _homotopy_from(tr, P, seed, v, td, tol, max_points, direction):
-    n, names = P.dim, P.alpha_names
-    nphys = len(P.model.parameter_names)
-    a_goal = P.alpha
-    a_seed = a_goal.copy()
-    a_seed[:nphys] = seed.parameters
-    coords = {}
-    for name, s_val, g_val in zip(tr.gait_parameters, seed.gait_parameters, td):
-        if name in P.coordinates:
-            coords[P.coordinates.index(name)] = (s_val, np.array([g_val - s_val]))
-        else:
-            a_seed[names.index(name)] = s_val
-    # Scale of s: the size of the change in speed (m/s), angles (rad) and model
-    # parameters (relative), so that a unit step is comparable in every direction.
-    length = max(abs(v - seed.speed), np.max(np.abs(np.subtract(td, seed.gait_parameters))),
-                 np.max(_relative_change(a_seed[:nphys], a_goal[:nphys])), 1e-3)
-    scale = np.concatenate([np.ones(n), [1.0 / length]])
-    eq = _arclength.GaitEquations(P, tr, alpha0=a_seed, D=(a_goal - a_seed)[:, None],
-                                  speed=(seed.speed, np.array([v - seed.speed])), coordinates=coords,
-                                  scale=scale)
-    where = (f"from the seed gait (xd={seed.speed}, touchdown={seed.gait_parameters}), "
-             f"leaving towards {'increasing' if direction > 0 else 'decreasing'} s,")
-    path_tol = max(tol, 1e-7)
-    e_s = np.zeros(n + 1)
-    e_s[n] = 1.0
-    u0 = np.concatenate([np.asarray(seed.z, dtype=float), [0.0]])
-    u, r, J, _ = _arclength.correct(eq, u0, e_s, u0, path_tol, 20)
-    if u is None:
-        raise _core.ConvergenceError(f"the seed gait {where} is not a fixed point ({r})")
-    t = _arclength.tangent(J, scale)
-    if t[n] * direction < 0:
-        t = -t
-    h, h_min, h_max = min(0.02, length), 1e-5, 0.05
-    h = max(h, h_min)
-    points, why = 0, f"max_points = {max_points} reached"
-    while points < max_points:
-        points += 1
-        u_pred = u + h * scale * t
-        if u_pred[n] >= 1.0 and u[n] < 1.0:
-            # land on s = 1: interpolate along the tangent, then correct at s = 1
-            target = u + (1.0 - u[n]) / (scale[n] * t[n]) * scale * t if t[n] > 0 else u_pred
-            target[n] = 1.0
-            u1, r1, _, _ = _arclength.correct(eq, target, e_s, target, tol, 20)
-            if u1 is not None:
-                return u1[:n], r1
-        u1, r1, J1, iterations = _arclength.correct(eq, u_pred, t, u_pred, path_tol, 8)
-        if u1 is None:
-            h /= 2.0
-            if h < h_min:
-                why = f"corrector failed at the minimum step: {r1}"
-                break
-            continue
-        t = _arclength.tangent(J1, scale, t)
-        u = u1
-        if abs(u[n]) > 10.0:
-            why = "the path left |s| <= 10"
-            break
-        h = min(1.5 * h, h_max) if iterations <= 3 else h
-    raise _core.ConvergenceError(
-        f"pseudo-arclength continuation {where} stopped at s = {u[n]:.3f} (s = 1 is the request; "
-        f"forward_speed={eq.forward_speed(u[:n]):.6g}) after {points} points ({why})")

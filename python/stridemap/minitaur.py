@@ -441,4 +441,8 @@ register(_core.Minitaur, ModelTraits(
     gait_parameter_range=(0.0, math.pi), policy=_passive_policy, seeds=(_passive_seed(),),
     # 1: energy; 0, 0: the two invariant directions of the passive map (docs/minitaur.md)
     trivial_eigenvalues=(1.0, 0.0, 0.0),
-    free_coordinates={"q3": (-0.3, 0.3), "dq3": (-12.0, 12.0)}))
+    free_coordinates={"q3": (-0.3, 0.3), "dq3": (-12.0, 12.0)},
+    # the bound of the passive fixed point (4.1): each stance (compression, then thrust)
+    # followed by a flight
+    nominal_phases=(("flight_1", "stance_anterior", "stance_anterior_thrust", "flight_2", "stance_posterior",
+                     "stance_posterior_thrust"),)))

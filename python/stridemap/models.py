@@ -81,7 +81,8 @@ register(_core.SLIP, ModelTraits(
     default_section="apex", forward_speed="xd", gait_parameters=("touchdown_angle",), policy=_slip_policy,
     seeds=(Seed(2.9907541507601008, (0.30,), (1.0, 2.9907541507601008), (80.0, 20000.0, 1.0, 9.81)),),
     # one eigenvalue 1: the energy (the apex map has no section eigenvalue 0)
-    trivial_eigenvalues=(1.0,), free_coordinates={"y": (0.5, 2.0)}, describe=_slip_describe))
+    trivial_eigenvalues=(1.0,), free_coordinates={"y": (0.5, 2.0)}, describe=_slip_describe,
+    nominal_phases=(("flight", "stance"),)))
 
 
 def _bounding_policy(td):
@@ -177,4 +178,6 @@ register(_core.Bounding, ModelTraits(
     # seed 003, eq. 16: G = diag(1, -1, 1, -1, 1) maps the posterior-liftoff state
     # (y, theta, xd, yd, thetad) of a symmetric gait to its anterior-touchdown state
     symmetry=(np.array([1.0, -1.0, 1.0, -1.0, 1.0]), "liftoff_posterior", "anterior_touchdown", slice(1, None)),
-    in_domain=_bounding_in_domain, to_section=_bounding_to_section, complete=_bounding_complete))
+    in_domain=_bounding_in_domain, to_section=_bounding_to_section, complete=_bounding_complete,
+    # seed 003 (section II): "bounding without double stance phase", sa > f > sp > f
+    nominal_phases=(("stance_anterior", "flight", "stance_posterior", "flight"),)))

@@ -102,4 +102,9 @@ register(_core.Pronking, ModelTraits(
                 tuple({**PRONKING_DEFAULTS, **PASSIVE_CHANGES}.values())),),
     # 1: energy; 1, 1: the commanded touchdown angles, carried unchanged by the passive stride
     trivial_eigenvalues=(1.0, 1.0, 1.0),
-    free_coordinates={"theta": (-0.2, 0.2), "thetad": (-3.0, 3.0)}))
+    free_coordinates={"theta": (-0.2, 0.2), "thetad": (-3.0, 3.0)},
+    # the pronk (seed 000): both legs in stance together between two flights; the legs
+    # touch down (and lift off) one after the other, in either order, or at one instant
+    # (a stance of zero length)
+    nominal_phases=tuple(("flight", a, "double_stance", b) for a in ("stance_back", "stance_front")
+                         for b in ("stance_back", "stance_front"))))

@@ -42,12 +42,23 @@ import numpy as np
 
 from . import _core
 from . import _validate as check
+from .gait import fixed_point, passive_map, remove_trivial
+from .gait_class import accepted_classes, format_class
+from .gait_search import NoGaitError, _find_gait, find_gait, find_gaits
+from .return_map import ReturnMap
 from .traits import traits_of
 
 __all__ = ["gaits", "run", "open_store", "STATUS", "UNITS"]
 
-#: Status codes of a sweep point.
-STATUS = {0: "ok", 1: "no_convergence", 2: "stride_failed", 3: "invalid_parameter", 4: "error"}
+#: Status codes of a sweep point. For :func:`gaits`: 5, the continuation from the
+#: neighbouring point lost the gait (no global search made here); 6, a global search at
+#: the point (:func:`~stridemap.find_gaits`) found no gait of the accepted classes; 7, it
+#: found gaits of other classes only; 8 (``branches="all"``), a branch slot not in use.
+STATUS = {0: "ok", 1: "no_convergence", 2: "stride_failed", 3: "invalid_parameter", 4: "error",
+          5: "branch_lost", 6: "no_gait", 7: "other_class", 8: "no_branch"}
+
+#: Width of the gait-class strings of :func:`gaits` (a class is its phase names joined).
+CLASS_WIDTH = 256
 
 #: Units of the quantities a sweep knows by name (``attrs["units"]`` of its variables).
 UNITS = dict(
@@ -62,6 +73,8 @@ UNITS = dict(
 
 def _status_of(err):
     """The status code of an exception raised at one point."""
+    if isinstance(err, NoGaitError):
+        return 7 if err.search is not None and err.search.other_classes else 6
     if isinstance(err, _core.ConvergenceError):
         return 1
     if isinstance(err, _core.StrideError):
@@ -153,6 +166,8 @@ def _stack(rows, status):
 def _fill(dtype):
     """The value of a failed point: NaN for floating and complex arrays, else 0 (False)."""
     dtype = np.dtype(dtype)
+    if dtype.kind in "US":
+        return dtype.type("")
     if np.issubdtype(dtype, np.complexfloating):
         return complex(np.nan, 0.0)
     if np.issubdtype(dtype, np.floating):
@@ -170,16 +185,24 @@ def _model_factory(model):
 
 
 class _GaitKernel:
-    """The gait at every point of a chunk, each from its predecessors' (warm start: the
-    secant through the last two gaits along the grid line, or the last gait; a point whose
-    warm start fails, and the first, by :func:`~stridemap.find_gait`'s continuation from a
-    seed)."""
+    """The gaits at every point of a chunk, each from its predecessors' (warm start: the
+    secant through the last two gaits of its branch along the grid line, or the last gait).
 
-    def __init__(self, model, policy, section, extra, options, request):
+    ``branches="one"``: one gait per point; where the warm start fails or reaches a gait of
+    a class that ``phases`` does not accept, and at the first point, :func:`find_gait` with
+    its search. ``branches="all"``: every gait :func:`find_gaits` finds at the chunk's first
+    point is a branch, continued along the chunk; a global search every ``search_every``
+    points (and wherever a branch is lost) starts new branches for the gaits that no branch
+    reached, up to ``max_branches``."""
+
+    def __init__(self, model, policy, section, extra, options, request, phases="nominal", branches="one",
+                 max_branches=4, search_every=1):
         self.cls, self.base = _model_factory(model)
         self.instance = model if isinstance(model, _core.HybridSystem) else None
         self.request = tuple(request)   # forward_speed and the gait parameters: not model parameters
         self.policy, self.section, self.extra, self.options = policy, section, extra, options
+        self.phases, self.branches = phases, branches
+        self.max_branches, self.search_every = max_branches, search_every
 
     def model_at(self, params):
         """The model at a point: the instance given where no model parameter is swept,
@@ -189,28 +212,34 @@ class _GaitKernel:
             return self.instance
         return self.cls(**{**self.base, **params})
 
+    def _at(self, points, i):
+        p = {k: float(v[i]) for k, v in points.items()}
+        model = self.model_at({k: v for k, v in p.items() if k not in self.request})
+        tr = traits_of(model)
+        return p, model, tr, tuple(p[name] for name in tr.gait_parameters)
+
+    def _continued(self, model, p, td, last):
+        """The gait at ``p`` from the warm start of ``last``, or None."""
+        try:
+            return find_gait(model, p["forward_speed"], td, guess=_predict(last, p), section=self.section,
+                             phases=self.phases, **self.options)
+        except (_core.StrideError, _core.ConvergenceError):
+            return None
+
     def __call__(self, points, n):
-        from .gait import find_gait
-        tr = None
+        if self.branches == "all":
+            return self._all_branches(points, n)
         rows, status, message = [], np.zeros(n, np.int64), [""] * n
         previous, last = None, []   # the last gait; the last two (point, z) for the predictor
         for i in range(n):
-            p = {k: float(v[i]) for k, v in points.items()}
             try:
-                model = self.model_at({k: v for k, v in p.items() if k not in self.request})
-                tr = traits_of(model)
-                td = tuple(p[name] for name in tr.gait_parameters)
+                p, model, tr, td = self._at(points, i)
                 g = None
                 if previous is not None and type(previous.model) is type(model):
-                    try:
-                        g = find_gait(model, p["forward_speed"], td, guess=_predict(last, p), section=self.section,
-                                      **self.options)
-                    except _core.StrideError:
-                        g = None
-                    except _core.ConvergenceError:
-                        g = None
+                    g = self._continued(model, p, td, last)
                 if g is None:
-                    g = find_gait(model, p["forward_speed"], td, section=self.section, **self.options)
+                    g = _find_gait(model, p["forward_speed"], td, guess=None, section=self.section, max_points=400,
+                                   phases=self.phases, search=True, warn=False, **self.options)
                 previous = g
                 last = [*last[-1:], (p, np.array(g.z))]
                 rows.append(self._row(g, tr))
@@ -221,13 +250,93 @@ class _GaitKernel:
                 status[i], message[i] = _status_of(err), _message_of(err)
         return _stack(rows, status), status, message
 
+    def _search(self, model, tr, p, td):
+        """Every gait of the accepted classes at ``p`` (:func:`find_gaits`, on the sweep's
+        map options) on the sweep's section, and the search."""
+        opts = dict(self.options)
+        tol = opts.pop("tol")
+        opts.setdefault("rtol", 1e-10)
+        opts.setdefault("atol", 1e-10)
+        found = find_gaits(model, p["forward_speed"], td, phases=self.phases, tol=tol, **opts)
+        gaits = []
+        for g in found.gaits:
+            if self.section != tr.default_section:
+                g = find_gait(model, p["forward_speed"], td, guess=g.z, section=self.section, phases=self.phases,
+                              **self.options)
+            gaits.append(g)
+        return gaits, found
+
+    def _all_branches(self, points, n):
+        B = self.max_branches
+        rows = [[None] * B for _ in range(n)]
+        bstatus = np.full((n, B), 8, np.int64)
+        status, message = np.zeros(n, np.int64), [""] * n
+        live = {}      # slot -> the last two (point, z) of the branch
+        used = 0       # slots started so far in this chunk (a slot is never reused)
+        for i in range(n):
+            notes = []
+            try:
+                p, model, tr, td = self._at(points, i)
+                here = {}
+                for b in sorted(live):
+                    g = self._continued(model, p, td, live[b])
+                    same = g is not None and any(_same_gait(g, h) for h in here.values())
+                    if g is None or same:
+                        bstatus[i, b] = 5
+                        notes.append(f"branch {b}: " + ("merged into another branch" if same else
+                                                        "the continuation from the previous point failed"))
+                        del live[b]
+                        continue
+                    here[b] = g
+                    live[b] = [*live[b][-1:], (p, np.array(g.z))]
+                lost = any(bstatus[i, b] == 5 for b in range(B))
+                searched = None
+                if i == 0 or not live or lost or (self.search_every and i % self.search_every == 0):
+                    gaits, searched = self._search(model, tr, p, td)
+                    for g in gaits:
+                        if any(_same_gait(g, h) for h in here.values()):
+                            continue
+                        if used >= B:
+                            notes.append(f"more than max_branches = {B} branches: a gait at z = "
+                                         f"{np.array2string(np.asarray(g.z), precision=4)} is not kept")
+                            continue
+                        b, used = used, used + 1
+                        here[b] = g
+                        live[b] = [(p, np.array(g.z))]
+                for b, g in here.items():
+                    rows[i][b] = self._row(g, tr)
+                    bstatus[i, b] = 0
+                if not here:
+                    if searched is not None:
+                        status[i] = 7 if searched.other_classes else 6
+                        notes.append(f"no gait of the accepted classes: {searched!r}")
+                    else:
+                        status[i] = 5
+            except (KeyboardInterrupt, SystemExit):
+                raise
+            except Exception as err:  # a failing point is recorded, never fatal
+                status[i] = _status_of(err)
+                notes.append(_message_of(err))
+                live = {}
+            message[i] = "; ".join(notes)
+        per_point = []
+        for i in range(n):
+            good = [r for r in rows[i] if r is not None]
+            if not good:
+                per_point.append(None)
+                continue
+            stacked = _stack(rows[i], bstatus[i])
+            per_point.append(stacked)
+        data = _stack(per_point, status)
+        if data:
+            data["branch_status"] = bstatus
+        return data, status, message
+
     def _row(self, g, tr):
-        from .gait import remove_trivial
-        from .gait import fixed_point
-        from .return_map import ReturnMap
         row = dict(z=np.array(g.z), eigenvalues=np.asarray(g.eigenvalues, complex),
                    spectral_radius=np.float64(g.nontrivial_spectral_radius), period=np.float64(g.period),
-                   energy=np.float64(g.energy))
+                   energy=np.float64(g.energy),
+                   gait_class=np.array(format_class(g.gait_class), dtype=f"<U{CLASS_WIDTH}"))
         if self.policy is not None:
             pol = self.policy(g) if callable(self.policy) and not hasattr(self.policy, "build") else self.policy
             opts = {k: v for k, v in self.options.items() if k != "tol"}
@@ -255,6 +364,11 @@ class _GaitKernel:
                 raise ValueError(f"extra: names {sorted(clash)} clash with the sweep's variables")
             row.update({k: np.asarray(v) for k, v in more.items()})
         return row
+
+
+def _same_gait(a, b, distinct=1e-5):
+    """Whether two gaits at one point are the same (their section states within ``distinct``)."""
+    return np.shape(a.z) == np.shape(b.z) and float(np.linalg.norm(np.subtract(a.z, b.z))) <= distinct
 
 
 def _predict(last, p):
@@ -523,7 +637,8 @@ def run(fn, grid, *, store=None, client=None, chunks=None, progress=True, thread
 
 
 def gaits(model, grid, *, policy=None, section=None, store=None, client=None, chunks=None, progress=True,
-          threads=None, extra=None, tol=1e-8, **options):
+          threads=None, extra=None, tol=1e-8, phases="nominal", branches="one", max_branches=4, search_every=1,
+          **options):
     """The gait of ``model`` at every point of ``grid``.
 
     ``model`` is a model class (``sm.models.Bounding``) or an instance (its parameters
@@ -535,16 +650,32 @@ def gaits(model, grid, *, policy=None, section=None, store=None, client=None, ch
 
     Passive gaits by :func:`~stridemap.find_gait` (``tol`` and ``options`` such as
     ``integrator=``, ``rtol=`` go to it), each point warm-started from the previous one of
-    its chunk. With ``policy`` -- a stride policy, or a function ``policy(gait)`` returning
-    one (``lambda g: sm.policies.SymmetricTouchdown(g, c=0.3)``) -- the closed-loop fixed
-    point from the passive gait at the same speed. ``extra(gait)`` may return a dict of
-    more per-point quantities (of the passive gait).
+    its chunk, of the gait classes ``phases`` accepts (:mod:`stridemap.gait_class`; default:
+    the model's nominal gait; ``None``: any). With ``policy`` -- a stride policy, or a
+    function ``policy(gait)`` returning one (``lambda g: sm.policies.SymmetricTouchdown(g,
+    c=0.3)``) -- the closed-loop fixed point from the passive gait at the same speed.
+    ``extra(gait)`` may return a dict of more per-point quantities (of the passive gait).
+
+    ``branches="one"``: one gait per point (where the warm start fails, or reaches a gait of
+    another class, :func:`~stridemap.find_gait` with its search; at a request with several
+    gaits, the one its continuation reaches). ``branches="all"``: every gait, along a
+    dimension ``branch`` of ``max_branches`` slots: the gaits that :func:`~stridemap.find_gaits`
+    finds at a chunk's first point are its branches, each continued along the chunk by its
+    warm starts; a global search every ``search_every`` points of a chunk (1: at every point,
+    the default; 0: only at the first point and where a branch is lost) starts a new branch
+    for every gait that no branch reached. A branch's slot keeps its gait along the chunk
+    (the slots of different chunks are not related); ``branch_status`` tells, per point and
+    slot, 0 (a gait), 5 (this branch's continuation was lost here, or merged into another),
+    8 (slot not in use).
 
     Variables: ``z`` (dimension ``coordinate``, the section coordinates), ``eigenvalues``
     (complex, dimension ``mode``, by decreasing modulus), ``spectral_radius`` (of the
     non-trivial eigenvalues: the traits' trivial ones removed; for a closed loop the
     eigenvalues within 1e-6 of 1, its neutral directions, as in :func:`~stridemap.root_locus`),
-    ``period`` (s), ``energy`` (J), ``status``, ``message``.
+    ``period`` (s), ``energy`` (J), ``gait_class`` (the gait's phase cycle, " > "-joined),
+    ``status`` (:data:`STATUS`: 6 tells "no gait of the accepted classes here, a global
+    search made" from 5 "the continuation lost the branch"), ``message`` (for 6 and 7, what
+    the search tried).
     """
     cls, base = _model_factory(model)
     m0 = cls(**base)
@@ -569,20 +700,32 @@ def gaits(model, grid, *, policy=None, section=None, store=None, client=None, ch
     if extra is not None and not callable(extra):
         raise TypeError(f"extra: expected a function gait -> dict, got {type(extra).__name__}")
     tol = check.positive("tol", tol)
+    accepted_classes(m0, phases)   # checks the phase names
+    check.choice("branches", branches, ("one", "all"))
+    max_branches = check.count("max_branches", max_branches)
+    search_every = check.count("search_every", search_every, minimum=0)
     options = dict(options, tol=tol)
     n = math.prod(len(v) for v in grid.values())
     chunks = _default_chunks(grid) if chunks is None else check.count("chunks", chunks)
     fp = _fingerprint("gaits", grid, chunks, cls.__module__ + "." + cls.__qualname__, base, policy, section,
-                      extra, sorted(options.items()))
-    kernel = _GaitKernel(model, policy, section, extra, options, ("forward_speed", *gp))
+                      extra, sorted(options.items()), repr(phases), branches, max_branches, search_every)
+    kernel = _GaitKernel(model, policy, section, extra, options, ("forward_speed", *gp), phases, branches,
+                         max_branches, search_every)
     data, status, message, _ = _execute(kernel, grid, chunks=chunks, store=store, client=client,
                                         progress=progress, threads=threads, fingerprint=fp, desc="gaits")
-    from .gait import passive_map
     P0 = passive_map(m0, [grid[name][0] for name in gp], section)
+    lead = (n,) if branches == "one" else (n, max_branches)
     if not data:   # no gait anywhere: the variables of the shape they would have
-        data = dict(z=np.full((n, P0.dim), np.nan), eigenvalues=np.full((n, P0.dim), np.nan + 0j),
-                    spectral_radius=np.full(n, np.nan), period=np.full(n, np.nan), energy=np.full(n, np.nan))
-    ds = _dataset(grid, data, status, message, dict(z=("coordinate",), eigenvalues=("mode",)),
+        data = dict(z=np.full((*lead, P0.dim), np.nan), eigenvalues=np.full((*lead, P0.dim), np.nan + 0j),
+                    spectral_radius=np.full(lead, np.nan), period=np.full(lead, np.nan),
+                    energy=np.full(lead, np.nan), gait_class=np.full(lead, "", dtype=f"<U{CLASS_WIDTH}"))
+        if branches == "all":
+            data["branch_status"] = np.full(lead, 8, np.int64)
+    b = ("branch",) if branches == "all" else ()
+    dims = dict(z=(*b, "coordinate"), eigenvalues=(*b, "mode"))
+    if branches == "all":
+        dims.update({name: b for name in ("spectral_radius", "period", "energy", "gait_class", "branch_status")})
+    ds = _dataset(grid, data, status, message, dims,
                   dict(model=cls.__name__, section=section, chunks=chunks, sweep=fp[1],
                        policy=_describe_policy(policy),
                        spectral_radius="of the non-trivial eigenvalues"))

@@ -37,7 +37,11 @@ and the plotting helpers know nothing about particular models; they read a
   default section;
 - ``complete(P, z, touchdown)``: a starting guess made consistent with the section
   after :func:`~stridemap.find_gaits` has set its free coordinates (the bounding
-  model's height on the touchdown level set), or ``None``.
+  model's height on the touchdown level set), or ``None``;
+- ``nominal_phases``: the phase cycles of the model's nominal gaits (the seed's gait),
+  each a sequence of phase names in the order a stride visits them (any rotation):
+  the gait classes (:mod:`stridemap.gait_class`) that the gait workflows accept by
+  default; empty: every class.
 
 A model without traits is a ``TypeError`` naming it. A new model registers its traits
 next to its binding (``docs/adding_a_model.md``); no generic module is edited.
@@ -90,6 +94,7 @@ class ModelTraits:
     in_domain: object = _always
     to_section: object = None
     complete: object = None
+    nominal_phases: tuple = ()
 
     def __post_init__(self):
         if not self.sections:
@@ -98,6 +103,10 @@ class ModelTraits:
             raise ValueError("sections: the first section must be the default section")
         if not callable(self.policy):
             raise TypeError("policy: expected a callable values -> policy (or None)")
+        if isinstance(self.nominal_phases, str) or any(
+                isinstance(c, str) or not all(isinstance(p, str) for p in c) or not c for c in self.nominal_phases):
+            raise TypeError("nominal_phases: expected a tuple of phase cycles, each a non-empty sequence of "
+                            f"phase names, got {self.nominal_phases!r}")
 
     def trivial(self, section):
         """The trivial eigenvalues of a passive gait on ``section``."""

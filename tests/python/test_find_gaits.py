@@ -76,7 +76,7 @@ def test_an_empty_answer_is_informative():
                       max_attempts=5)
     assert len(r) == 0
     assert r.attempts == sum(r.failures.values()) + r.duplicates
-    assert r.notes and "find_gait found no base gait" in r.notes[0]
+    assert r.notes and "the continuation from the seed gaits found no base gait" in r.notes[0]
     assert "0 gaits" in repr(r)
 
 

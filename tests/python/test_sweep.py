@@ -143,17 +143,18 @@ def test_closed_loop_symmetric_policy_has_the_root_locus_radius():
 
 
 def test_failing_gait_points_are_recorded_not_fatal():
-    # 3.0 rad is outside the traits' touchdown range (ValueError: invalid_parameter); no gait
-    # at 40 m/s is reached from the seeds (ConvergenceError: no_convergence)
+    # 3.0 rad is outside the traits' touchdown range (ValueError: invalid_parameter); at
+    # 40 m/s neither the continuation from the seeds nor the global search finds a gait
+    # (NoGaitError: no_gait, the search's attempts in the message)
     grid = {"forward_speed": [1.2, 40.0], "touchdown_anterior": [0.20, 3.0], "touchdown_posterior": [0.26]}
     ds = sm.sweep.gaits(sm.models.Bounding, grid, chunks=4, progress=False, threads=1)
     st, msg = ds.status.values.squeeze(-1), ds.message.values.squeeze(-1)
-    np.testing.assert_array_equal(st, [[0, 3], [1, 3]])
+    np.testing.assert_array_equal(st, [[0, 3], [6, 3]])
     assert "touchdown" in msg[0, 1] and msg[0, 1].startswith("ValueError")
-    assert msg[1, 0].startswith("ConvergenceError") and msg[0, 0] == ""
+    assert msg[1, 0].startswith("NoGaitError") and "the search made" in msg[1, 0] and msg[0, 0] == ""
     z = ds.z.values.squeeze(2)
     assert np.all(np.isfinite(z[0, 0])) and np.all(np.isnan(z[st != 0]))
-    assert sm.sweep.STATUS[1] == "no_convergence" and sm.sweep.STATUS[3] == "invalid_parameter"
+    assert sm.sweep.STATUS[6] == "no_gait" and sm.sweep.STATUS[3] == "invalid_parameter"
 
 
 @pytest.mark.parametrize("grid, name", [
