@@ -38,6 +38,8 @@ def quick_start(ns):
     # The section is a level set of the touchdown guard: an eigenvalue 0 (to rounding).
     assert _near(w, 0.0) < 1e-9
     assert round(float(np.max(np.abs(w))), 2) == 2.95          # "unstable (2.95)"
+    # "1: another gait answers this request": find_gaits finds the two
+    assert g.alternatives == 1 and len(sm.find_gaits(g.model, 1.2, (0.165, 0.26))) == 2
     assert A.shape == (5, 5)
     # (34) at a symmetric gait: |det DP| = |c|. The gait is symmetric to ~1e-10 and the
     # Jacobian accurate to ~1e-8 (rtol 1e-10): 1e-7.
@@ -78,6 +80,17 @@ def every_gait(ns):
     # "theta -0.039 rad (1.87) and -0.262 rad (2.36)"
     assert [round(float(g.z[1]), 3) for g in found] == [-0.039, -0.262]
     assert [round(g.nontrivial_spectral_radius, 2) for g in found] == [1.87, 2.36]
+    # "the continuation fails here ... the search finds it: search, -0.284 rad", a fixed
+    # point of the scipy stride at 7500 N/m too
+    b, k = ns["b"], ns["k"]
+    assert b.found_by == "search" and round(float(b.z[1]), 3) == -0.284
+    np.testing.assert_allclose(ref.bounding_return_map(b.z, 0.20, 0.26, params=ref.BoundingParams(k=7500.0)), b.z,
+                               rtol=0, atol=1e-7)
+    # "1 bound of seed 003 ... kept apart: an orbit whose anterior leg has two stances"
+    bound = ("flight", "stance_anterior", "flight", "stance_posterior")
+    assert len(k) == 1 and k[0].gait_class == bound
+    other = k.other_classes[0].gait_class
+    assert other.count("stance_anterior") == 2 and "double_stance" in other
     # "-0.332 rad: the high-pitch branch", a fixed point of the scipy stride too
     assert round(float(h.z[1]), 3) == -0.332
     np.testing.assert_allclose(ref.bounding_return_map(h.z, 0.20, 0.28626), h.z, rtol=0, atol=1e-7)

@@ -114,3 +114,24 @@ def test_bad_branch_options_are_refused_by_name(kw, name):
     with pytest.raises(ValueError, match=name):
         sm.sweep.gaits(sm.models.Bounding, {"forward_speed": [1.2], "touchdown_anterior": [0.2],
                                             "touchdown_posterior": [0.26]}, progress=False, **kw)
+
+
+def test_the_atlas_of_the_issue_grid_counts_its_gaits_and_keeps_both_branches():
+    # docs/gait_search.md: stiffness {6600, 7040, 7500} x speed {1.1, 1.15, 1.2, 1.25} x
+    # gamma_a 0.20 x gamma_p {0.25, 0.26}: 19 points with a bound of seed 003, one with only
+    # a bound with a double stance (7500 N/m, 1.1 m/s, 0.26), four with none; seven points
+    # have two bounds, and branches="all" keeps both (each a fixed point on CVODES).
+    grid = {"stiffness": [6600.0, 7040.0, 7500.0], "forward_speed": [1.1, 1.15, 1.2, 1.25],
+            "touchdown_anterior": [0.20], "touchdown_posterior": [0.25, 0.26]}
+    ds = sm.sweep.gaits(sm.models.Bounding, grid, progress=False, branches="all")
+    st = ds.status.values.ravel()
+    assert (st == 0).sum() == 19 and (st == 6).sum() == 4 and (st == 7).sum() == 1
+    assert int(ds.status.sel(stiffness=7500.0, forward_speed=1.1, touchdown_anterior=0.20,
+                             touchdown_posterior=0.26)) == 7
+    n = (ds.branch_status == 0).sum("branch").values.ravel()
+    assert (n == 2).sum() == 7 and n.max() == 2
+    for idx in zip(*np.nonzero((ds.branch_status == 0).values)):
+        p = {d: float(ds[d].values[i]) for d, i in zip(ds.branch_status.dims[:-1], idx[:-1])}
+        z = ds.z.values[idx]
+        model = sm.models.Bounding(stiffness=p["stiffness"])
+        assert _cvodes_residual(model, z, (p["touchdown_anterior"], p["touchdown_posterior"])) < 1e-7
