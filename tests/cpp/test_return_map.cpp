@@ -439,6 +439,25 @@ TEST(FailureConfirmation, AFallThatBothRunsSeeIsReportedAsConfirmed) {
       EXPECT_NE(what.find("the first run, dop853 at rtol 1e-10: fell in phase"), std::string::npos) << what;
     }
   }
+  // With max_steps = 10 the first run (1e-10) reaches the fall and the confirming run
+  // (1e-12, more steps) runs out of steps: the fall is reported, not the integrator's
+  // failure, and the note says what the confirming run saw.
+  {
+    SimulationOptions o;
+    o.max_steps = 10;
+    BoundingMap b(o);
+    Workspace ws;
+    try {
+      b.map->evaluate(vec({0.30, 0.0, 0.5, -3.0, 0.0}), Derivatives::kNone, ws);
+      ADD_FAILURE() << "no exception";
+    } catch (const FallError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("seen by dop853 at rtol 1e-10; the confirming run, dop853 at rtol 1e-12: "
+                          "integrator_failure"),
+                std::string::npos)
+          << what;
+    }
+  }
   // Without confirmation the first failure is reported as it is.
   SimulationOptions o;
   o.confirm_failures = FailureCheck::kNone;

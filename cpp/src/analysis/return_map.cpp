@@ -134,12 +134,23 @@ void ReturnMap::evaluate_into(const Vec& z, const Vec& alpha, Derivatives deriva
       simulate_into(sys, policy_.get(), section_.get(), section_->start_phase(), m.x0, m.q0, S0,
                     t_final, confirm_options_, workspace, out.simulation, trajectory);
     } catch (const StrideError& second) {
-      second.raise_with_note(" (confirmed by " + std::string(integrator_name(confirm_options_.integrator)) +
-                             " at rtol " + format_tolerance(confirm_options_.rtol) + "; the first run, " +
-                             integrator_name(options_.integrator) + " at rtol " +
-                             format_tolerance(options_.rtol) + ": " + status_name(first.status()) +
-                             " in phase " + first.phase() + " at t = " + format_tolerance(first.time()) +
-                             " s)");
+      // Both runs fail: the confirming run's failure is reported (the more accurate
+      // run), unless it is a failure of the integration itself where the first run's
+      // was a failure of the stride (a fall, a missed liftoff, ...): that one is kept.
+      const bool keep_first = second.status() == StrideStatus::kIntegratorFailure &&
+                              first.status() != StrideStatus::kIntegratorFailure;
+      const StrideError& shown = keep_first ? first : second;
+      const StrideError& other = keep_first ? second : first;
+      const SimulationOptions& shown_opt = keep_first ? options_ : confirm_options_;
+      const SimulationOptions& other_opt = keep_first ? confirm_options_ : options_;
+      shown.raise_with_note(" (" + std::string(keep_first ? "seen by " : "confirmed by ") +
+                            integrator_name(shown_opt.integrator) + " at rtol " +
+                            format_tolerance(shown_opt.rtol) + "; the " +
+                            (keep_first ? "confirming run, " : "first run, ") +
+                            integrator_name(other_opt.integrator) + " at rtol " +
+                            format_tolerance(other_opt.rtol) + ": " + status_name(other.status()) +
+                            " in phase " + other.phase() + " at t = " + format_tolerance(other.time()) +
+                            " s)");
     }
     out.failure_refuted = true;
   }

@@ -64,8 +64,10 @@ class ReturnMap {
   /// A failed stride is confirmed before it is reported (options().confirm_failures):
   /// the stride is run again with the confirmation options (confirmation_options());
   /// if that run fails too, its failure is thrown (the more accurate of the two, with
-  /// "confirmed by ..." in the message); if it completes, its stride is the result
-  /// and StrideEvaluation::failure_refuted is set. Failures of the lift (a z outside
+  /// "confirmed by ..." and the first run's failure in the message; but where it is an
+  /// IntegratorError and the first run's failure was not, the first run's, "seen by
+  /// ..."); if it completes, its stride is the result and
+  /// StrideEvaluation::failure_refuted is set. Failures of the lift (a z outside
   /// the section's domain) are not re-run: they do not depend on the integration.
   StrideEvaluation evaluate(const Vec& z, const Vec& alpha, Derivatives derivatives,
                             Workspace& workspace, Trajectory* trajectory = nullptr) const;
