@@ -44,6 +44,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _core
+from . import _sweep_engine
 from . import _validate as check
 
 __all__ = [
@@ -757,13 +758,12 @@ def sampling_estimate(closed_loop, S, rho_max, *, samples=200, distribution="lev
     rho_max = check.positive("rho_max", rho_max)
     samples = check.count("samples", samples)
     if client is not None or store is not None or chunks is not None:
-        from .sweep import basin_sampling
         check.choice("distribution", distribution, ("volume", "level"))
-        return basin_sampling(F, S, rho_max, samples=samples, distribution=distribution,
-                              tol=check.positive("tol", tol),
-                              max_strides=check.count("max_strides", max_strides, minimum=0),
-                              seed=check.count("seed", seed, minimum=0, maximum=None), threads=threads,
-                              progress=progress, client=client, store=store, chunks=chunks)
+        return _chunked_sampling(F, S, rho_max, samples=samples, distribution=distribution,
+                                 tol=check.positive("tol", tol),
+                                 max_strides=check.count("max_strides", max_strides, minimum=0),
+                                 seed=check.count("seed", seed, minimum=0, maximum=None), threads=threads,
+                                 progress=progress, client=client, store=store, chunks=chunks)
     dx0 = sample_ellipsoid(S, rho_max, samples, seed, distribution=distribution)
     conv, status, strides, _ = iterate(F, F.z_star + dx0, S=S, tol=tol, max_strides=max_strides,
                                        threads=threads, progress=progress)
@@ -772,6 +772,57 @@ def sampling_estimate(closed_loop, S, rho_max, *, samples=200, distribution="lev
     return SamplingEstimate(dx0=dx0, converged=conv, status=status, strides=strides, S=S, rho=rho,
                             rho_sampled=float(np.max(v)))
 
+
+
+class _BasinKernel:
+    """The closed loop iterated from the samples of one chunk (a kernel of the sweep
+    engine, stridemap._sweep_engine); chunk k draws its own samples from the generator
+    seeded (seed, k), so that a chunk is the same on any engine and in any order."""
+
+    def __init__(self, F, S, rho_max, distribution, tol, max_strides, seed, chunks, threads):
+        self.F, self.S, self.rho_max, self.distribution = F, S, rho_max, distribution
+        self.tol, self.max_strides, self.seed, self.chunks, self.threads = tol, max_strides, seed, chunks, threads
+
+    def __call__(self, points, n):
+        k = int(points["sample"][0]) // self.chunks
+        rng = np.random.default_rng([self.seed, k])
+        dx0 = sample_ellipsoid(self.S, self.rho_max, n, rng, distribution=self.distribution)
+        conv, status, strides, _ = iterate(self.F, self.F.z_star + dx0, S=self.S, tol=self.tol,
+                                           max_strides=self.max_strides, threads=self.threads)
+        data = dict(dx0=dx0, converged=np.asarray(conv, bool), stride_status=np.asarray(status, np.int64),
+                    strides=np.asarray(strides, np.int64))
+        return data, np.zeros(n, np.int64), [""] * n
+
+
+def _chunked_sampling(F, S, rho_max, *, samples, distribution, tol, max_strides, seed, threads, progress,
+                      client, store, chunks):
+    """The chunked form of :func:`sampling_estimate` (with ``client``, ``store`` or
+    ``chunks``): ``chunks`` samples per task (default 10000, at most ``samples``),
+    through the sweep engine over a grid of sample indices."""
+    store, chunks, progress, _ = _sweep_engine.check_engine(store=store, client=client, chunks=chunks,
+                                                            progress=progress, threads=None)
+    chunks = min(samples, 10000) if chunks is None else chunks
+    declared = dict(dx0=("float64", (F.dim,)), converged=("bool", ()), stride_status=("int64", ()),
+                    strides=("int64", ()))
+    # the samples' grid (8 bytes a sample) is allocated only once the result fits
+    _sweep_engine.check_memory({"sample": range(samples)}, samples, -(-samples // chunks), 8 * F.dim + 25 + 8,
+                               what="samples")
+    grid = {"sample": np.arange(samples, dtype=float)}
+    parts = {"closed loop": F, "S": S, "rho_max": rho_max, "distribution": distribution, "tol": tol,
+             "max_strides": max_strides, "seed": seed}
+    # in-process: one chunk at a time, each over all cores (the batch); on Dask one
+    # thread per task (the workers' threads are the parallelism)
+    kernel = _BasinKernel(F, S, rho_max, distribution, tol, max_strides, seed, chunks,
+                          1 if client is not None else threads)
+    data, _, _ = _sweep_engine.execute(
+        kernel, grid, chunks=chunks, store=store, client=client, progress=progress, threads=1, kind="basin",
+        parts=parts, desc="basin samples", what="sampling_estimate", declared=declared,
+        layout=dict(attrs=dict(chunks=chunks, sweep=_sweep_engine.describe("basin", grid, chunks))))
+    dx0, conv = data["dx0"], data["converged"]
+    v = np.einsum("...i,ij,...j->...", dx0, S, dx0)
+    rho = float(np.min(v[~conv])) if np.any(~conv) else float(np.max(v))
+    return SamplingEstimate(dx0=dx0, converged=conv, status=data["stride_status"], strides=data["strides"],
+                            S=S, rho=rho, rho_sampled=float(np.max(v)))
 
 # --- transitions -------------------------------------------------------------------------
 

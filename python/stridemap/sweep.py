@@ -14,37 +14,46 @@ The points are cut into chunks of ``chunks`` consecutive points; a chunk is the 
 work, of warm starts (the points of a chunk are solved in order, each from its
 predecessor's solution) and of storage. Engines: in-process, chunks on a thread pool
 (the C++ core releases the GIL), or with ``client=`` a :class:`dask.distributed.Client`
-(a ``LocalCluster``, or a cluster by address), chunks as tasks; the scheduler reruns the
-chunk of a worker that dies. The result depends on ``chunks``, never on the engine.
+(a ``LocalCluster``, or a cluster by address), chunks as tasks, each carrying the
+pickled computation, so that the scheduler reruns the chunk of a worker that dies even
+when it was the only one. The result depends on ``chunks``, never on the engine.
+Ctrl-C stops a sweep on any engine: the chunks not started are cancelled and the running
+ones interrupted.
+
+Every argument is checked before any point runs (``TypeError`` or ``ValueError`` naming
+it), and so is the size of the result: a grid whose result cannot fit in memory is
+refused with the estimate. A result's dtype is promoted over all points (an integer at
+one point and a float at another give floats); points that return other names, or a
+name with another shape, stop the sweep with a ``ValueError`` naming both points.
 
 With ``store="atlas.zarr"`` the driver writes each chunk into the zarr store as it
-completes (its data first, then its flag in the ``done`` array), so killing the driver
-loses at most the chunks in flight; the same call again skips the chunks already there.
-The store's attributes hold a fingerprint of the grid and the options; a store made from
-another grid or other options is refused (``ValueError``), never mixed. Read a finished
-store back with :func:`open_store`.
-
-Zarr: the format-3 API of zarr-python 3 (``zarr>=3,<4``; ``zarr.open_group``,
-``Group.create_array``), the one pip resolves on Python >= 3.11. The store holds the
-points flattened (dimension ``point``, zarr chunks of ``chunks`` points, so that every
-task writes whole zarr chunks and nothing is read back before it is written), the
-messages as fixed-width UTF-32 strings, and the grid as 1-D arrays.
+completes (its data first, then its flag), so killing the driver loses at most the
+chunks in flight; the same call again skips the chunks stored intact and recomputes the
+others. A store has one writer at a time (:class:`StoreLockedError` names the writer
+holding it; the lock of a killed writer is taken over). The store's attributes hold a
+fingerprint of the grid, ``chunks`` and what runs -- a function by its code, the
+constants and globals it reads and the helpers of its module it calls; a model, policy
+and options by value -- and a store of another sweep is refused (``ValueError`` naming
+what differs), never mixed. A damaged store (a chunk file missing or unreadable, an
+array gone) is verified on every open: the next run recomputes the damaged chunks
+(:class:`StoreRepairWarning` names them) and :func:`open_store` refuses to read them.
+Layout and checks: ``stridemap/_sweep_store.py``; docs/sweeps.md.
 """
-import hashlib
+import inspect
 import json
 import math
-import os
-import pickle
-import time
-from concurrent.futures import ThreadPoolExecutor, as_completed
 
 import numpy as np
 
 from . import _core
 from . import _validate as check
+from . import _sweep_engine as engine
+from ._sweep_store import StoreLockedError, StoreRepairWarning, read as _read_store
+from .gait import passive_map
+from .return_map import ReturnMap
 from .traits import traits_of
 
-__all__ = ["gaits", "run", "open_store", "STATUS", "UNITS"]
+__all__ = ["gaits", "run", "open_store", "STATUS", "UNITS", "StoreLockedError", "StoreRepairWarning"]
 
 #: Status codes of a sweep point.
 STATUS = {0: "ok", 1: "no_convergence", 2: "stride_failed", 3: "invalid_parameter", 4: "error"}
@@ -75,47 +84,18 @@ def _message_of(err):
     return f"{type(err).__name__}: {err}"
 
 
-# --- the grid ------------------------------------------------------------------------------
-
-def _check_grid(grid, known=None):
-    """The grid as an ordered dict of 1-D float arrays; ``ValueError`` naming the entry
-    for an empty axis, a non-finite value or (with ``known``) an unknown name."""
-    if not isinstance(grid, dict):
-        raise TypeError(f"grid: expected a dict {{name: 1-D array}}, got {type(grid).__name__}")
-    if not grid:
-        raise ValueError("grid: empty (no swept quantity)")
-    out = {}
-    for name, values in grid.items():
-        if not isinstance(name, str):
-            raise TypeError(f"grid: names must be strings, got {name!r}")
-        if known is not None and name not in known:
-            raise ValueError(f"grid: unknown name {name!r} (known: {', '.join(known)})")
-        try:
-            a = np.asarray(values, dtype=float)
-        except (TypeError, ValueError):
-            raise TypeError(f"grid[{name!r}]: expected a 1-D array of numbers") from None
-        a = np.atleast_1d(a) if a.ndim == 0 else a
-        if a.ndim != 1:
-            raise ValueError(f"grid[{name!r}]: expected a 1-D array, got shape {a.shape}")
-        if a.size == 0:
-            raise ValueError(f"grid[{name!r}]: empty")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"grid[{name!r}]: non-finite values {a[~np.isfinite(a)].tolist()}")
-        out[name] = a
-    return out
-
-
-def _points(grid, start, stop):
-    """The grid points with flat (C-order) indices in [start, stop) as a dict of arrays."""
-    shape = tuple(len(v) for v in grid.values())
-    idx = np.unravel_index(np.arange(start, stop), shape)
-    return {name: values[i] for (name, values), i in zip(grid.items(), idx)}
+_check_grid = engine.check_grid
+_points = engine.points
+#: The per-point dicts of a chunk as arrays (dtypes promoted; see stridemap._sweep_engine).
+_stack = engine.stack
 
 
 # --- kernels: what a chunk computes --------------------------------------------------------
 
 class _FunctionKernel:
-    """``fn(**point)`` at every point of a chunk; an exception is recorded, not raised."""
+    """``fn(**point)`` at every point of a chunk; an exception is recorded, not raised.
+    A value that is not a number, a bool, a string or an array of one of them fails its
+    point (``TypeError``)."""
 
     def __init__(self, fn):
         self.fn = fn
@@ -123,11 +103,10 @@ class _FunctionKernel:
     def __call__(self, points, n):
         out, status, message = [], np.zeros(n, np.int64), [""] * n
         for i in range(n):
+            if engine.stop_requested():
+                raise KeyboardInterrupt
             try:
-                r = self.fn(**{k: float(v[i]) for k, v in points.items()})
-                if not isinstance(r, dict):
-                    raise TypeError(f"fn: must return a dict of arrays, got {type(r).__name__}")
-                out.append({k: np.asarray(v) for k, v in r.items()})
+                out.append(_result_row(self.fn(**{k: float(v[i]) for k, v in points.items()})))
             except (KeyboardInterrupt, SystemExit):
                 raise
             except Exception as err:  # a failing point is recorded, never fatal
@@ -136,28 +115,23 @@ class _FunctionKernel:
         return _stack(out, status), status, message
 
 
-def _stack(rows, status):
-    """The per-point dicts stacked into arrays with a leading point axis (NaN, 0 or
-    False where a point failed); {} when no point succeeded."""
-    good = [r for r in rows if r is not None]
-    if not good:
-        return {}
-    out = {}
-    for name, ref in good[0].items():
-        fill = np.full(ref.shape, _fill(ref.dtype), dtype=ref.dtype)
-        out[name] = np.stack([np.asarray(r[name], dtype=ref.dtype) if r is not None and name in r else fill
-                              for r in rows])
-    return out
-
-
-def _fill(dtype):
-    """The value of a failed point: NaN for floating and complex arrays, else 0 (False)."""
-    dtype = np.dtype(dtype)
-    if np.issubdtype(dtype, np.complexfloating):
-        return complex(np.nan, 0.0)
-    if np.issubdtype(dtype, np.floating):
-        return np.nan
-    return dtype.type(0)
+def _result_row(r):
+    """fn's result at one point as a dict of arrays, checked."""
+    if not isinstance(r, dict):
+        raise TypeError(f"fn: must return a dict of arrays, got {type(r).__name__}")
+    row = {}
+    for name, v in r.items():
+        if not isinstance(name, str):
+            raise TypeError(f"fn: result names must be strings, got {name!r} ({type(name).__name__})")
+        try:
+            a = np.asarray(v)
+        except ValueError:   # ragged nested sequences
+            a = np.empty(0, object)
+        if engine.kind_of(a.dtype) is None:
+            raise TypeError(f"fn: returned {name!r} = {check._show(v)}, which is not a number, a bool, a string or "
+                            "an array of one of them")
+        row[name] = a
+    return row
 
 
 def _model_factory(model):
@@ -271,223 +245,32 @@ def _predict(last, p):
     return z1
 
 
-def _run_chunk(kernel, grid, k, start, stop):
-    """One chunk: (k, data, status, message, seconds). Module-level, so that Dask
-    pickles it by reference."""
-    t0 = time.perf_counter()
-    data, status, message = kernel(_points(grid, start, stop), stop - start)
-    return k, data, status, message, time.perf_counter() - t0
 
+# --- labelling -----------------------------------------------------------------------------
 
-# --- the store -----------------------------------------------------------------------------
-
-def _zarr():
-    import zarr
-    if int(zarr.__version__.split(".")[0]) < 3:
-        raise ImportError(f"stridemap.sweep needs zarr >= 3 (the format-3 API), found {zarr.__version__}")
-    return zarr
-
-
-class _Store:
-    """A zarr group with the flattened grid, one array per variable (zarr chunks of
-    ``chunks`` points), ``status``, ``message`` and ``done`` (one flag per chunk)."""
-
-    def __init__(self, path, fingerprint, description, grid, n, chunks, nchunks):
-        zarr = _zarr()
-        self.path, self.n, self.chunks = os.fspath(path), n, chunks
-        exists = os.path.exists(self.path)
-        self.group = zarr.open_group(self.path, mode="a")
-        attrs = dict(self.group.attrs)
-        if exists and "stridemap_fingerprint" in attrs:
-            if attrs["stridemap_fingerprint"] != fingerprint:
-                raise ValueError(
-                    f"store: {self.path!r} holds a sweep of another grid or other options "
-                    f"(its sweep: {attrs.get('stridemap_sweep')}; this one: {description}); "
-                    "use another store or delete it")
-        elif exists and len(list(self.group.keys())):
-            raise ValueError(f"store: {self.path!r} is not a stridemap sweep store (no fingerprint)")
-        else:
-            self.group.attrs.update(stridemap_fingerprint=fingerprint, stridemap_sweep=description,
-                                    stridemap_grid=list(grid))
-            for name, values in grid.items():
-                self.group.create_array(f"grid_{name}", data=values)
-            self.group.create_array("status", shape=(n,), chunks=(chunks,), dtype="int64", fill_value=-1)
-            self.group.create_array("message", shape=(n,), chunks=(chunks,), dtype=str, fill_value="")
-            self.group.create_array("done", shape=(nchunks,), chunks=(nchunks,), dtype="bool", fill_value=False)
-
-    def done(self):
-        return np.asarray(self.group["done"][:], bool)
-
-    def variables(self):
-        return [k for k in self.group.array_keys()
-                if k not in ("status", "message", "done") and not k.startswith("grid_")]
-
-    def read(self, name, start, stop):
-        return np.asarray(self.group[name][start:stop])
-
-    def write(self, k, start, stop, data, status, message):
-        for name, a in data.items():
-            if name not in self.group:
-                self.group.create_array(name, shape=(self.n, *a.shape[1:]), dtype=a.dtype,
-                                        chunks=(self.chunks, *a.shape[1:]),
-                                        fill_value=_fill(a.dtype))
-            self.group[name][start:stop] = a
-        self.group["status"][start:stop] = status
-        self.group["message"][start:stop] = np.array(list(message), dtype=str)
-        # the flag last: a chunk counts as stored only once all its data is
-        d = self.group["done"]
-        flags = np.asarray(d[:], bool)
-        flags[k] = True
-        d[:] = flags
-
-
-def _fingerprint(kind, grid, chunks, *parts):
-    """A hash of everything that determines a sweep's values, and a short description."""
-    h = hashlib.sha256()
-    h.update(kind.encode())
-    h.update(str(chunks).encode())
-    for name, values in grid.items():
-        h.update(name.encode())
-        h.update(np.ascontiguousarray(values, dtype="<f8").tobytes())
-    for p in parts:
-        h.update(_pickled(p))
-    desc = f"{kind}, chunks={chunks}, grid " + ", ".join(f"{k}[{len(v)}]" for k, v in grid.items())
-    return h.hexdigest(), desc
-
-
-def _pickled(obj):
-    try:
-        import cloudpickle
-        return cloudpickle.dumps(obj, protocol=4)
-    except ImportError:  # pragma: no cover - cloudpickle comes with dask
-        return pickle.dumps(obj, protocol=4)
-
-
-# --- the engine ----------------------------------------------------------------------------
-
-def _progress_bar(total_chunks, total_points, progress, desc):
-    if not progress:
-        return None
-    from tqdm.auto import tqdm
-    return tqdm(total=total_points, desc=desc, unit="point", dynamic_ncols=True)
-
-
-def _execute(kernel, grid, *, chunks, store, client, progress, threads, fingerprint, desc):
-    """Runs ``kernel`` over the chunks of ``grid``: (data dict of flat arrays, status,
-    message, evaluated chunk indices)."""
-    n = math.prod(len(v) for v in grid.values())
-    chunks = check.count("chunks", chunks)
-    nchunks = -(-n // chunks)
-    bounds = [(k, k * chunks, min(n, (k + 1) * chunks)) for k in range(nchunks)]
-    st = _Store(store, *fingerprint, grid, n, chunks, nchunks) if store is not None else None
-    data, status, message = {}, np.full(n, -1, np.int64), [""] * n
-
-    def take(k, start, stop, d, s, m):
-        for name, a in d.items():
-            if name not in data and (name in grid or name in ("status", "message", "done")
-                                     or name.startswith("grid_")):
-                raise ValueError(f"the per-point result names {name!r}, which is a grid name or a name "
-                                 "the sweep keeps for itself (status, message, done, grid_*): rename it")
-            if name not in data:
-                data[name] = np.full((n, *a.shape[1:]), _fill(a.dtype), dtype=a.dtype)
-            data[name][start:stop] = a
-        status[start:stop] = s
-        message[start:stop] = list(m)
-
-    todo = bounds
-    if st is not None:
-        flags = st.done()
-        if flags.any():
-            stored = {v: st.read(v, 0, n) for v in st.variables()}
-            st_status, st_message = st.read("status", 0, n), st.read("message", 0, n)
-            for k, start, stop in bounds:
-                if flags[k]:
-                    take(k, start, stop, {v: a[start:stop] for v, a in stored.items()}, st_status[start:stop],
-                         [str(x) for x in st_message[start:stop]])
-        todo = [b for b in bounds if not flags[b[0]]]
-    bar = _progress_bar(nchunks, n, progress, desc)
-    if bar is not None:
-        bar.update(n - sum(b[2] - b[1] for b in todo))
-        bar.set_postfix_str(f"chunks {nchunks - len(todo)}/{nchunks}")
-    done_chunks = nchunks - len(todo)
-    evaluated = []
-    by_k = {k: (start, stop) for k, start, stop in bounds}
-
-    def finished(result):
-        nonlocal done_chunks
-        k, d, s, m, _ = result
-        start, stop = by_k[k]
-        take(k, start, stop, d, s, m)
-        evaluated.append(k)
-        if st is not None:
-            # a variable a chunk lacks (all its points failed) reads as the arrays' fill
-            # value, NaN (0 for integers), as in memory
-            st.write(k, start, stop, d, s, m)
-        done_chunks += 1
-        if bar is not None:
-            bar.update(stop - start)
-            bar.set_postfix_str(f"chunks {done_chunks}/{nchunks}")
-
-    try:
-        if client is not None:
-            _run_dask(client, kernel, grid, todo, finished, fingerprint[0])
-        elif todo:
-            workers = (os.cpu_count() or 1) if threads is None else check.count("threads", threads)
-            if workers == 1 or len(todo) == 1:
-                for k, start, stop in todo:
-                    finished(_run_chunk(kernel, grid, k, start, stop))
-            else:
-                with ThreadPoolExecutor(max_workers=min(workers, len(todo))) as pool:
-                    futures = [pool.submit(_run_chunk, kernel, grid, k, start, stop) for k, start, stop in todo]
-                    try:
-                        for f in as_completed(futures):
-                            finished(f.result())
-                    except BaseException:
-                        for f in futures:
-                            f.cancel()
-                        raise
-    finally:
-        if bar is not None:
-            bar.close()
-    return data, status, message, evaluated
-
-
-def _run_dask(client, kernel, grid, todo, finished, fingerprint):
-    from dask.distributed import Client, as_completed as dask_completed
-    if not isinstance(client, Client):
-        raise TypeError(f"client: expected a dask.distributed.Client, got {type(client).__name__}")
-    if not todo:
-        return
-    # one copy of the kernel and the grid per worker, not one per task
-    kernel_f, grid_f = client.scatter([kernel, grid], broadcast=True, hash=False)
-    futures = [client.submit(_run_chunk, kernel_f, grid_f, k, start, stop, pure=False,
-                             key=f"stridemap-chunk-{fingerprint[:12]}-{k}-{os.getpid()}-{time.time_ns()}")
-               for k, start, stop in todo]
-    try:
-        for f in dask_completed(futures):
-            finished(f.result())
-            f.release()
-    except BaseException:
-        client.cancel(futures)
-        raise
-
-
-def _dataset(grid, data, status, message, dims_of, attrs, units=None):
-    """The labelled result: the flat arrays reshaped onto the grid's dimensions."""
+def _dataset(grid, data, status, message, layout):
+    """The labelled result: the flat arrays reshaped onto the grid's dimensions, with
+    the dimensions, coordinates, attributes and renaming of ``layout`` (kept in the
+    store, so that :func:`open_store` labels a store as its run did)."""
     import xarray as xr
     shape = tuple(len(v) for v in grid.values())
     gdims = tuple(grid)
-    units = {**UNITS, **(units or {})}
+    units = {**UNITS, **layout.get("units", {})}
+    dims_of = layout.get("dims", {})
     coords = {name: (name, values, {"units": units[name]} if name in units else {})
               for name, values in grid.items()}
+    for name, (dim, values) in layout.get("coords", {}).items():
+        coords[name] = (dim, list(values))
     variables = {}
     for name, a in data.items():
-        extra = dims_of.get(name) or tuple(f"{name}_dim_{i}" for i in range(a.ndim - 1))
+        extra = tuple(dims_of.get(name) or (f"{name}_dim_{i}" for i in range(a.ndim - 1)))
         variables[name] = ((*gdims, *extra), a.reshape(shape + a.shape[1:]),
                            {"units": units[name]} if name in units else {})
     variables["status"] = (gdims, status.reshape(shape), {"codes": json.dumps(STATUS)})
     variables["message"] = (gdims, np.array(message, dtype=object).reshape(shape))
-    return xr.Dataset(variables, coords=coords, attrs=attrs)
+    ds = xr.Dataset(variables, coords=coords, attrs=dict(layout.get("attrs", {})))
+    rename = layout.get("rename")
+    return ds.rename(rename) if rename else ds
 
 
 def _default_chunks(grid):
@@ -498,28 +281,60 @@ def _default_chunks(grid):
     return max(1, min(len(list(grid.values())[-1]), -(-n // 8), 64))
 
 
+def _check_units(units):
+    if units is None:
+        return {}
+    if not isinstance(units, dict) or not all(isinstance(k, str) and isinstance(v, str) for k, v in units.items()):
+        raise TypeError(f"units: expected a dict name -> unit (strings), got {check._show(units)}")
+    return dict(units)
+
+
 # --- entry points --------------------------------------------------------------------------
 
 def run(fn, grid, *, store=None, client=None, chunks=None, progress=True, threads=None, units=None):
     """``fn(**point)`` at every point of ``grid`` (a dict of 1-D arrays); ``fn`` returns a
-    dict of arrays (numbers, or arrays of one shape per name).
+    dict of arrays (numbers, bools or strings, or arrays of one shape per name).
 
     Returns an :class:`xarray.Dataset` with one dimension per grid entry, a variable per
-    name that ``fn`` returns (its extra dimensions ``<name>_dim_<i>``; NaN where the point
-    failed), ``status`` (0 done, else a code of :data:`STATUS`) and ``message`` (the
-    exception of a failed point). ``units`` (a dict name -> unit) adds to :data:`UNITS`.
-    Engines, ``store``, ``chunks`` and ``progress``: see the module's doc. ``fn`` must
-    pickle (cloudpickle) with ``client=``.
+    name that ``fn`` returns (its extra dimensions ``<name>_dim_<i>``; its dtype promoted
+    over all points; NaN, 0, False or '' where the point failed), ``status`` (0 done,
+    else a code of :data:`STATUS`) and ``message`` (the exception of a failed point).
+    ``units`` (a dict name -> unit) adds to :data:`UNITS`. Engines, ``store``, ``chunks``
+    and ``progress``: see the module's doc. ``fn`` must pickle (cloudpickle) with
+    ``client=``; with ``store=`` its code, defaults, closure and the globals it reads
+    (the helpers of its module recursively) are its fingerprint.
     """
     if not callable(fn):
-        raise TypeError(f"fn: expected a function, got {type(fn).__name__}")
+        raise TypeError(f"fn: expected a function, got {check._show(fn)} ({type(fn).__name__})")
     grid = _check_grid(grid)
-    n = math.prod(len(v) for v in grid.values())
-    chunks = _default_chunks(grid) if chunks is None else check.count("chunks", chunks)
-    fp = _fingerprint("run", grid, chunks, fn)
-    data, status, message, _ = _execute(_FunctionKernel(fn), grid, chunks=chunks, store=store, client=client,
-                                        progress=progress, threads=threads, fingerprint=fp, desc="sweep")
-    return _dataset(grid, data, status, message, {}, dict(chunks=chunks, sweep=fp[1]), units)
+    store, chunks, progress, threads = engine.check_engine(store=store, client=client, chunks=chunks,
+                                                           progress=progress, threads=threads)
+    units = _check_units(units)
+    chunks = _default_chunks(grid) if chunks is None else chunks
+    layout = dict(attrs=dict(chunks=chunks, sweep=engine.describe("run", grid, chunks)), units=units)
+    data, status, message = engine.execute(
+        _FunctionKernel(fn), grid, chunks=chunks, store=store, client=client, progress=progress, threads=threads,
+        kind="run", parts={"function": fn}, desc="sweep", what="fn", layout=layout)
+    return _dataset(grid, data, status, message, layout)
+
+
+#: find_gait's own options (the others go to ReturnMap).
+_SEARCH_OPTIONS = ("max_points",)
+#: ReturnMap's options (its keyword-only arguments).
+_MAP_OPTIONS = tuple(p.name for p in inspect.signature(ReturnMap.__init__).parameters.values()
+                     if p.kind is inspect.Parameter.KEYWORD_ONLY)
+
+
+def _gait_options(options):
+    """The options of find_gait (ReturnMap's and its own), checked by name and, for
+    the search's, by value (the map's are checked by building the map)."""
+    for name in options:
+        if name not in _MAP_OPTIONS and name not in _SEARCH_OPTIONS:
+            raise TypeError(f"gaits: unexpected keyword argument {name!r} (the solver options are "
+                            f"{', '.join(_MAP_OPTIONS + _SEARCH_OPTIONS)})")
+    if "max_points" in options:
+        check.count("max_points", options["max_points"], minimum=2)
+    return {k: v for k, v in options.items() if k in _MAP_OPTIONS}
 
 
 def gaits(model, grid, *, policy=None, section=None, store=None, client=None, chunks=None, progress=True,
@@ -569,27 +384,29 @@ def gaits(model, grid, *, policy=None, section=None, store=None, client=None, ch
     if extra is not None and not callable(extra):
         raise TypeError(f"extra: expected a function gait -> dict, got {type(extra).__name__}")
     tol = check.positive("tol", tol)
+    map_options = _gait_options(options)
+    store, chunks, progress, threads = engine.check_engine(store=store, client=client, chunks=chunks,
+                                                           progress=progress, threads=threads)
+    # the map of the first point with the solver's options: a bad option is refused here,
+    # before any point runs, and the map names the section's coordinates
+    P0 = passive_map(m0, [grid[name][0] for name in gp], section, **map_options)
     options = dict(options, tol=tol)
-    n = math.prod(len(v) for v in grid.values())
-    chunks = _default_chunks(grid) if chunks is None else check.count("chunks", chunks)
-    fp = _fingerprint("gaits", grid, chunks, cls.__module__ + "." + cls.__qualname__, base, policy, section,
-                      extra, sorted(options.items()))
+    chunks = _default_chunks(grid) if chunks is None else chunks
     kernel = _GaitKernel(model, policy, section, extra, options, ("forward_speed", *gp))
-    data, status, message, _ = _execute(kernel, grid, chunks=chunks, store=store, client=client,
-                                        progress=progress, threads=threads, fingerprint=fp, desc="gaits")
-    from .gait import passive_map
-    P0 = passive_map(m0, [grid[name][0] for name in gp], section)
-    if not data:   # no gait anywhere: the variables of the shape they would have
-        data = dict(z=np.full((n, P0.dim), np.nan), eigenvalues=np.full((n, P0.dim), np.nan + 0j),
-                    spectral_radius=np.full(n, np.nan), period=np.full(n, np.nan), energy=np.full(n, np.nan))
-    ds = _dataset(grid, data, status, message, dict(z=("coordinate",), eigenvalues=("mode",)),
-                  dict(model=cls.__name__, section=section, chunks=chunks, sweep=fp[1],
-                       policy=_describe_policy(policy),
-                       spectral_radius="of the non-trivial eigenvalues"))
-    ds = ds.assign_coords(coordinate=("coordinate", list(P0.coordinates)))
-    if alias:
-        ds = ds.rename(alias)
-    return ds
+    declared = dict(z=("float64", (P0.dim,)), eigenvalues=("complex128", (P0.dim,)), spectral_radius=("float64", ()),
+                    period=("float64", ()), energy=("float64", ()))
+    layout = dict(dims=dict(z=["coordinate"], eigenvalues=["mode"]),
+                  coords=dict(coordinate=["coordinate", list(P0.coordinates)]),
+                  attrs=dict(model=cls.__name__, section=section, chunks=chunks,
+                             sweep=engine.describe("gaits", grid, chunks), policy=_describe_policy(policy),
+                             spectral_radius="of the non-trivial eigenvalues"),
+                  rename=alias)
+    parts = {"model": cls.__module__ + "." + cls.__qualname__, "model parameters": base, "policy": policy,
+             "section": section, "extra": extra, "solver options": sorted(options.items())}
+    data, status, message = engine.execute(kernel, grid, chunks=chunks, store=store, client=client,
+                                           progress=progress, threads=threads, kind="gaits", parts=parts,
+                                           desc="gaits", what="gaits", declared=declared, layout=layout)
+    return _dataset(grid, data, status, message, layout)
 
 
 def _describe_policy(policy):
@@ -603,70 +420,13 @@ def _describe_policy(policy):
 
 
 def open_store(store):
-    """The Dataset of a finished (or partly finished) sweep store, without computing:
-    chunks not yet stored have status -1."""
-    zarr = _zarr()
-    import xarray as xr
-    g = zarr.open_group(os.fspath(store), mode="r")
-    attrs = dict(g.attrs)
-    if "stridemap_fingerprint" not in attrs:
-        raise ValueError(f"store: {store!r} is not a stridemap sweep store")
-    grid = {name: np.asarray(g[f"grid_{name}"][:]) for name in attrs["stridemap_grid"]}
-    shape = tuple(len(v) for v in grid.values())
-    gdims = tuple(grid)
-    variables = {}
-    for name in g.array_keys():
-        if name in ("done",) or name.startswith("grid_"):
-            continue
-        a = np.asarray(g[name][:])
-        if name == "message":
-            a = a.astype(object)
-        extra = tuple(f"{name}_dim_{i}" for i in range(a.ndim - 1))
-        variables[name] = ((*gdims, *extra), a.reshape(shape + a.shape[1:]))
-    return xr.Dataset(variables, coords={k: (k, v) for k, v in grid.items()},
-                      attrs=dict(sweep=attrs["stridemap_sweep"]))
-
-
-# --- sampled basins (sm.basin.sampling_estimate with client= / store= / chunks=) ------------
-
-class _BasinKernel:
-    """The closed loop iterated from the samples of one chunk; chunk k draws its own
-    samples from the generator seeded (seed, k), so that a chunk is the same on any
-    engine and in any order."""
-
-    def __init__(self, F, S, rho_max, distribution, tol, max_strides, seed, chunks, threads):
-        self.F, self.S, self.rho_max, self.distribution = F, S, rho_max, distribution
-        self.tol, self.max_strides, self.seed, self.chunks, self.threads = tol, max_strides, seed, chunks, threads
-
-    def __call__(self, points, n):
-        from .basin import iterate, sample_ellipsoid
-        k = int(points["sample"][0]) // self.chunks
-        rng = np.random.default_rng([self.seed, k])
-        dx0 = sample_ellipsoid(self.S, self.rho_max, n, rng, distribution=self.distribution)
-        conv, status, strides, _ = iterate(self.F, self.F.z_star + dx0, S=self.S, tol=self.tol,
-                                           max_strides=self.max_strides, threads=self.threads)
-        data = dict(dx0=dx0, converged=np.asarray(conv, bool), stride_status=np.asarray(status, np.int64),
-                    strides=np.asarray(strides, np.int64))
-        return data, np.zeros(n, np.int64), [""] * n
-
-
-def basin_sampling(F, S, rho_max, *, samples, distribution, tol, max_strides, seed, threads, progress,
-                   client, store, chunks):
-    """The chunked form of :func:`stridemap.basin.sampling_estimate` (called by it when
-    ``client``, ``store`` or ``chunks`` is given): ``chunks`` samples per task (default
-    10000, at most ``samples``)."""
-    from .basin import SamplingEstimate
-    chunks = min(samples, 10000) if chunks is None else check.count("chunks", chunks)
-    grid = {"sample": np.arange(samples, dtype=float)}
-    fp = _fingerprint("basin", grid, chunks, F, S, rho_max, distribution, tol, max_strides, seed)
-    # in-process: one chunk at a time, each over all cores (the batch); on Dask one
-    # thread per task (the workers' threads are the parallelism)
-    kernel = _BasinKernel(F, S, rho_max, distribution, tol, max_strides, seed, chunks,
-                          1 if client is not None else threads)
-    data, status, message, _ = _execute(kernel, grid, chunks=chunks, store=store, client=client,
-                                        progress=progress, threads=1, fingerprint=fp, desc="basin samples")
-    dx0, conv = data["dx0"], data["converged"]
-    v = np.einsum("...i,ij,...j->...", dx0, S, dx0)
-    rho = float(np.min(v[~conv])) if np.any(~conv) else float(np.max(v))
-    return SamplingEstimate(dx0=dx0, converged=conv, status=data["stride_status"], strides=data["strides"],
-                            S=S, rho=rho, rho_sampled=float(np.max(v)))
+    """The Dataset of a finished (or partly finished) sweep store, without computing,
+    labelled as its run labelled it: chunks not yet stored have status -1 (NaN, 0,
+    False or '' for their values). The store is verified first: ``ValueError`` naming
+    the store and what is wrong for a path that is not a sweep store, a store whose
+    metadata cannot be read, or stored chunks that are missing or unreadable (running
+    the same sweep with the store recomputes them)."""
+    grid, data, status, message, layout, _ = _read_store(store)
+    data = {name: (np.array(a.tolist(), dtype=str).reshape(a.shape) if a.dtype == object else a)
+            for name, a in data.items()}
+    return _dataset(grid, data, status, message, layout)

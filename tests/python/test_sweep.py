@@ -179,7 +179,7 @@ def test_bad_gait_grids_raise_value_error_naming_them():
         sm.sweep.gaits(sm.models.Bounding, {**base, "stiffness": [np.nan]}, progress=False)
     with pytest.raises(ValueError, match="chunks"):
         sm.sweep.run(sweep_points.closed_form, GRID, chunks=0, progress=False)
-    with pytest.raises(ValueError, match="'x', which is a grid name"):
+    with pytest.raises(ValueError, match="'x' is a grid name"):
         sm.sweep.run(lambda x: {"x": x}, {"x": [1.0]}, progress=False)
     with pytest.raises(TypeError, match="model"):
         sm.sweep.gaits(object, base, progress=False)
@@ -216,9 +216,9 @@ def test_store_resumes_without_recomputing_and_refuses_another_grid(tmp_path, co
     np.testing.assert_array_equal(stored.status.values, first.status.values)
     np.testing.assert_array_equal(stored.total.values, first.total.values)
     other = {"x": GRID["x"] + 1.0, "y": GRID["y"]}
-    with pytest.raises(ValueError, match="another grid or other options"):
+    with pytest.raises(ValueError, match="holds another sweep"):
         sm.sweep.run(sweep_points.closed_form, other, store=store, chunks=3, progress=False)
-    with pytest.raises(ValueError, match="another grid or other options"):
+    with pytest.raises(ValueError, match="holds another sweep"):
         sm.sweep.run(sweep_points.closed_form, GRID, store=store, chunks=4, progress=False)
     assert sweep_points.evaluations(counter) == []
 
