@@ -18,6 +18,7 @@ void init_control(py::module_& m);
 void init_minitaur(py::module_& m);
 void init_pronking(py::module_& m);
 void init_constrained(py::module_& m);
+void init_interrupt(py::module_& m);
 
 /// One Workspace per OS thread for calls made from Python.
 Workspace& thread_workspace();

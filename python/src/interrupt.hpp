@@ -35,6 +35,18 @@ class SignalPolling final : public Interrupter {
   bool fired_ = false;
 };
 
+/// Asks the computations that Python thread @p ident (threading.get_ident()) runs
+/// to stop, as a Ctrl-C stops the main thread's: its SignalPolling says stop at the
+/// next poll and the call raises KeyboardInterrupt. Python runs signal handlers in
+/// the main thread only, so this is how a thread pool's workers are interrupted
+/// (stridemap.sweep). Sticky until clear_thread_interrupt(ident). Thread-safe.
+void request_thread_interrupt(unsigned long ident);
+/// Withdraws request_thread_interrupt(ident) (a thread ident is reused once its
+/// thread has ended).
+void clear_thread_interrupt(unsigned long ident);
+/// Whether the calling thread was asked to stop by request_thread_interrupt.
+bool thread_interrupt_requested();
+
 /// Raises the Python exception of an interruption (the one the signal handler
 /// left pending, else KeyboardInterrupt). Call with the GIL held.
 [[noreturn]] void raise_interrupt();

@@ -40,4 +40,5 @@ PYBIND11_MODULE(_core, m) {
   init_pronking(m);
   init_analysis(m);
   init_constrained(m);
+  init_interrupt(m);
 }

@@ -60,7 +60,7 @@ def check_grid(grid, known=None):
         raise ValueError("grid: empty (no swept quantity)")
     out = {}
     for name, values in grid.items():
-        storage.check_name("grid", name)
+        storage.check_name("grid: the name", name)
         if known is not None and name not in known:
             raise ValueError(f"grid: unknown name {name!r} (known: {', '.join(known)})")
         where = f"grid[{name!r}]"
@@ -280,7 +280,8 @@ class Results:
             here = None
         changed = []
         for name, a in d.items():
-            kind, shape = kind_of(a.dtype), tuple(a.shape[1:])
+            # strings are held as objects (stack), numbers by their dtype
+            kind, shape = "str" if a.dtype == object else kind_of(a.dtype), tuple(a.shape[1:])
             if name not in self.schema:
                 self._allocate(name, kind, shape, here)
                 changed.append(name)

@@ -35,6 +35,7 @@ import os
 import shutil
 import socket
 import sys
+import time
 import warnings
 
 import numpy as np
@@ -56,6 +57,11 @@ GRID_PREFIX = "grid_"
 STATUS_CODES = (0, 1, 2, 3, 4)
 _KEYS = ("stridemap_fingerprint", "stridemap_parts", "stridemap_sweep", "stridemap_grid", "stridemap_points",
          "stridemap_chunks", "stridemap_variables", "stridemap_layout")
+
+
+#: What the parts of a fingerprint are, in the words of a refusal.
+_GLOSS = {"kind": "kind of sweep", "grid": "grid (names or values)",
+          "function": "function (its code, defaults, closure values or a global it reads)"}
 
 
 class StoreLockedError(ValueError):
@@ -95,15 +101,16 @@ def check_path(store):
 
 def check_name(what, name):
     """A variable or grid name that the store can hold as an array name: ``ValueError``
-    for '', '/', '.', '..', a leading '.' or '__' (zarr keeps those)."""
+    for '', a '/', '\\' or NUL, '.', '..', a leading '.' or '__' (zarr keeps those).
+    ``what`` starts the message ("grid: the name")."""
     if not isinstance(name, str):
-        raise TypeError(f"{what}: names must be strings, got {name!r} ({type(name).__name__})")
+        raise TypeError(f"{what} {name!r} is not a string ({type(name).__name__})")
     if name == "":
-        raise ValueError(f"{what}: an empty name ''")
+        raise ValueError(f"{what} '' is empty")
     if "/" in name or "\\" in name or "\0" in name:
-        raise ValueError(f"{what}: the name {name!r} holds a '/', '\\' or NUL (names are array names in the store)")
-    if name in (".", "..") or name.startswith(".") or name.startswith("__"):
-        raise ValueError(f"{what}: the name {name!r} starts with '.' or '__' (reserved by zarr)")
+        raise ValueError(f"{what} {name!r} holds a '/', '\\' or NUL (names are array names in the store)")
+    if name.startswith(".") or name.startswith("__"):
+        raise ValueError(f"{what} {name!r} starts with '.' or '__' (reserved by zarr)")
     return name
 
 
@@ -172,6 +179,11 @@ class WriterLock:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except OSError:
                 owner = _owner(fd)
+                for _ in range(50):   # the holder writes its name just after it takes the lock
+                    if owner is not None:
+                        break
+                    time.sleep(0.01)
+                    owner = _owner(fd)
                 os.close(fd)
                 raise StoreLockedError(self._busy(owner)) from None
             try:   # the previous owner may have removed the file between our open and flock
@@ -381,7 +393,8 @@ class _Verified:
             self.broken[name] = f"damaged (its metadata says {got}; expected shape {shape}, chunks {chunks}, " \
                                 f"dtype {dtype})"
             return
-        self.arrays[name] = arr
+        # the write configuration is not stored: every chunk is written, even one of fill values
+        self.arrays[name] = arr.with_config({"write_empty_chunks": True})
 
     def _read(self, name):
         """The whole array (unreadable chunks as fill values, listed in _unreadable), or
@@ -464,9 +477,10 @@ class Store:
         if attrs["stridemap_fingerprint"] == digest and stored == parts:
             return
         differ = [p for p in parts if stored.get(p) != parts[p]] + [p for p in stored if p not in parts]
+        words = ", ".join(_GLOSS.get(p, p) for p in differ) or "fingerprint"
         raise ValueError(f"store: {self.path!r} holds another sweep ({attrs['stridemap_sweep']}); this one "
-                         f"({description}) differs in its {', '.join(differ) or 'fingerprint'}: use another store, "
-                         "or delete this one to start again")
+                         f"({description}) differs in its {words}: use another store, or delete this one to "
+                         "start again")
 
     def _verify(self, grid):
         v = _Verified(self.path, self.group, self.variables, self.n, self.chunks, self.nchunks)
