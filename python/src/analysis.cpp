@@ -194,17 +194,17 @@ void init_analysis(py::module_& m) {
                 }
                 done = true;
               });
-              // Poll for Ctrl-C while the workers run.
+              // Poll for Ctrl-C (or a request to this thread: interrupt.hpp) while the workers run.
               while (!done) {
                 std::this_thread::sleep_for(std::chrono::milliseconds(20));
                 py::gil_scoped_acquire acquire;
-                if (PyErr_CheckSignals() != 0) {
+                if (thread_interrupt_requested() || PyErr_CheckSignals() != 0) {
                   cancel = true;
                   {
                     py::gil_scoped_release again;
                     runner.join();
                   }
-                  throw py::error_already_set();
+                  raise_interrupt();
                 }
               }
               runner.join();

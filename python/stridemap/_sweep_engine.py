@@ -439,10 +439,11 @@ def _threads(kernel, grid, todo, bounds, finished, workers):
             results.put(None)
 
     pool = [threading.Thread(target=work, name=f"stridemap-sweep-{i}", daemon=True) for i in range(workers)]
-    for t in pool:
-        t.start()
-    alive = len(pool)
+    alive = 0
     try:
+        for t in pool:   # inside the try: an interrupt while they start stops those started
+            t.start()
+            alive += 1
         while alive:
             try:
                 item = results.get(timeout=0.05)
@@ -505,12 +506,14 @@ def _dask(client, kernel, grid, todo, bounds, finished, failed, what):
         of[f.key] = k
         return f
 
-    first = [f for f in (submit() for _ in range(window)) if f is not None]
-    if not first:
-        return
-    ac = as_completed(first)
-    futures = set(first)
+    futures = set()
     try:
+        for _ in range(window):
+            f = submit()
+            if f is None:
+                break
+            futures.add(f)
+        ac = as_completed(list(futures))
         for f in ac:
             futures.discard(f)
             k = of.pop(f.key)

@@ -6,6 +6,7 @@ the scheduler's ``allowed-failures`` at 1: a task is retried once after its work
 and a task that kills its worker twice is given up (KilledWorker). The reference for
 every result is the same sweep in this process.
 """
+import contextlib
 import os
 import signal
 import threading
@@ -37,10 +38,21 @@ def no_hang():
     signal.signal(signal.SIGALRM, old)
 
 
+@contextlib.contextmanager
+def without(*names):
+    """This process's environment without ``names`` (to compute a reference here while
+    the workers keep them)."""
+    saved = {k: os.environ.pop(k) for k in names if k in os.environ}
+    try:
+        yield
+    finally:
+        os.environ.update(saved)
+
+
 @pytest.fixture
 def cluster(tmp_path, monkeypatch):
     """start(**env) -> a Client of a fresh one-worker cluster whose worker (and every
-    restart of it) sees ``env``."""
+    restart of it: the nanny, in this process, passes its environment on) sees ``env``."""
     made = []
     counter = tmp_path / "evaluations.txt"
 
@@ -54,8 +66,6 @@ def cluster(tmp_path, monkeypatch):
                                          silence_logs=50)
         client = distributed.Client(c, timeout=60)
         made.append((client, c))
-        for k in env:   # this process computes the references without them
-            monkeypatch.delenv(k)
         return client
 
     start.counter = counter
@@ -68,7 +78,8 @@ def cluster(tmp_path, monkeypatch):
 def test_the_only_worker_killed_mid_chunk_loses_nothing(cluster, tmp_path):
     client = cluster(STRIDEMAP_SWEEP_SLEEP="0.1")
     counter = cluster.counter
-    expected = sm.sweep.run(sweep_points.closed_form, GRID, chunks=2, progress=False)
+    with without("STRIDEMAP_SWEEP_SLEEP"):
+        expected = sm.sweep.run(sweep_points.closed_form, GRID, chunks=2, progress=False)
     counter.write_text("")
     killed = []
 
@@ -107,7 +118,8 @@ def test_a_point_that_ends_its_worker_once_is_rerun(cluster, tmp_path):
     client = cluster(STRIDEMAP_SWEEP_EXIT_AT="1.0", STRIDEMAP_SWEEP_EXIT_MARKER=str(marker))
     ds = sm.sweep.run(sweep_points.exit_at, GRID, chunks=2, client=client, progress=False)
     assert marker.exists()   # the worker did end once
-    expected = sm.sweep.run(sweep_points.exit_at, GRID, chunks=2, progress=False)
+    with without("STRIDEMAP_SWEEP_EXIT_AT"):
+        expected = sm.sweep.run(sweep_points.exit_at, GRID, chunks=2, progress=False)
     xr.testing.assert_identical(ds, expected)
     assert (ds.status == 0).all()
 
@@ -116,7 +128,8 @@ def test_a_point_that_always_ends_its_worker_fails_its_chunk_and_the_sweep_goes_
     client = cluster(STRIDEMAP_SWEEP_EXIT_AT="1.0")
     store = tmp_path / "k.zarr"
     ds = sm.sweep.run(sweep_points.exit_at, GRID, chunks=2, client=client, progress=False, store=store)
-    expected = sm.sweep.run(sweep_points.exit_at, GRID, chunks=2, progress=False)
+    with without("STRIDEMAP_SWEEP_EXIT_AT"):
+        expected = sm.sweep.run(sweep_points.exit_at, GRID, chunks=2, progress=False)
     # x = 1.0 is the grid's point 2 (flat index 4, y = 0.5): chunk 2 holds points 4 and 5
     bad = np.zeros((8, 2), bool)
     bad[2, :] = True

@@ -2,6 +2,7 @@
 grids too large for memory refused before anything is allocated, Ctrl-C on the thread
 pool, and every argument of sm.sweep.run and sm.sweep.gaits checked before any work.
 """
+import faulthandler
 import os
 import signal
 import threading
@@ -121,7 +122,7 @@ def test_a_grid_too_large_is_refused_before_allocating_with_the_estimate(monkeyp
 
     def refuse():
         with pytest.raises(ValueError, match=r"grid: 1,000,000,000,000 points \(x\[1000000\] x y\[1000000\]\) "
-                                             r"need about 1[0-9.]* PiB .* more than this machine's memory") as e:
+                                             r"need about 1[0-9.]* TiB .* more than this machine's memory") as e:
             sm.sweep.run(sweep_points.closed_form, big, progress=False)
         seen.append(str(e.value))
 
@@ -131,10 +132,11 @@ def test_a_grid_too_large_is_refused_before_allocating_with_the_estimate(monkeyp
         sm.sweep.gaits(sm.models.Bounding, {"forward_speed": np.linspace(1, 2, 10 ** 6),
                                             "touchdown_anterior": np.linspace(0.1, 0.3, 10 ** 6),
                                             "touchdown_posterior": [0.26]}, progress=False)
-    # 10^9 points where the machine has 4 GiB: 16 GB for status and messages alone
+    # 10^9 points where the machine has 4 GiB: 16 bytes a point for status and message, 128
+    # a chunk of 64 points (the default: a line of the last axis, at most 64)
     monkeypatch.setattr(_sweep_engine, "memory_limit", lambda: 4 << 30)
     g9 = {"x": np.arange(1e3), "y": np.arange(1e3), "z": np.arange(1e3)}
-    with pytest.raises(ValueError, match=r"1,000,000,000 points .* need about 14.9 GiB .* \(4 GiB\)"):
+    with pytest.raises(ValueError, match=r"1,000,000,000 points .* need about 16.8 GiB .* \(4 GiB\)"):
         sm.sweep.run(sweep_points.closed_form, g9, progress=False)
     C = sm.basin.table_controller(2.25)
     with pytest.raises(ValueError, match=r"samples: 2,147,483,647 points .* more than this machine's memory"):
@@ -194,7 +196,9 @@ def _interrupted_after(call):
     assert caught is not None, "the sweep returned without being interrupted"
     deadline = caught + 10.0
     while any(t.name.startswith("stridemap-sweep-") for t in threading.enumerate()):
-        assert time.perf_counter() < deadline, "the sweep's threads still run 10 s after the interrupt"
+        if time.perf_counter() > deadline:
+            faulthandler.dump_traceback(all_threads=True)   # where they are, in the test's output
+            raise AssertionError("the sweep's threads still run 10 s after the interrupt")
         time.sleep(0.005)
     return caught - sent[0], time.perf_counter() - caught
 
@@ -208,20 +212,34 @@ def test_ctrl_c_stops_a_gait_sweep_on_threads_at_once():
     assert latency < LATENCY and ended < LATENCY
 
 
+P_BOUNDING = sm.ReturnMap(sm.models.Bounding(), sm.policies.FixedTouchdown(anterior=0.20, posterior=0.26))
+Z_BOUNDING = np.array([0.322965936451375, -0.023206545975564, 1.2, -0.048585848929677, -4.685648620654215])
+
+
+def jacobians(x):
+    """2000 strides with sensitivities at the fixed point (about a second; none falls)."""
+    for _ in range(2000):
+        z, A = P_BOUNDING.jacobian(Z_BOUNDING)
+    return {"y": z[0] + x}
+
+
+Z_MANY = np.tile(Z_BOUNDING, (100_000, 1))
+
+
+def one_long_call(x):
+    """100,000 strides in one batch call on one thread: seconds inside the core."""
+    P_BOUNDING.batch(Z_MANY, threads=1)
+    return {"y": x}
+
+
 def test_ctrl_c_stops_a_python_function_sweep_on_threads_at_once():
-    # each point iterates a return map for ~ a second: interrupted inside the core
-    P = sm.ReturnMap(sm.models.Bounding(), sm.policies.FixedTouchdown(anterior=0.20, posterior=0.26))
-    z0 = np.array([0.322965936451375, -0.023206545975564, 1.2, -0.048585848929677, -4.685648620654215])
-
-    def strides(x):
-        z = z0.copy()
-        for _ in range(400):
-            z = P(z)
-        return {"y": z[0] + x}
-
-    latency, ended = _interrupted_after(lambda: sm.sweep.run(strides, {"x": np.arange(40.0)}, chunks=1, threads=2,
-                                                             progress=False))
-    assert latency < LATENCY and ended < LATENCY
+    # points of many short calls into the core, and of one long call: each stops
+    # within the core's polling (the thread pool's workers are asked through the
+    # core's interrupter: Python handles the signal in the main thread only)
+    for fn in (jacobians, one_long_call):
+        latency, ended = _interrupted_after(lambda: sm.sweep.run(fn, {"x": np.arange(40.0)}, chunks=1, threads=2,
+                                                                 progress=False))
+        assert latency < LATENCY and ended < LATENCY, fn.__name__
     # and a pure-Python point (no core call to interrupt) stops at its next point
     latency, ended = _interrupted_after(lambda: sm.sweep.run(lambda x: time.sleep(0.05) or {"y": x},
                                                              {"x": np.arange(2000.0)}, chunks=50, threads=2,
@@ -232,13 +250,12 @@ def test_ctrl_c_stops_a_python_function_sweep_on_threads_at_once():
 def test_after_an_interrupt_the_threads_run_again():
     # the interrupt request of a thread is withdrawn when it ends: a thread that reuses
     # its ident computes normally
-    P = sm.ReturnMap(sm.models.Bounding(), sm.policies.FixedTouchdown(anterior=0.20, posterior=0.26))
-    z0 = np.array([0.322965936451375, -0.023206545975564, 1.2, -0.048585848929677, -4.685648620654215])
-    _interrupted_after(lambda: sm.sweep.run(lambda x: {"y": P.simulate(z0, 300).z[-1][0] + x},
-                                            {"x": np.arange(40.0)}, chunks=1, threads=2, progress=False))
-    ds = sm.sweep.run(lambda x: {"y": P(z0)[0] + x}, {"x": np.arange(8.0)}, chunks=1, threads=2, progress=False)
+    _interrupted_after(lambda: sm.sweep.run(jacobians, {"x": np.arange(40.0)}, chunks=1, threads=2, progress=False))
+    ds = sm.sweep.run(lambda x: {"y": P_BOUNDING(Z_BOUNDING)[0] + x}, {"x": np.arange(8.0)}, chunks=1, threads=2,
+                      progress=False)
     assert (ds.status == 0).all()
-    np.testing.assert_allclose(ds.y.values, z0[0] + np.arange(8.0), atol=1e-9)   # z0 is a fixed point to 1e-9
+    # Z_BOUNDING is the fixed point to 1e-9 (the scipy reference's tolerance, conftest.py)
+    np.testing.assert_allclose(ds.y.values, Z_BOUNDING[0] + np.arange(8.0), atol=1e-9)
 
 
 # --- 11, 12. arguments checked before any work -----------------------------------------------------
