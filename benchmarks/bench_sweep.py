@@ -11,7 +11,11 @@ overhead per chunk.
                        sample or a simulation); points/s x STRIDES
 * overhead per chunk   ``sm.sweep.run`` of a function that returns at once, one point per
                        chunk: the engine's cost of a chunk (submit, run, gather, store)
-                       without and with a zarr store
+                       without and with a zarr store (the store's lock is taken once per
+                       sweep; each chunk writes its arrays and its flag)
+* resume per chunk     the same call again on the complete store: the lock, the checks of
+                       the fingerprint and the verification of every stored chunk (each
+                       array's chunk present and readable), nothing computed
 
 Times are medians over repeats of ``time.perf_counter``; the cluster is started once
 (its start-up time is reported apart). Usage (from the repository root)::
@@ -107,6 +111,9 @@ def main():
                 shutil.rmtree(path, ignore_errors=True)
                 sm.sweep.run(nothing, over_grid, chunks=1, progress=False, store=path, **kw)
             r["overhead per chunk with a store, s"] = timed(stored, repeats) / n_over
+            path = tmp / "bench.zarr"
+            r["resume per chunk (verify), s"] = timed(
+                lambda: sm.sweep.run(nothing, over_grid, chunks=1, progress=False, store=path, **kw), repeats) / n_over
             rows[engine] = r
             print(engine, {k: f"{v:.4g}" for k, v in r.items()}, flush=True)
     finally:

@@ -7,7 +7,7 @@ differs. A function is digested by what runs, not by its name:
 - its code object (bytecode, constants, names; nested code objects such as inner
   functions and comprehensions recursively), its defaults and the values of its closure
   cells;
-- every global it reads (the names of its code found in its module's namespace): a
+- every global it reads (the names its code loads from its module's namespace): a
   value by its content, a function or class of the user's code by its code again,
   recursively (a helper edited in the same module changes the digest), a module, or a
   function or class of an installed library, by its name.
@@ -24,6 +24,7 @@ is the user's, and the state), so a policy holding a gait or a lambda is digeste
 through what it holds. An object that does not pickle (a lock, an open file) counts by
 its type only.
 """
+import dis
 import functools
 import hashlib
 import sys
@@ -235,12 +236,18 @@ class _Walker:
             self.add(None if part is None else list(part))
 
 
+#: The instructions that read or write a module's namespace (not attributes: ``x.best``
+#: does not make a global ``best`` part of the digest).
+_GLOBAL_OPS = {"LOAD_GLOBAL", "LOAD_NAME", "STORE_GLOBAL", "DELETE_GLOBAL", "STORE_NAME", "DELETE_NAME"}
+
+
 def _global_names(co):
-    """The names a code object and the code nested in it look up, in order, once each."""
+    """The global names a code object and the code nested in it use, in order, once each."""
     out, stack = {}, [co]
     while stack:
         c = stack.pop(0)
-        for n in c.co_names:
-            out.setdefault(n, None)
+        for ins in dis.get_instructions(c):
+            if ins.opname in _GLOBAL_OPS:
+                out.setdefault(ins.argval, None)
         stack.extend(k for k in c.co_consts if isinstance(k, types.CodeType))
     return list(out)

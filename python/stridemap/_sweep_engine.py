@@ -128,15 +128,23 @@ class _Disagree(ValueError):
 _NUMERIC, _STRING = "biufc", "UT"
 
 
+_KINDS = {}
+
+
 def kind_of(dtype):
     """'str' for strings, else the numpy name ('float64', 'bool', ...); None for
     anything else (objects, bytes, dates)."""
-    dtype = np.dtype(dtype)
-    if dtype.kind in _STRING:
-        return "str"
-    if dtype.kind in _NUMERIC:
-        return dtype.name
-    return None
+    try:
+        return _KINDS[dtype]
+    except (KeyError, TypeError):
+        pass
+    d = np.dtype(dtype)
+    kind = "str" if d.kind in _STRING else d.name if d.kind in _NUMERIC else None
+    try:
+        _KINDS[dtype] = kind
+    except TypeError:  # pragma: no cover - an unhashable dtype-like
+        pass
+    return kind
 
 
 def promote(a, b):
@@ -258,6 +266,8 @@ class Results:
 
     def _check_names(self, d):
         for name in d:
+            if name in self.schema:   # checked when it first came
+                continue
             storage.check_name(f"{self.what}: the result name", name)
             if name in self.grid or name in storage.RESERVED or name.startswith(storage.GRID_PREFIX):
                 raise ValueError(f"{self.what}: the result name {name!r} is a grid name or a name the sweep keeps "
@@ -303,7 +313,8 @@ class Results:
                     changed.append(name)
             block = self.data[name][start:stop]
             block[...] = a
-            block[~ok] = storage.fill_value(self.schema[name][0])
+            if not ok.all():
+                block[~ok] = storage.fill_value(self.schema[name][0])
         for name in self.schema:
             if name not in d:
                 self.data[name][start:stop] = storage.fill_value(self.schema[name][0])

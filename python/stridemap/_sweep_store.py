@@ -4,8 +4,8 @@ whenever it is opened.
 Layout (store format 2; zarr format 3, zarr-python 3): the points flattened (dimension
 ``point``), cut into zarr chunks of ``chunks`` points, so that a chunk of the sweep is
 one file per array: ``status`` (int64, -1 not computed), ``message`` (strings), one
-array per result variable, ``done`` (one bool per chunk of the sweep, each its own zarr
-chunk) and ``grid_<name>`` (the grid, 1-D). Every array is Zstd-compressed with its
+array per result variable, ``done`` (one bool per chunk of the sweep, in zarr chunks of
+FLAG_BLOCK flags) and ``grid_<name>`` (the grid, 1-D). Every array is Zstd-compressed with its
 checksum, and written with its empty chunks (a chunk of fill values is a file too), so
 that a missing file is always a missing chunk. The group's attributes hold the format,
 the fingerprint (one digest per part of the sweep: kind, grid, chunks, function or
@@ -53,6 +53,9 @@ FORMAT = 2
 #: Names the store keeps for itself (and the prefix of the grid's arrays).
 RESERVED = ("status", "message", "done")
 GRID_PREFIX = "grid_"
+#: Chunks of the sweep per zarr chunk of ``done``: a flag is written by rewriting its
+#: block (from the flags in memory), and a resume reads one file per block.
+FLAG_BLOCK = 256
 #: The status codes a stored point may hold (stridemap.sweep.STATUS).
 STATUS_CODES = (0, 1, 2, 3, 4)
 _KEYS = ("stridemap_fingerprint", "stridemap_parts", "stridemap_sweep", "stridemap_grid", "stridemap_points",
@@ -171,6 +174,10 @@ class WriterLock:
                              f"{err.strerror}") from None
 
     def acquire(self):
+        try:   # the store's parent directory, as zarr would make it
+            os.makedirs(os.path.dirname(self.path), exist_ok=True)
+        except OSError as err:
+            raise ValueError(f"store: cannot create the directory of {self.store!r}: {err.strerror}") from None
         if fcntl is None:  # pragma: no cover - exercised through monkeypatching on POSIX
             return self._acquire_exclusive()
         while True:
@@ -288,7 +295,7 @@ def _expected(name, variables, n, chunks, nchunks):
     if name == "message":
         return (n,), (chunks,), "str"
     if name == "done":
-        return (nchunks,), (1,), "bool"
+        return (nchunks,), (min(nchunks, FLAG_BLOCK),), "bool"
     v = variables[name]
     shape = tuple(v["shape"])
     return (n, *shape), (chunks, *shape), v["dtype"]
@@ -351,9 +358,11 @@ class _Verified:
             self.done = np.zeros(nchunks, bool)
         else:
             self.done = np.asarray(flags, bool).copy()
-            for k in self.unreadable.get("done", ()):
-                self.done[k] = False
-                self.problems.setdefault(k, []).append("its done flag is unreadable")
+            block = self.arrays["done"].chunks[0]
+            for b in self.unreadable.get("done", ()):   # a zarr chunk of FLAG_BLOCK flags
+                for k in range(b * block, min(nchunks, (b + 1) * block)):
+                    self.done[k] = False
+                    self.problems.setdefault(k, []).append("its done flag is unreadable")
         for name in names[1:]:
             a = self._read(name)
             for k in np.flatnonzero(self.done):
@@ -397,8 +406,8 @@ class _Verified:
         self.arrays[name] = arr.with_config({"write_empty_chunks": True})
 
     def _read(self, name):
-        """The whole array (unreadable chunks as fill values, listed in _unreadable), or
-        None where the array is broken."""
+        """The whole array (unreadable zarr chunks as fill values, their indices in
+        ``unreadable``), or None where the array is broken."""
         arr = self.arrays.get(name)
         if arr is None:
             return None
@@ -506,9 +515,9 @@ class Store:
                 _create(self.group, GRID_PREFIX + name, (len(values),), (len(values),), "float64")[:] = values
                 repaired.append(f"'{GRID_PREFIX}{name}' damaged: rewritten")
         self.arrays = v.arrays
-        for k in v.problems:   # clear the flags of the chunks to recompute
-            self.arrays["done"][k] = False
         self.done = v.done
+        if v.problems:   # clear the flags of the chunks to recompute
+            self.arrays["done"][:] = self.done
         self.loaded = {name: a for name, a in v.values.items() if name != "done"}
         if "message" in self.loaded:
             self.loaded["message"] = _strings(self.loaded["message"])
@@ -547,8 +556,10 @@ class Store:
             self.arrays[name][start:stop] = a
         self.arrays["status"][start:stop] = status
         self.arrays["message"][start:stop] = np.array(list(message), dtype=str)
-        self.arrays["done"][k] = True
         self.done[k] = True
+        lo = k - k % FLAG_BLOCK
+        hi = min(self.nchunks, lo + FLAG_BLOCK)
+        self.arrays["done"][lo:hi] = self.done[lo:hi]
 
     def close(self):
         self.lock.release()

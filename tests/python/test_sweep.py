@@ -223,6 +223,17 @@ def test_store_resumes_without_recomputing_and_refuses_another_grid(tmp_path, co
     assert sweep_points.evaluations(counter) == []
 
 
+def test_a_gait_store_reads_back_as_its_run_labelled_it(tmp_path):
+    # the SLIP's 'touchdown' (renamed from its gait parameter), the section's coordinates
+    # and the attributes come back from the store, in a directory made for it
+    store = tmp_path / "new" / "dir" / "slip.zarr"
+    grid = {"forward_speed": [2.9907541507601008, 3.0], "touchdown": [0.30]}
+    ds = sm.sweep.gaits(sm.models.SLIP, grid, chunks=1, progress=False, store=store)
+    assert int((ds.status == 0).sum()) >= 1
+    xr.testing.assert_identical(sm.sweep.open_store(store), ds)
+    assert list(ds.coordinate.values) == list(sm.sweep.open_store(store).coordinate.values)
+
+
 def test_killed_driver_resumes_from_its_store(tmp_path, counter):
     import sweep_driver
     store = tmp_path / "killed.zarr"

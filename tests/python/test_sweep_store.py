@@ -254,6 +254,27 @@ def test_fingerprint_follows_code_closures_globals_and_defaults():
     assert digest(g) != digest(h)          # the code
     assert digest(sweep_points.closed_form) == digest(sweep_points.closed_form)
     assert digest({1, 2, "a"}) == digest({"a", 2, 1})   # sets: independent of hashing order
+    # an attribute is not a global: a module variable named like a method the function
+    # calls (a notebook's `best` and root_locus(...).best()) is no part of the digest; a
+    # global it reads is
+    d = digest(_calls_best)
+    globals()["max"] = 1.0
+    try:
+        assert digest(_calls_best) == d
+    finally:
+        del globals()["max"]
+    globals()["OFFSET"] = 2.0
+    try:
+        assert digest(_calls_best) != d
+    finally:
+        globals()["OFFSET"] = 1.0
+
+
+OFFSET = 1.0
+
+
+def _calls_best(x):
+    return {"y": np.array([x]).max() + OFFSET}   # max: an attribute
 
 
 # --- 4. damaged stores ------------------------------------------------------------------------------
@@ -293,7 +314,8 @@ DAMAGE = [
     ("data chunk garbled", lambda s: _corrupt_bytes(s / "total" / "c" / "1"), [1], "'total' unreadable"),
     ("data chunk truncated", lambda s: (s / "total" / "c" / "2").write_bytes(b""), [2], "'total' unreadable"),
     ("status chunk holds no status code", lambda s: _status_code(s, 3, 9), [3], "'status' holds 9"),
-    ("done flag garbled", lambda s: _corrupt_bytes(s / "done" / "c" / "2"), [2], "done flag is unreadable"),
+    # the flags are kept 256 to a file: the 4 chunks' flags are one file
+    ("done flags garbled", lambda s: _corrupt_bytes(s / "done" / "c" / "0"), [0, 1, 2, 3], "done flag is unreadable"),
     ("variable deleted", lambda s: __import__("shutil").rmtree(s / "root"), [0, 1, 2, 3], "'root' missing"),
     ("status deleted", lambda s: __import__("shutil").rmtree(s / "status"), [0, 1, 2, 3], "'status' missing"),
     ("variable reshaped", lambda s: _array_shape(s, "total", [7]), [0, 1, 2, 3], "'total' damaged"),
@@ -429,3 +451,28 @@ def test_store_arguments_are_named(tmp_path):
         sm.sweep.open_store(empty)
     # an empty directory is a new store
     xr.testing.assert_identical(sweep(empty), sweep())
+
+
+def test_flags_of_many_chunks_across_their_blocks(tmp_path):
+    # 600 chunks (3 blocks of flags): interrupted at chunk 400, the store holds exactly
+    # chunks 0..399; the resume computes exactly 400..599
+    marker, seen = tmp_path / "interrupted-once", []
+
+    def fn(x):
+        if x == 400.0 and not marker.exists():
+            marker.write_text("")
+            raise KeyboardInterrupt
+        seen.append(x)
+        return {"y": 2 * x}
+
+    grid = {"x": np.arange(600.0)}
+    store = tmp_path / "many.zarr"
+    with pytest.raises(KeyboardInterrupt):
+        sm.sweep.run(fn, grid, chunks=1, threads=1, progress=False, store=store)
+    st = sm.sweep.open_store(store).status.values
+    assert (st[:400] == 0).all() and (st[400:] == -1).all()
+    seen.clear()
+    ds = sm.sweep.run(fn, grid, chunks=1, threads=1, progress=False, store=store)
+    assert seen == list(np.arange(400.0, 600.0))
+    np.testing.assert_array_equal(ds.y.values, 2 * np.arange(600.0))
+    xr.testing.assert_identical(sm.sweep.open_store(store), ds)
