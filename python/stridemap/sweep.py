@@ -85,7 +85,6 @@ def _message_of(err):
 
 
 _check_grid = engine.check_grid
-_points = engine.points
 #: The per-point dicts of a chunk as arrays (dtypes promoted; see stridemap._sweep_engine).
 _stack = engine.stack
 

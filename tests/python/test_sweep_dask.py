@@ -11,6 +11,7 @@ import os
 import signal
 import threading
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -22,8 +23,7 @@ xr = pytest.importorskip("xarray")
 distributed = pytest.importorskip("dask.distributed")
 dask = pytest.importorskip("dask")
 
-from test_sweep_store import HERE  # noqa: E402
-
+HERE = Path(__file__).resolve().parent
 GRID = {"x": np.linspace(0.0, 3.5, 8), "y": np.array([0.5, 1.0])}   # 16 points, chunks of 2
 
 

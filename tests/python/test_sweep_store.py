@@ -10,6 +10,7 @@ damaged chunks" is a statement about which points ran.
 """
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -21,6 +22,7 @@ import numpy as np
 import pytest
 
 import stridemap as sm
+import sweep_driver
 import sweep_points
 from stridemap import _sweep_store
 
@@ -126,7 +128,7 @@ def test_second_writer_is_refused_while_the_first_runs_and_a_killed_writers_lock
         wait_for(lambda: len(sweep_points.evaluations(counter)) >= 1, "the first writer's first point")
         # the same sweep from this process: refused, naming the holder
         with pytest.raises(sm.sweep.StoreLockedError, match=f"pid {first.pid} on host .*one writer at a time"):
-            sm.sweep.run(sweep_points.closed_form, sweep_points_driver_grid(), store=store, chunks=3, progress=False)
+            sm.sweep.run(sweep_points.closed_form, sweep_driver.GRID, store=store, chunks=3, progress=False)
         lock = json.loads(Path(str(store) + ".lock").read_text())
         assert lock["pid"] == first.pid and lock["host"]
         first.send_signal(signal.SIGKILL)   # killed while it holds the lock, mid-chunk
@@ -139,15 +141,10 @@ def test_second_writer_is_refused_while_the_first_runs_and_a_killed_writers_lock
         first.stderr.close()
     assert Path(str(store) + ".lock").exists()   # left behind by the killed writer
     # the next writer takes the stale lock over and completes the sweep
-    ds = sm.sweep.run(sweep_points.closed_form, sweep_points_driver_grid(), store=store, chunks=3, progress=False)
-    fresh = sm.sweep.run(sweep_points.closed_form, sweep_points_driver_grid(), chunks=3, progress=False)
+    ds = sm.sweep.run(sweep_points.closed_form, sweep_driver.GRID, store=store, chunks=3, progress=False)
+    fresh = sm.sweep.run(sweep_points.closed_form, sweep_driver.GRID, chunks=3, progress=False)
     xr.testing.assert_identical(ds, fresh)
     assert not Path(str(store) + ".lock").exists()
-
-
-def sweep_points_driver_grid():
-    import sweep_driver
-    return sweep_driver.GRID
 
 
 def test_lock_without_flock_uses_an_exclusive_file_with_owner_and_stale_detection(tmp_path, monkeypatch):
@@ -316,8 +313,8 @@ DAMAGE = [
     ("status chunk holds no status code", lambda s: _status_code(s, 3, 9), [3], "'status' holds 9"),
     # the flags are kept 256 to a file: the 4 chunks' flags are one file
     ("done flags garbled", lambda s: _corrupt_bytes(s / "done" / "c" / "0"), [0, 1, 2, 3], "done flag is unreadable"),
-    ("variable deleted", lambda s: __import__("shutil").rmtree(s / "root"), [0, 1, 2, 3], "'root' missing"),
-    ("status deleted", lambda s: __import__("shutil").rmtree(s / "status"), [0, 1, 2, 3], "'status' missing"),
+    ("variable deleted", lambda s: shutil.rmtree(s / "root"), [0, 1, 2, 3], "'root' missing"),
+    ("status deleted", lambda s: shutil.rmtree(s / "status"), [0, 1, 2, 3], "'status' missing"),
     ("variable reshaped", lambda s: _array_shape(s, "total", [7]), [0, 1, 2, 3], "'total' damaged"),
     ("variable metadata garbled", lambda s: (s / "total" / "zarr.json").write_text("{"), [0, 1, 2, 3],
      "'total' damaged"),
@@ -404,7 +401,7 @@ def test_done_array_deleted_recomputes_everything_and_open_store_refuses(tmp_pat
     fresh = sweep()
     store = tmp_path / "f.zarr"
     sweep(store)
-    __import__("shutil").rmtree(store / "done")
+    shutil.rmtree(store / "done")
     with pytest.raises(ValueError, match="'done' missing"):
         sm.sweep.open_store(store)
     counter.write_text("")
