@@ -244,8 +244,9 @@ def _bytes_per_point(schema):
 class Results:
     """The flat results of a sweep as its chunks arrive (see the module's doc)."""
 
-    def __init__(self, grid, n, chunks, declared, what):
+    def __init__(self, grid, n, chunks, declared, what, kept=()):
         self.grid, self.n, self.chunks, self.what = grid, n, chunks, what
+        self.kept = frozenset(kept)   # names whose values stand at failed points too
         self.status = np.full(n, -1, np.int64)
         self.message = [""] * n
         self.schema, self.data = {}, {}   # name -> (kind, shape, flat index of a point that has it)
@@ -308,12 +309,13 @@ class Results:
                     self.schema[name] = (old, oshape, here)
                 if new != old:
                     self.data[name] = self.data[name].astype(_memory_dtype(new))
-                    self.data[name][self.status != 0] = storage.fill_value(new)
+                    if name not in self.kept:
+                        self.data[name][self.status != 0] = storage.fill_value(new)
                     self.schema[name] = (new, oshape, self.schema[name][2])
                     changed.append(name)
             block = self.data[name][start:stop]
             block[...] = a
-            if not ok.all():
+            if not ok.all() and name not in self.kept:
                 block[~ok] = storage.fill_value(self.schema[name][0])
         for name in self.schema:
             if name not in d:
@@ -346,7 +348,7 @@ class Results:
                 self.schema[name] = (promote(self.schema[name][0], kind), shape, where)
             a = store.loaded[name]
             if kind == "str":
-                a = np.array([str(x) for x in a.tolist()], dtype=object)
+                a = np.array([str(x) for x in np.asarray(a).ravel().tolist()], dtype=object).reshape(np.shape(a))
             self.data[name][stored] = a[stored]
         if where is not None:
             self.names, self.first = set(store.variables), where
@@ -548,16 +550,18 @@ def _dask(client, kernel, grid, todo, bounds, finished, failed, what):
 # --- the sweep ----------------------------------------------------------------------------------
 
 def execute(kernel, grid, *, chunks, store, client, progress, threads, kind, parts, desc, what="fn",
-            declared=None, bytes_per_point=0, layout=None):
+            declared=None, bytes_per_point=0, layout=None, kept=()):
     """Runs ``kernel`` over the chunks of ``grid``: (data dict of flat arrays, status,
     message). ``parts`` (label -> object) with ``kind``, the grid and ``chunks`` make
     the store's fingerprint; ``declared`` (name -> (kind, shape)) fixes variables
-    before any point runs; ``layout`` is kept in the store for labelling."""
+    before any point runs; ``layout`` is kept in the store for labelling; the names in
+    ``kept`` keep the kernel's values at failed points too (where others hold their fill
+    value: a per-slot status that explains the failure)."""
     n = math.prod(len(v) for v in grid.values())
     nchunks = -(-n // chunks)
     check_memory(grid, n, nchunks, bytes_per_point + _bytes_per_point(
         {k: (kd, tuple(s), None) for k, (kd, s) in (declared or {}).items()}))
-    results = Results(grid, n, chunks, declared, what)
+    results = Results(grid, n, chunks, declared, what, kept)
     st = None
     if store is not None:
         st = storage.Store(store, fingerprint(kind, grid, chunks, parts), grid, n, chunks, layout or {})

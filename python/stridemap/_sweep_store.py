@@ -56,8 +56,14 @@ GRID_PREFIX = "grid_"
 #: Chunks of the sweep per zarr chunk of ``done``: a flag is written by rewriting its
 #: block (from the flags in memory), and a resume reads one file per block.
 FLAG_BLOCK = 256
-#: The status codes a stored point may hold (stridemap.sweep.STATUS).
-STATUS_CODES = (0, 1, 2, 3, 4)
+#: Status codes of a sweep point (stridemap.sweep.STATUS). For sweep.gaits: 5, the
+#: continuation from the neighbouring point lost the gait (no global search made there);
+#: 6, a global search at the point (find_gaits) found no gait of the accepted classes; 7,
+#: it found gaits of other classes only; 8 (branches="all"), a branch slot not in use.
+STATUS = {0: "ok", 1: "no_convergence", 2: "stride_failed", 3: "invalid_parameter", 4: "error",
+          5: "branch_lost", 6: "no_gait", 7: "other_class", 8: "no_branch"}
+#: The status codes a stored point may hold.
+STATUS_CODES = tuple(STATUS)
 _KEYS = ("stridemap_fingerprint", "stridemap_parts", "stridemap_sweep", "stridemap_grid", "stridemap_points",
          "stridemap_chunks", "stridemap_variables", "stridemap_layout")
 
@@ -431,7 +437,8 @@ class _Verified:
 
 
 def _strings(a):
-    return [str(x) for x in np.asarray(a).tolist()]
+    """The elements of a string array of any shape, flattened, as Python strings."""
+    return [str(x) for x in np.asarray(a).ravel().tolist()]
 
 
 # --- the writer ---------------------------------------------------------------------------------

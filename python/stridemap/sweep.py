@@ -48,7 +48,7 @@ import numpy as np
 from . import _core
 from . import _validate as check
 from . import _sweep_engine as engine
-from ._sweep_store import StoreLockedError, StoreRepairWarning, read as _read_store
+from ._sweep_store import STATUS as _STATUS, StoreLockedError, StoreRepairWarning, read as _read_store
 from .gait import fixed_point, passive_map, remove_trivial
 from .gait_class import accepted_classes, format_class
 from .gait_search import NoGaitError, _find_gait, find_gait, find_gaits
@@ -57,12 +57,13 @@ from .traits import traits_of
 
 __all__ = ["gaits", "run", "open_store", "STATUS", "UNITS", "StoreLockedError", "StoreRepairWarning"]
 
-#: Status codes of a sweep point. For :func:`gaits`: 5, the continuation from the
-#: neighbouring point lost the gait (no global search made here); 6, a global search at
-#: the point (:func:`~stridemap.find_gaits`) found no gait of the accepted classes; 7, it
-#: found gaits of other classes only; 8 (``branches="all"``), a branch slot not in use.
-STATUS = {0: "ok", 1: "no_convergence", 2: "stride_failed", 3: "invalid_parameter", 4: "error",
-          5: "branch_lost", 6: "no_gait", 7: "other_class", 8: "no_branch"}
+#: Status codes of a sweep point: 0 ok, 1 no_convergence, 2 stride_failed, 3
+#: invalid_parameter, 4 error; for :func:`gaits` also 5 branch_lost (the continuation from
+#: the neighbouring point lost the gait, no global search made here), 6 no_gait (a global
+#: search at the point, :func:`~stridemap.find_gaits`, found no gait of the accepted
+#: classes), 7 other_class (it found gaits of other classes only) and 8 no_branch
+#: (``branches="all"``: a branch slot not in use).
+STATUS = dict(_STATUS)
 
 #: Width of the gait-class strings of :func:`gaits` (a class is its phase names joined).
 CLASS_WIDTH = 256
@@ -290,17 +291,8 @@ class _GaitKernel:
                 notes.append(_message_of(err))
                 live = {}
             message[i] = "; ".join(notes)
-        per_point = []
-        for i in range(n):
-            good = [r for r in rows[i] if r is not None]
-            if not good:
-                per_point.append(None)
-                continue
-            stacked = _stack(rows[i], bstatus[i])
-            per_point.append(stacked)
-        data = _stack(per_point, status)
-        if data:
-            data["branch_status"] = bstatus
+        data = _stack([_stack_branches(r) for r in rows], status)
+        data["branch_status"] = bstatus   # kept at the failed points too (execute's kept)
         return data, status, message
 
     def _row(self, g, tr):
@@ -335,6 +327,21 @@ class _GaitKernel:
                 raise ValueError(f"extra: names {sorted(clash)} clash with the sweep's variables")
             row.update({k: np.asarray(v) for k, v in more.items()})
         return row
+
+
+def _stack_branches(rows):
+    """The rows of one point's branch slots stacked along a leading branch axis (NaN, or
+    "" for strings, in the slots without a gait); None when no slot has one."""
+    good = [r for r in rows if r is not None]
+    if not good:
+        return None
+    out = {}
+    for name, ref in good[0].items():
+        ref = np.asarray(ref)
+        fill = "" if ref.dtype.kind in "US" else np.nan
+        out[name] = np.stack([np.asarray(r[name]) if r is not None else np.full(ref.shape, fill, dtype=ref.dtype)
+                              for r in rows])
+    return out
 
 
 def _same_gait(a, b, distinct=1e-5):
@@ -546,7 +553,8 @@ def gaits(model, grid, *, policy=None, section=None, store=None, client=None, ch
              "phases": repr(phases), "branches": (branches, max_branches, search_every)}
     data, status, message = engine.execute(kernel, grid, chunks=chunks, store=store, client=client,
                                            progress=progress, threads=threads, kind="gaits", parts=parts,
-                                           desc="gaits", what="gaits", declared=declared, layout=layout)
+                                           desc="gaits", what="gaits", declared=declared, layout=layout,
+                                           kept=("branch_status",) if branches == "all" else ())
     return _dataset(grid, data, status, message, layout)
 
 

@@ -135,3 +135,18 @@ def test_the_atlas_of_the_issue_grid_counts_its_gaits_and_keeps_both_branches():
         z = ds.z.values[idx]
         model = sm.models.Bounding(stiffness=p["stiffness"])
         assert _cvodes_residual(model, z, (p["touchdown_anterior"], p["touchdown_posterior"])) < 1e-7
+
+
+def test_branches_round_trip_through_a_store(tmp_path):
+    # the branch dimension, the classes and the per-slot statuses (kept at a point that has
+    # no gait) read back from the store as the run returned them, and a rerun computes nothing
+    grid = {"forward_speed": [1.2], "touchdown_anterior": [0.20], "touchdown_posterior": [0.26, 0.25]}
+    store = str(tmp_path / "branches.zarr")
+    ds = sm.sweep.gaits(sm.models.Bounding, grid, progress=False, threads=1, branches="all", chunks=2, store=store)
+    back = sm.sweep.open_store(store)
+    for name in ("z", "branch_status", "gait_class", "status", "spectral_radius"):
+        np.testing.assert_array_equal(back[name].values, ds[name].values)
+    assert list(ds.branch_status.isel(touchdown_posterior=1).values.ravel()[:2]) == [5, 5]
+    again = sm.sweep.gaits(sm.models.Bounding, grid, progress=False, threads=1, branches="all", chunks=2,
+                           store=store)
+    np.testing.assert_array_equal(again.z.values, ds.z.values)

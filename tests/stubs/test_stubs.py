@@ -51,7 +51,9 @@ def _check(module, stub):
     top, members = _stub_names(stub)
     public = {n for n in dir(module) if not n.startswith("_")}
     assert public - top == set(), f"names missing from {stub.name}: run scripts/gen_stubs.sh"
-    assert (top - {"__all__"}) - public == set(), f"stale names in {stub.name}: run scripts/gen_stubs.sh"
+    # private names (a leading underscore) are not the module's API; stubgen may list them
+    assert {n for n in top if not n.startswith("_")} - public == set(), \
+        f"stale names in {stub.name}: run scripts/gen_stubs.sh"
     for name, methods in members.items():
         cls = getattr(module, name)
         own = {n for n, v in vars(cls).items() if not n.startswith("__") and callable(v) and not isinstance(v, property)}

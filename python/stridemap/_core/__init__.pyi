@@ -7,7 +7,7 @@ import numpy
 import numpy.typing
 import typing
 from . import constrained
-__all__: list[str] = ['Bounding', 'BoundingController', 'BoundingGaitReference', 'ConstraintViolationError', 'ConvergenceError', 'DlqrResult', 'EventRecord', 'FallError', 'FiveBarLeg', 'FixedControls', 'FixedPointOptions', 'FixedPointResult', 'HybridSystem', 'IntegratorError', 'IntegratorKind', 'InvalidStateError', 'MinimizeResult', 'Minitaur', 'NoLiftoffError', 'NoTouchdownError', 'PronkControlGains', 'PronkPitchControl', 'Pronking', 'PronkingParameters', 'ReturnMap', 'SLIP', 'STATUS_NAMES', 'Section', 'SectionNotReachedError', 'SimulationOptions', 'SimulationResult', 'StabilityReport', 'StrideEquation', 'StrideError', 'StrideEvaluation', 'StridePolicy', 'Terrain', 'VirtualPivot', 'analyze_stability', 'constrained', 'dlqr', 'fix_coordinate', 'fix_parameter', 'minimize', 'minimize_algorithm_uses_gradient', 'minimize_algorithms', 'nlopt_code_message', 'saltation_matrix', 'simulate', 'solve_fixed_point', 'solve_fixed_point_bounded']
+__all__: list[str] = ['Bounding', 'BoundingController', 'BoundingGaitReference', 'ConstraintViolationError', 'ConvergenceError', 'DlqrResult', 'EventRecord', 'FailureCheck', 'FallError', 'FiveBarLeg', 'FixedControls', 'FixedPointOptions', 'FixedPointResult', 'HybridSystem', 'IntegratorError', 'IntegratorKind', 'InvalidStateError', 'MinimizeResult', 'Minitaur', 'NoLiftoffError', 'NoTouchdownError', 'PronkControlGains', 'PronkPitchControl', 'Pronking', 'PronkingParameters', 'ReturnMap', 'SLIP', 'STATUS_NAMES', 'Section', 'SectionNotReachedError', 'SimulationOptions', 'SimulationResult', 'StabilityReport', 'StrideEquation', 'StrideError', 'StrideEvaluation', 'StridePolicy', 'Terrain', 'VirtualPivot', 'analyze_stability', 'constrained', 'dlqr', 'fix_coordinate', 'fix_parameter', 'minimize', 'minimize_algorithm_uses_gradient', 'minimize_algorithms', 'nlopt_code_message', 'saltation_matrix', 'simulate', 'solve_fixed_point', 'solve_fixed_point_bounded']
 class StrideError(RuntimeError):
     """
     A stride could not be completed. Attributes: status, phase, time, state.
@@ -92,10 +92,61 @@ class IntegratorKind:
     @property
     def value(self) -> int:
         ...
+class FailureCheck:
+    """
+    How a ReturnMap confirms a failed stride.
+    
+    Members:
+    
+      none
+    
+      tighter
+    
+      other_backend
+    """
+    __members__: typing.ClassVar[dict[str, FailureCheck]]
+    none: typing.ClassVar[FailureCheck]
+    other_backend: typing.ClassVar[FailureCheck]
+    tighter: typing.ClassVar[FailureCheck]
+    @typing.overload
+    def __eq__(self, other: FailureCheck) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: FailureCheck) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
 class SimulationOptions:
     """
     Options of a hybrid simulation.
     """
+    confirm_failures: FailureCheck
     integrator: IntegratorKind
     sensitivity_error_control: bool
     def __init__(self) -> None:
@@ -711,6 +762,9 @@ class StrideEvaluation:
     One evaluation of a return map.
     """
     @property
+    def failure_refuted(self) -> bool:
+        ...
+    @property
     def jacobian(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
         ...
     @property
@@ -844,6 +898,14 @@ class DlqrResult:
     @property
     def closed_loop_eigenvalues(self) -> typing.Annotated[numpy.typing.NDArray[numpy.complex128], "[m, 1]"]:
         ...
+def _clear_thread_interrupt(ident: typing.SupportsInt | typing.SupportsIndex) -> None:
+    """
+    Withdraws _interrupt_thread(ident).
+    """
+def _interrupt_thread(ident: typing.SupportsInt | typing.SupportsIndex) -> None:
+    """
+    Asks the calls running on Python thread `ident` (threading.get_ident()) to raise KeyboardInterrupt at their next poll, until _clear_thread_interrupt(ident).
+    """
 def analyze_stability(A: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, n]"]) -> StabilityReport:
     ...
 def dlqr(A: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, n]"], B: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, n]"], Q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, n]"], R: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, n]"]) -> DlqrResult:
