@@ -4,6 +4,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include "stridemap/core/errors.hpp"
 #include "stridemap/hybrid/simulator.hpp"
 
 namespace stridemap::bindings {
@@ -27,8 +28,48 @@ Workspace& thread_workspace();
 void require_vector(const char* name, const Vec& v, Eigen::Index n);
 void require_index(const char* name, int i, int n);
 
+/// Pickle states hold plain Python objects only (floats, bools, tuples, lists, the
+/// picklable core classes), never NumPy arrays: unpickling a state then never runs
+/// NumPy's own unpickling (its dtype state), so a corrupted pickle cannot reach it.
+///
+/// The parameters @p v as a tuple of Python floats.
+py::tuple parameters_state(const Vec& v);
+
 /// The parameter vector of a model's pickle state (parameters, then @p items - 1 more
-/// entries): checks the tuple's size and the vector's (@p n), naming @p model otherwise.
-Vec pickle_parameters(const py::tuple& state, std::size_t items, Eigen::Index n, const char* model);
+/// entries): the state a tuple of @p items entries whose first is a tuple (or list) of
+/// @p n finite Python floats; otherwise a ValueError "state: invalid <model> pickle
+/// state (...)" naming @p model and what is wrong.
+Vec pickle_parameters(const py::handle& state, std::size_t items, Eigen::Index n, const char* model);
+
+/// Entry @p i of a pickle state checked to be of the Python type @p T (bool, a core
+/// class); otherwise the ValueError of pickle_parameters().
+template <typename T>
+T pickle_item(const py::tuple& state, std::size_t i, const char* what, const char* model);
+
+/// Throws the ValueError "state: invalid <model> pickle state (<why>)".
+[[noreturn]] void invalid_pickle_state(const char* model, const std::string& why);
+
+/// Builds an object from a checked pickle state: a parameter refused by the object's
+/// own checks (InvalidArgument) is reported as an invalid pickle state of @p model.
+template <typename F>
+auto rebuild_from_state(const char* model, F&& build) -> decltype(build()) {
+  try {
+    return build();
+  } catch (const InvalidArgument& e) {
+    invalid_pickle_state(model, e.what());
+  }
+}
+
+/// Models and the other immutable core objects are built once: __setstate__ on a built
+/// object (which pybind11 would silently ignore) raises TypeError naming the class.
+void refuse_rebuilding(py::module_& m, const char* name);
+
+template <typename T>
+T pickle_item(const py::tuple& state, std::size_t i, const char* what, const char* model) {
+  if (!py::isinstance<T>(state[i]))
+    invalid_pickle_state(model, "entry " + std::to_string(i) + " must be " + what + ", got " +
+                                    py::repr(state[i]).cast<std::string>().substr(0, 80));
+  return state[i].cast<T>();
+}
 
 }  // namespace stridemap::bindings

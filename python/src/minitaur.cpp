@@ -46,12 +46,15 @@ void init_minitaur(py::module_& m) {
       .def("motor_torques", &FiveBarLeg::motor_torques, py::arg("q1"), py::arg("q2"),
            py::arg("axial_force"), py::arg("leg_torque"),
            "tau = J^T F (2.2) for F = (axial force N, torque about theta_v N m).")
-      .def(py::pickle([](const FiveBarLeg& l) { return py::make_tuple(l.upper, l.lower, l.foot); },
+      // Pickling: the three lengths as a tuple of floats.
+      .def(py::pickle([](const FiveBarLeg& l) { return py::make_tuple(py::make_tuple(l.upper, l.lower, l.foot)); },
                       [](const py::tuple& t) {
-                        if (t.size() != 3) throw InvalidArgument("state", "invalid FiveBarLeg pickle state");
-                        FiveBarLeg l{t[0].cast<double>(), t[1].cast<double>(), t[2].cast<double>()};
-                        l.validate();
-                        return l;
+                        const Vec v = pickle_parameters(t, 1, 3, "FiveBarLeg");
+                        return rebuild_from_state("FiveBarLeg", [&] {
+                          FiveBarLeg l{v[0], v[1], v[2]};
+                          l.validate();
+                          return l;
+                        });
                       }));
 
   py::class_<Terrain>(m, "Terrain", "Piecewise-flat ground height h(x).")
@@ -63,10 +66,22 @@ void init_minitaur(py::module_& m) {
       .def("height", &Terrain::height, py::arg("x"))
       .def_property_readonly("edges", &Terrain::edges)
       .def_property_readonly("heights", &Terrain::heights)
+      // Pickling: the edges and the heights, each a list of floats.
       .def(py::pickle([](const Terrain& g) { return py::make_tuple(g.edges(), g.heights()); },
                       [](const py::tuple& t) {
-                        if (t.size() != 2) throw InvalidArgument("state", "invalid Terrain pickle state");
-                        return Terrain(t[0].cast<std::vector<double>>(), t[1].cast<std::vector<double>>());
+                        if (t.size() != 2) invalid_pickle_state("Terrain", "expected 2 entries, got " + std::to_string(t.size()));
+                        const auto floats = [&](std::size_t i) {
+                          const py::handle h = t[i];
+                          if (!py::isinstance<py::list>(h) && !py::isinstance<py::tuple>(h))
+                            invalid_pickle_state("Terrain", "entry " + std::to_string(i) + " must be a list of floats");
+                          const py::sequence seq = py::reinterpret_borrow<py::sequence>(h);
+                          return pickle_parameters(py::make_tuple(seq), 1, static_cast<Eigen::Index>(seq.size()), "Terrain");
+                        };
+                        const Vec edges = floats(0), heights = floats(1);
+                        return rebuild_from_state("Terrain", [&] {
+                          return Terrain(std::vector<double>(edges.data(), edges.data() + edges.size()),
+                                         std::vector<double>(heights.data(), heights.data() + heights.size()));
+                        });
                       }));
 
   py::class_<Minitaur, HybridSystem, std::shared_ptr<Minitaur>>(
@@ -145,18 +160,20 @@ void init_minitaur(py::module_& m) {
           },
           py::arg("leg"), py::arg("x"), py::arg("p"),
           "Angle of the toe-to-hip vector of a leg whose toe is at p's toe slots, rad.")
-      // Pickling: the parameter struct (parameter_names order), the leg and the terrain.
+      // Pickling: the parameter struct as floats (parameter_names order), the leg and the terrain.
       .def(py::pickle(
-          [](const Minitaur& mi) { return py::make_tuple(mi.parameters(), mi.leg(), mi.terrain()); },
+          [](const Minitaur& mi) { return py::make_tuple(parameters_state(mi.parameters()), mi.leg(), mi.terrain()); },
           [](const py::tuple& t) {
             const Vec v = pickle_parameters(t, 3, 5, "Minitaur");
+            const FiveBarLeg leg = pickle_item<FiveBarLeg>(t, 1, "a FiveBarLeg", "Minitaur");
+            const Terrain terrain = pickle_item<Terrain>(t, 2, "a Terrain", "Minitaur");
             MinitaurParameters q;
             q.mass = v[0];
             q.inertia = v[1];
             q.hip_spacing = v[2];
             q.gravity = v[3];
             q.start_x = v[4];
-            return std::make_shared<Minitaur>(q, t[1].cast<FiveBarLeg>(), t[2].cast<Terrain>());
+            return rebuild_from_state("Minitaur", [&] { return std::make_shared<Minitaur>(q, leg, terrain); });
           }));
 
   py::class_<VirtualPivot, StridePolicy, std::shared_ptr<VirtualPivot>>(

@@ -18,11 +18,11 @@ void init_models(py::module_& m) {
              throw InvalidArgument("section", "unknown section '" + name + "' (known: apex)");
            },
            py::arg("name") = "apex")
-      // Pickling (sweeps send models to worker processes): the physical parameters.
-      .def(py::pickle([](const Slip& s) { return py::make_tuple(s.parameters()); },
+      // Pickling (sweeps send models to worker processes): the physical parameters as floats.
+      .def(py::pickle([](const Slip& s) { return py::make_tuple(parameters_state(s.parameters())); },
                       [](const py::tuple& t) {
                         const Vec v = pickle_parameters(t, 1, 4, "SLIP");
-                        return std::make_shared<Slip>(v[0], v[1], v[2], v[3]);
+                        return rebuild_from_state("SLIP", [&] { return std::make_shared<Slip>(v[0], v[1], v[2], v[3]); });
                       }));
 
   py::class_<Bounding, HybridSystem, std::shared_ptr<Bounding>>(
@@ -71,8 +71,8 @@ void init_models(py::module_& m) {
           },
           py::arg("leg"), py::arg("x"), py::arg("p"),
           "Angle of a stance leg from the vertical (toe ahead positive), rad.")
-      // Pickling: the parameter struct, in the order of parameter_names.
-      .def(py::pickle([](const Bounding& b) { return py::make_tuple(b.parameters()); },
+      // Pickling: the parameter struct as floats, in the order of parameter_names.
+      .def(py::pickle([](const Bounding& b) { return py::make_tuple(parameters_state(b.parameters())); },
                       [](const py::tuple& t) {
                         const Vec v = pickle_parameters(t, 1, 6, "Bounding");
                         BoundingParameters q;
@@ -82,7 +82,7 @@ void init_models(py::module_& m) {
                         q.leg_length = v[3];
                         q.stiffness = v[4];
                         q.gravity = v[5];
-                        return std::make_shared<Bounding>(q);
+                        return rebuild_from_state("Bounding", [&] { return std::make_shared<Bounding>(q); });
                       }));
 }
 

@@ -90,11 +90,12 @@ void init_pronking(py::module_& m) {
           },
           py::arg("leg"), py::arg("x"), py::arg("p"),
           "(gamma, gammad) of a leg whose toe is at its toe slot.")
-      // Pickling: the parameter struct (parameter_names order) and the mass form.
+      // Pickling: the parameter struct as floats (parameter_names order) and the mass form.
       .def(py::pickle(
-          [](const Pronking& s) { return py::make_tuple(s.parameters(), s.seed_mass_form()); },
+          [](const Pronking& s) { return py::make_tuple(parameters_state(s.parameters()), s.seed_mass_form()); },
           [](const py::tuple& t) {
             const Vec v = pickle_parameters(t, 2, 11, "Pronking");
+            const bool seed_mass_form = pickle_item<py::bool_>(t, 1, "a bool (seed_mass_form)", "Pronking");
             PronkingParameters q;
             q.body_mass = v[0];
             q.body_inertia = v[1];
@@ -107,7 +108,7 @@ void init_pronking(py::module_& m) {
             q.leg_com = v[8];
             q.gravity = v[9];
             q.positioning_time = v[10];
-            return std::make_shared<Pronking>(q, t[1].cast<bool>());
+            return rebuild_from_state("Pronking", [&] { return std::make_shared<Pronking>(q, seed_mass_form); });
           }));
 
   py::class_<PronkControlGains>(m, "PronkControlGains",

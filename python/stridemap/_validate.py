@@ -27,7 +27,10 @@ LONG_MAX = 2 ** 63 - 1
 
 
 def _show(value, limit=80):
-    text = repr(value)
+    try:
+        text = repr(value)
+    except ValueError:  # an int with more digits than sys.get_int_max_str_digits() allows
+        text = f"<an int of {value.bit_length()} bits>"
     return text if len(text) <= limit else text[:limit - 3] + "..."
 
 
@@ -46,7 +49,11 @@ def number(name, value, *, minimum=None, maximum=None, exclusive=False, finite=T
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
         kind = "complex" if isinstance(value, (complex, np.complexfloating)) else type(value).__name__
         raise TypeError(f"{name}: expected a real number, got {_show(value)} ({kind})")
-    v = float(value)
+    try:
+        v = float(value)
+    except OverflowError:
+        # an int (or Fraction) beyond the float range, e.g. 10**400
+        raise ValueError(f"{name}: must be finite, got {_show(value, 40)} (beyond the float range)") from None
     if finite and not math.isfinite(v):
         raise ValueError(f"{name}: must be finite, got {v}")
     if math.isnan(v):

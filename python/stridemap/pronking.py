@@ -79,7 +79,14 @@ PASSIVE_CHANGES = dict(damping=0.0, leg_mass=0.0, leg_inertia=0.0)
 
 def _passive(cls, **changes):
     """The passive pronk (:data:`PASSIVE_CHANGES`), other parameters at their defaults
-    or as given."""
+    or as given. Damping, leg mass and leg inertia are what make a pronk lose energy, so
+    giving any of them a value other than 0 is an error (build ``Pronking(...)`` for such a
+    robot)."""
+    for name, passive in PASSIVE_CHANGES.items():
+        if name in changes and check.finite(name, changes[name]) != passive:
+            raise ValueError(f"{name}: the passive pronk has {name} = {passive:g} (no damping, massless legs: "
+                             f"the model whose stride conserves energy), got {changes[name]!r}; "
+                             f"use Pronking({name}=...) for a robot that loses energy")
     values = dict(PASSIVE_CHANGES)
     values.update(changes)
     return cls(**values)
