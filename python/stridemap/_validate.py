@@ -18,7 +18,7 @@ import numbers
 
 import numpy as np
 
-__all__ = ["number", "positive", "nonnegative", "finite", "count", "flag", "choice", "vector",
+__all__ = ["show", "number", "positive", "nonnegative", "finite", "count", "flag", "choice", "vector",
            "array", "optional", "INT_MAX", "LONG_MAX"]
 
 #: Largest count the C++ core takes as an ``int`` / a ``long``.
@@ -26,7 +26,8 @@ INT_MAX = 2 ** 31 - 1
 LONG_MAX = 2 ** 63 - 1
 
 
-def _show(value, limit=80):
+def show(value, limit=80):
+    """repr(value), cut to ``limit`` characters (for messages)."""
     try:
         text = repr(value)
     except ValueError:  # an int with more digits than sys.get_int_max_str_digits() allows
@@ -48,12 +49,12 @@ def number(name, value, *, minimum=None, maximum=None, exclusive=False, finite=T
     value = _scalar(value)
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
         kind = "complex" if isinstance(value, (complex, np.complexfloating)) else type(value).__name__
-        raise TypeError(f"{name}: expected a real number, got {_show(value)} ({kind})")
+        raise TypeError(f"{name}: expected a real number, got {show(value)} ({kind})")
     try:
         v = float(value)
     except OverflowError:
         # an int (or Fraction) beyond the float range, e.g. 10**400
-        raise ValueError(f"{name}: must be finite, got {_show(value, 40)} (beyond the float range)") from None
+        raise ValueError(f"{name}: must be finite, got {show(value, 40)} (beyond the float range)") from None
     if finite and not math.isfinite(v):
         raise ValueError(f"{name}: must be finite, got {v}")
     if math.isnan(v):
@@ -84,7 +85,7 @@ def count(name, value, *, minimum=1, maximum=INT_MAX):
     """An integer (int or numpy integer, not bool, not float) in [minimum, maximum], as int."""
     value = _scalar(value)
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
-        raise TypeError(f"{name}: expected an integer, got {_show(value)} ({type(value).__name__})")
+        raise TypeError(f"{name}: expected an integer, got {show(value)} ({type(value).__name__})")
     v = int(value)
     if v < minimum:
         raise ValueError(f"{name}: must be >= {minimum}, got {v}")
@@ -97,7 +98,7 @@ def flag(name, value):
     """True or False (a bool or numpy bool; not a string, a number or None)."""
     value = _scalar(value)
     if not isinstance(value, (bool, np.bool_)):
-        raise TypeError(f"{name}: expected True or False, got {_show(value)} ({type(value).__name__})")
+        raise TypeError(f"{name}: expected True or False, got {show(value)} ({type(value).__name__})")
     return bool(value)
 
 
@@ -107,7 +108,7 @@ def choice(name, value, options):
     options = list(options)
     value = _scalar(value)
     if not any(_same(value, o) for o in options):
-        raise ValueError(f"{name}: must be one of {', '.join(repr(o) for o in options)}; got {_show(value)}")
+        raise ValueError(f"{name}: must be one of {', '.join(repr(o) for o in options)}; got {show(value)}")
     return value
 
 
@@ -129,21 +130,21 @@ def array(name, value, shape=None, *, finite=True, ndim=None):
     or objects), finite unless ``finite=False``, of ``shape`` (a tuple whose None entries
     match any length) or of ``ndim`` dimensions."""
     if isinstance(value, (str, bytes, dict, set)) or value is None:
-        raise TypeError(f"{name}: expected an array of real numbers, got {_show(value)} ({type(value).__name__})")
+        raise TypeError(f"{name}: expected an array of real numbers, got {show(value)} ({type(value).__name__})")
     try:
         a = np.asarray(value)
     except (TypeError, ValueError):
-        raise TypeError(f"{name}: expected an array of real numbers, got {_show(value)}") from None
+        raise TypeError(f"{name}: expected an array of real numbers, got {show(value)}") from None
     if a.dtype.kind == "O":
         # e.g. a list mixing numpy and Python scalars: every element must be a real number
         try:
             flat = [number(f"{name}[{i}]", v, finite=False) for i, v in enumerate(a.ravel())]
         except TypeError:
-            raise TypeError(f"{name}: expected an array of real numbers, got {_show(value)}") from None
+            raise TypeError(f"{name}: expected an array of real numbers, got {show(value)}") from None
         a = np.array(flat, dtype=float).reshape(a.shape)
     elif a.dtype.kind not in "fiu":
         kind = {"b": "bool", "c": "complex", "U": "str", "S": "bytes"}.get(a.dtype.kind, str(a.dtype))
-        raise TypeError(f"{name}: expected an array of real numbers, got {kind} values: {_show(value)}")
+        raise TypeError(f"{name}: expected an array of real numbers, got {kind} values: {show(value)}")
     a = a.astype(float)
     if ndim is not None and a.ndim != ndim:
         raise ValueError(f"{name}: expected a {ndim}-D array, got shape {a.shape}")
@@ -152,7 +153,7 @@ def array(name, value, shape=None, *, finite=True, ndim=None):
             want = "(" + ", ".join("N" if s is None else str(s) for s in shape) + ("," if len(shape) == 1 else "") + ")"
             raise ValueError(f"{name}: expected shape {want}, got {a.shape}")
     if finite and not np.all(np.isfinite(a)):
-        raise ValueError(f"{name}: every entry must be finite, got {_show(a.tolist())}")
+        raise ValueError(f"{name}: every entry must be finite, got {show(a.tolist())}")
     return a
 
 

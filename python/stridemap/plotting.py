@@ -80,11 +80,31 @@ def state_label(name):
 
 
 def _axes_list(ax):
+    """None, or ``ax`` (one matplotlib Axes or a sequence / array of them) as a list."""
+    from matplotlib.axes import Axes
     if ax is None:
         return None
-    if hasattr(ax, "plot"):
+    if isinstance(ax, Axes):
         return [ax]
-    return list(np.ravel(np.asarray(ax, dtype=object)))
+    if isinstance(ax, (str, bytes, dict)) or not hasattr(ax, "__iter__"):
+        raise TypeError(f"ax: expected a matplotlib Axes, a sequence of Axes or None, got {check.show(ax)} "
+                        f"({type(ax).__name__})")
+    axes = list(np.ravel(np.asarray(ax, dtype=object)))
+    bad = [a for a in axes if not isinstance(a, Axes)]
+    if bad:
+        raise TypeError(f"ax: expected a matplotlib Axes, a sequence of Axes or None, got an entry "
+                        f"{check.show(bad[0])} ({type(bad[0]).__name__})")
+    if not axes:
+        raise ValueError("ax: an empty sequence of Axes, got []")
+    return axes
+
+
+def _one_axes(ax):
+    """None, or one matplotlib Axes."""
+    from matplotlib.axes import Axes
+    if ax is not None and not isinstance(ax, Axes):
+        raise TypeError(f"ax: expected a matplotlib Axes or None, got {check.show(ax)} ({type(ax).__name__})")
+    return ax
 
 
 def plot_trajectory(traj, ax=None, states=None, *, events=True, event_tags=True, apex=False,
@@ -275,7 +295,7 @@ def plot_eigenvalues(eigs, ax=None, *, label=None, values=None, values_label=Non
         values = check.array("values", values, ndim=1)
     circle = check.flag("circle", circle)
     _title(title)
-    if ax is None:
+    if _one_axes(ax) is None:
         fig, ax = plt.subplots(figsize=(5.0, 4.6), layout="constrained")
     fig = ax.figure
 
@@ -338,6 +358,7 @@ def plot_root_locus(locus, ax=None, *, nontrivial=True, title=None):
     if not isinstance(locus, RootLocus):
         raise TypeError(f"locus: expected a RootLocus (sm.root_locus), got {type(locus).__name__}")
     ev = locus.nontrivial if check.flag("nontrivial", nontrivial) else locus.eigenvalues
+    _one_axes(ax)
     fig = plot_eigenvalues(ev, ax, values=locus.c, values_label="gain $c$ (dimensionless)",
                            cmap="coolwarm", marker=".", title=title)
     ax = fig.axes[0] if ax is None else ax
@@ -362,7 +383,7 @@ def plot_family(family, ax=None, *, quantity="spectral_radius", title=None):
         raise TypeError(f"family: expected a Family (sm.continue_family), got {type(family).__name__}")
     check.choice("quantity", quantity, FAMILY_QUANTITIES)
     _title(title)
-    if ax is None:
+    if _one_axes(ax) is None:
         fig, ax = plt.subplots(figsize=(6.0, 3.8), layout="constrained")
     fig = ax.figure
     y = np.asarray(getattr(family, quantity))

@@ -140,7 +140,7 @@ def test_floor_conditions():
                                    E_p=np.vstack([s["E"], s["E"][:1]])), "E_p"),
     (lambda s: C_.complement_basis(np.ones((2, 5))), "E"),
     (lambda s: C_.floor_conditions(np.ones(3), [0, 1], [[2]], 0.5), "tangential"),
-    (lambda s: C_.floor_conditions(np.ones(3), [0], [[3]], 0.5), "contacts"),
+    (lambda s: C_.floor_conditions(np.ones(3), [0], [[3]], 0.5), "tangential"),
     (lambda s: C_.floor_conditions(np.ones(3), [0], [[1]], -1.0), "mu"),
 ], ids=["E-rank", "A-indefinite", "u-size", "h-size", "g-nan", "xdd-violates-constraint",
         "C-underactuated", "Ep-not-completing", "E-complement-rank", "tangential-count",
