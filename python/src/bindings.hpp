@@ -1,5 +1,8 @@
 #pragma once
 // Shared declarations of the binding layer (the only code that sees Python).
+#include <cmath>
+#include <string>
+
 #include <pybind11/eigen.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -27,6 +30,20 @@ Workspace& thread_workspace();
 /// argument): a vector of @p n finite entries; an index in [0, n).
 void require_vector(const char* name, const Vec& v, Eigen::Index n);
 void require_index(const char* name, int i, int n);
+
+/// @p value, computed by a raw core function from finite arguments, if it is finite;
+/// otherwise (an overflow for extreme arguments) InvalidArgument naming @p names, the
+/// arguments it was computed from, and @p what it is.
+inline bool all_finite(double v) { return std::isfinite(v); }
+template <typename D>
+bool all_finite(const Eigen::MatrixBase<D>& v) { return v.allFinite(); }
+template <typename T>
+T finite_result(T value, const char* names, const char* what) {
+  if (!all_finite(value))
+    throw InvalidArgument(names, std::string(what) +
+                                     " is not finite for these arguments (out of the floating-point range)");
+  return value;
+}
 
 /// Pickle states hold plain Python objects only (floats, bools, tuples, lists, the
 /// picklable core classes), never NumPy arrays: unpickling a state then never runs

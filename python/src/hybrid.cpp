@@ -61,7 +61,7 @@ void init_hybrid(py::module_& m) {
              require_index("phase", phase, s.num_phases());
              require_vector("x", x, s.num_states());
              require_vector("p", p, s.num_p());
-             return s.energy(phase, x, p);
+             return finite_result(s.energy(phase, x, p), "x, p", "the energy");
            },
            py::arg("phase"), py::arg("x"), py::arg("p"), "Total mechanical energy, J.")
       .def("vector_field",
@@ -71,7 +71,7 @@ void init_hybrid(py::module_& m) {
              require_vector("p", p, s.num_p());
              Vec f(s.num_states());
              s.phase(phase).vector_field(x, p, f);
-             return f;
+             return finite_result(f, "x, p", "the vector field");
            },
            py::arg("phase"), py::arg("x"), py::arg("p"))
       .def("guard_value",
@@ -79,7 +79,7 @@ void init_hybrid(py::module_& m) {
              require_index("guard", guard, s.num_guards());
              require_vector("x", x, s.num_states());
              require_vector("p", p, s.num_p());
-             return s.guard(guard).value(x, p);
+             return finite_result(s.guard(guard).value(x, p), "x, p", "the guard value");
            },
            py::arg("guard"), py::arg("x"), py::arg("p"));
 
@@ -132,7 +132,7 @@ void init_hybrid(py::module_& m) {
         require_index("phase", phase, s.num_phases());
         require_vector("x", x, s.num_states());
         require_vector("p", p, s.num_p());
-        return saltation_matrix(s, guard, phase, x, p);
+        return finite_result(saltation_matrix(s, guard, phase, x, p), "x, p", "the saltation matrix");
       },
       py::arg("system"), py::arg("guard"), py::arg("phase"), py::arg("x"), py::arg("p"),
         "Saltation matrix of a guard for the combined variation of [x; p].");

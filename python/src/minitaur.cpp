@@ -115,7 +115,8 @@ void init_minitaur(py::module_& m) {
           [](const Minitaur& mi, const Vec& z, const Vec& toe, double hip_spacing) {
             require_vector("z", z, 6);
             require_vector("toe", toe, 2);
-            return mi.torso_state(z, Eigen::Vector2d(toe[0], toe[1]), hip_spacing);
+            return finite_result(Vec(mi.torso_state(z, Eigen::Vector2d(toe[0], toe[1]), hip_spacing)), "z, toe, hip_spacing",
+                                 "the torso state");
           },
           py::arg("z"), py::arg("toe"), py::arg("hip_spacing"),
           "Torso state (x, y, theta, xd, yd, thetad) of z with the posterior toe at toe.")
@@ -124,7 +125,8 @@ void init_minitaur(py::module_& m) {
           [](const Minitaur& mi, const Vec& x, const Vec& toe, double hip_spacing) {
             require_vector("x", x, 6);
             require_vector("toe", toe, 2);
-            return mi.section_state(x, Eigen::Vector2d(toe[0], toe[1]), hip_spacing);
+            return finite_result(Vec(mi.section_state(x, Eigen::Vector2d(toe[0], toe[1]), hip_spacing)), "x, toe, hip_spacing",
+                                 "the section state");
           },
           py::arg("x"), py::arg("toe"), py::arg("hip_spacing"),
           "Thesis coordinates z of the torso state x with the posterior toe at toe.")
@@ -134,6 +136,9 @@ void init_minitaur(py::module_& m) {
             require_vector("x", x, 6);
             require_vector("p", p, Minitaur::kNumP);
             const LegLoad r = mi.leg_load(parse_leg(leg), x, p, thrust);
+            Vec all(10);
+            all << r.q1, r.q2, r.dq1, r.dq2, r.tau1, r.tau2, r.grf_x, r.grf_y, r.length, r.angle;
+            finite_result(all, "x, p", "the leg load");
             py::dict d;
             d["q1"] = r.q1;
             d["q2"] = r.q2;
@@ -156,7 +161,7 @@ void init_minitaur(py::module_& m) {
             require_vector("x", x, 6);
             require_vector("p", p, Minitaur::kNumP);
             Vec gx(6), gp(Minitaur::kNumP);
-            return Minitaur::leg_angle(parse_leg(leg), x, p, gx, gp);
+            return finite_result(Minitaur::leg_angle(parse_leg(leg), x, p, gx, gp), "x, p", "the leg angle");
           },
           py::arg("leg"), py::arg("x"), py::arg("p"),
           "Angle of the toe-to-hip vector of a leg whose toe is at p's toe slots, rad.")

@@ -66,8 +66,9 @@ void init_models(py::module_& m) {
             require_vector("x", x, 6);
             require_vector("p", p, 14);
             Vec gx(6), gp(14);
-            return Bounding::leg_angle(leg == "anterior" ? Bounding::kAnterior : Bounding::kPosterior,
-                                       x, p, gx, gp);
+            return finite_result(Bounding::leg_angle(leg == "anterior" ? Bounding::kAnterior : Bounding::kPosterior,
+                                                     x, p, gx, gp),
+                                 "x, p", "the leg angle");
           },
           py::arg("leg"), py::arg("x"), py::arg("p"),
           "Angle of a stance leg from the vertical (toe ahead positive), rad.")

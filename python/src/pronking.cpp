@@ -56,7 +56,7 @@ void init_pronking(py::module_& m) {
           "angular_momentum",
           [](const Vec& x, const Vec& p) {
             check_sizes(x, p);
-            return Pronking::angular_momentum(x, p);
+            return finite_result(Pronking::angular_momentum(x, p), "x, p", "the angular momentum");
           },
           py::arg("x"), py::arg("p"),
           "Angular momentum of body and legs about the system CoM (seed eq. 4), kg m^2/s.")
@@ -66,6 +66,7 @@ void init_pronking(py::module_& m) {
             require_vector("p", p, 23);
             double D1, D2, D3;
             Pronking::angular_momentum_coefficients(theta, gb, gf, p, D1, D2, D3);
+            finite_result(Eigen::Vector3d(D1, D2, D3), "theta, gamma_b, gamma_f, p", "(D1, D2, D3)");
             return py::make_tuple(D1, D2, D3);
           },
           py::arg("theta"), py::arg("gamma_b"), py::arg("gamma_f"), py::arg("p"),
@@ -76,6 +77,7 @@ void init_pronking(py::module_& m) {
             check_sizes(x, p);
             double g, gd;
             Pronking::air_leg_angle(parse_leg(leg), x, p, g, gd);
+            finite_result(Eigen::Vector2d(g, gd), "x, p", "the air leg angle and rate");
             return py::make_tuple(g, gd);
           },
           py::arg("leg"), py::arg("x"), py::arg("p"),
@@ -86,6 +88,7 @@ void init_pronking(py::module_& m) {
             check_sizes(x, p);
             double g, gd;
             Pronking::stance_leg_angle(parse_leg(leg), x, p, g, gd);
+            finite_result(Eigen::Vector2d(g, gd), "x, p", "the stance leg angle and rate");
             return py::make_tuple(g, gd);
           },
           py::arg("leg"), py::arg("x"), py::arg("p"),
@@ -150,6 +153,8 @@ void init_pronking(py::module_& m) {
             double a0, a1;
             PronkPitchControl::pitch_coefficients(theta_td, thetad_td, tau_sum, xd, gamma_sum, Tst,
                                                   I, d, k, b, L, a0, a1);
+            finite_result(Eigen::Vector2d(a0, a1), "theta_td, thetad_td, tau_sum, forward_speed, gamma_sum",
+                          "(a0, a1)");
             return py::make_tuple(a0, a1);
           },
           py::arg("theta_td"), py::arg("thetad_td"), py::arg("tau_sum"), py::arg("forward_speed"),

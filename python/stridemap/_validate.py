@@ -18,7 +18,7 @@ import numbers
 
 import numpy as np
 
-__all__ = ["show", "number", "positive", "nonnegative", "finite", "count", "flag", "choice", "vector",
+__all__ = ["show", "number", "positive", "nonnegative", "finite", "leg_angle", "count", "flag", "choice", "vector",
            "array", "optional", "INT_MAX", "LONG_MAX"]
 
 #: Largest count the C++ core takes as an ``int`` / a ``long``.
@@ -79,6 +79,15 @@ def positive(name, value):
 def nonnegative(name, value):
     """A finite real number >= 0 as float."""
     return number(name, value, minimum=0.0)
+
+
+def leg_angle(name, value):
+    """A leg angle from the vertical (rad) as float: finite and in (-pi/2, pi/2); at
+    +-pi/2 and beyond the toe is level with or above the hip."""
+    v = number(name, value)
+    if not abs(v) < 0.5 * math.pi:
+        raise ValueError(f"{name}: a leg angle from the vertical must lie in (-pi/2, pi/2) rad, got {v:g}")
+    return v
 
 
 def count(name, value, *, minimum=1, maximum=INT_MAX):

@@ -148,7 +148,14 @@ def floor_conditions(f, normal, tangential, mu):
             if i in seen:
                 raise ValueError(f"{name}: index {i} of f is used twice (already in {seen[i]})")
             seen[i] = name
-    return _constrained.floor_conditions(f, normal, tang, check.nonnegative("mu", mu))
+    mu = check.nonnegative("mu", mu)
+    out = _constrained.floor_conditions(f, normal, tang, mu)
+    if not (np.all(np.isfinite(out.tangential_force)) and np.all(np.isfinite(out.friction_margin))):
+        # |f_t| = sqrt(sum f_t^2) or mu f_n overflows (entries beyond ~1e154): the cone test
+        # would compare infinities
+        raise ValueError(f"f, mu: the friction cone (b.2) overflows in floating point for these forces "
+                         f"(max |f| = {float(np.max(np.abs(f))):g} N, mu = {mu:g}); rescale the forces")
+    return out
 
 
 for _f in (accelerations, projector, complement_basis, reduced_equation, minimum_norm_torque, floor_conditions):

@@ -35,6 +35,7 @@ vertical velocity of the anterior hip at touchdown. At a G-symmetric gait these
 two hip velocities are mirror images and gamma_a = -gamma_p_lo, hence
 |det D F_f| = |c| (34).
 """
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -43,7 +44,13 @@ from . import _core
 from . import _validate as check
 
 __all__ = ["TouchdownLaw", "symmetric_law", "constant_law", "flight_time",
-           "flight_map_determinant"]
+           "flight_map_determinant", "MAX_FLIGHT_SAMPLES"]
+
+#: Most samples of the touchdown condition (29) that :func:`flight_time` takes to bracket
+#: the touchdown: t_max / dt with dt = min(2 ms, 0.2 / |thetad0|). A bounding flight
+#: (< 1 s, |thetad0| < 10 rad/s) takes a few hundred; beyond 1e6 the pitch turns too fast
+#: for the sampling, and the call is refused instead of running for hours.
+MAX_FLIGHT_SAMPLES = 1e6
 
 
 @dataclass(frozen=True)
@@ -57,8 +64,8 @@ class TouchdownLaw:
 
 
 def constant_law(gamma_a):
-    """gamma_a held constant (a fixed touchdown angle)."""
-    g = check.finite("gamma_a", gamma_a)
+    """gamma_a held constant (a fixed touchdown angle, in (-pi/2, pi/2))."""
+    g = check.leg_angle("gamma_a", gamma_a)
     return TouchdownLaw(lambda z0: g, lambda z0: (np.zeros(5), 0.0), f"gamma_a = {g}")
 
 
@@ -73,18 +80,27 @@ def symmetric_law(model, gamma_a_bar, gamma_p_lo_bar, c):
     """Seed 003, eq. (33): gamma_a = gamma_a_bar + c (gamma_p_lo_bar - gamma_p_lo(z0)),
     with the posterior liftoff angle of z0 for the geometry of ``model``."""
     L, l0, _ = _params(model)
-    ga, gp, c = (check.finite(n, v) for n, v in (("gamma_a_bar", gamma_a_bar), ("gamma_p_lo_bar", gamma_p_lo_bar),
-                                                 ("c", c)))
+    ga, gp = check.leg_angle("gamma_a_bar", gamma_a_bar), check.leg_angle("gamma_p_lo_bar", gamma_p_lo_bar)
+    c = check.finite("c", c)
 
     def value(z0):
-        return ga + c * (gp - _posterior_liftoff_angle(z0, L, l0)[0])
+        with np.errstate(over="ignore", invalid="ignore"):
+            g = ga + c * (gp - _posterior_liftoff_angle(z0, L, l0)[0])
+        if not abs(g) < 0.5 * np.pi:
+            raise ValueError(f"c: the touchdown angle of (33) with c = {c:g} at z0 = {np.asarray(z0).tolist()} is "
+                             f"{g:g} rad, not a leg angle in (-pi/2, pi/2)")
+        return g
 
     def derivatives(z0):
         _, u = _posterior_liftoff_angle(z0, L, l0)
         s = l0 * np.sqrt(1.0 - u * u)        # l0 sin|gamma_p_lo|
         d = np.zeros(5)
-        d[0] = -c / s
-        d[1] = c * L * np.cos(z0[1]) / s
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            d[0] = -c / s
+            d[1] = c * L * np.cos(z0[1]) / s
+        if not np.all(np.isfinite(d)):
+            raise ValueError(f"c: the gradient of (33) overflows for c = {c:g} at z0 = {np.asarray(z0).tolist()} "
+                             f"(posterior liftoff angle {np.degrees(_posterior_liftoff_angle(z0, L, l0)[0]):.4g} deg)")
         return d, 0.0
 
     return TouchdownLaw(value, derivatives, f"eq. (33) with c = {c}")
@@ -104,7 +120,7 @@ def flight_time(model, z0, gamma_a, t_max=10.0):
 
     L, l0, g = _params(model)
     z0 = check.vector("z0", z0, 5)
-    gamma_a = check.finite("gamma_a", gamma_a)
+    gamma_a = check.leg_angle("gamma_a", gamma_a)
     t_max = check.positive("t_max", t_max)
 
     def h(t):
@@ -113,14 +129,22 @@ def flight_time(model, z0, gamma_a, t_max=10.0):
 
     # Sample finer than the fastest pitch oscillation and the ballistic time scale.
     dt = min(0.002, 0.2 / (abs(z0[4]) + 1e-9))
-    t, ht = 1e-9, h(1e-9)
-    while t < t_max:
-        t1 = t + dt
-        h1 = h(t1)
-        if ht > 0 >= h1:
-            return brentq(h, t, t1, xtol=1e-15, rtol=1e-15)
-        t, ht = t1, h1
-    raise ValueError("z0: no anterior touchdown within t_max (the flight never reaches the ground)")
+    samples = t_max / dt
+    if not samples <= MAX_FLIGHT_SAMPLES:
+        raise ValueError(f"z0, t_max: bracketing the touchdown over t_max = {t_max:g} s at the pitch rate "
+                         f"thetad0 = {z0[4]:g} rad/s takes {samples:.3g} samples of (29), more than "
+                         f"{MAX_FLIGHT_SAMPLES:g} (the pitch turns too fast, or t_max is too long)")
+    with np.errstate(over="ignore", invalid="ignore"):
+        t, ht = 1e-9, h(1e-9)
+        for k in range(1, int(samples) + 2):
+            t1 = 1e-9 + k * dt
+            h1 = h(t1)
+            if not (math.isfinite(ht) and math.isfinite(h1)):
+                raise ValueError(f"z0: the touchdown condition (29) overflows at t = {t1:.4g} s for z0 = {z0.tolist()}")
+            if ht > 0 >= h1:
+                return brentq(h, t, t1, xtol=1e-15, rtol=1e-15)
+            t, ht = t1, h1
+    raise ValueError(f"z0: no anterior touchdown within t_max = {t_max:g} s (the flight never reaches the ground)")
 
 
 def flight_map_determinant(model, z0, law):
@@ -130,12 +154,17 @@ def flight_map_determinant(model, z0, law):
     L, l0, g = _params(model)
     z0 = check.vector("z0", z0, 5)
     if not isinstance(law, TouchdownLaw):
-        law = constant_law(check.finite("law", law))
+        law = constant_law(check.leg_angle("law", law))
     gamma = law.value(z0)
     T = flight_time(model, z0, gamma)
     dg, dgT = law.derivatives(z0)
     y0, th0, _, yd0, thd0 = z0
     s = l0 * np.sin(gamma)
-    d1 = s * (yd0 * dg[0] + thd0 * dg[1] - g * dg[3] - dgT)
-    d2 = yd0 - g * T + thd0 * L * np.cos(th0 + thd0 * T) + s * dgT
-    return d1 / (-d2), d1, d2, T
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        d1 = s * (yd0 * dg[0] + thd0 * dg[1] - g * dg[3] - dgT)
+        d2 = yd0 - g * T + thd0 * L * np.cos(th0 + thd0 * T) + s * dgT
+        det = d1 / (-d2)
+    if not all(math.isfinite(v) for v in (det, d1, d2)):
+        raise ValueError(f"z0: (31) is not finite at z0 = {z0.tolist()} (Delta_1 = {d1:g}, Delta_2 = {d2:g}: "
+                         "the anterior hip touches down with no vertical velocity, or a term overflows)")
+    return det, d1, d2, T

@@ -53,9 +53,9 @@ class FactoredMap:
             raise TypeError(f"gait: expected a Gait of sm.models.Bounding on the anterior_touchdown section, "
                             f"got {gait!r}")
         c = check.finite("c", c)
-        posterior = check.optional(check.finite, "posterior", posterior)
+        posterior = check.optional(check.leg_angle, "posterior", posterior)
         if law is not None and not isinstance(law, TouchdownLaw):
-            law = check.finite("law", law)
+            law = check.leg_angle("law", law)
         self.gait = gait
         model = gait.model
         opts = dict(options, rtol=rtol, atol=atol)

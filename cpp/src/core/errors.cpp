@@ -21,6 +21,13 @@ const char* status_name(StrideStatus s) {
   return "unknown";
 }
 
+std::string format_value(double v) {
+  std::ostringstream os;
+  os.precision(10);
+  os << v;
+  return os.str();
+}
+
 namespace {
 std::string compose(const std::string& what, const std::string& phase, double time,
                     const Vec& state) {

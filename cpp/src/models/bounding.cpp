@@ -448,7 +448,7 @@ void Bounding::check_parameters(const CRef& v) const {
   const char* names[] = {"mass", "inertia", "hip_to_com", "leg_length", "stiffness", "gravity"};
   for (int i = 0; i < 6; ++i)
     if (!(v[i] > 0.0) || !std::isfinite(v[i]))
-      throw InvalidArgument(names[i], "must be finite and > 0, got " + std::to_string(v[i]));
+      throw InvalidArgument(names[i], "must be finite and > 0, got " + format_value(v[i]));
 }
 
 double Bounding::leg_angle(Leg leg, const CRef& x, const CRef& p, VRef gx, VRef gp) {

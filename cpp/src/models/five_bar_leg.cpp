@@ -11,7 +11,7 @@ void FiveBarLeg::validate() const {
   const double v[] = {upper, lower, foot};
   for (int i = 0; i < 3; ++i)
     if (!(v[i] >= 1e-6 && v[i] <= 1e3))
-      throw InvalidArgument(names[i], "must lie in [1e-6, 1e3] m, got " + std::to_string(v[i]));
+      throw InvalidArgument(names[i], "must lie in [1e-6, 1e3] m, got " + format_value(v[i]));
   if (!(upper < lower))
     throw InvalidArgument("upper_link", "must be shorter than lower_link (the lower links must meet)");
 }

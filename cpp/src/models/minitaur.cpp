@@ -448,8 +448,8 @@ void Minitaur::check_parameters(const CRef& v) const {
   const char* names[] = {"mass", "inertia", "hip_spacing", "gravity"};
   for (int i = 0; i < 4; ++i)
     if (!(v[i] > 0.0) || !std::isfinite(v[i]))
-      throw InvalidArgument(names[i], "must be finite and > 0, got " + std::to_string(v[i]));
-  if (!std::isfinite(v[kStartX])) throw InvalidArgument("start_x", "must be finite");
+      throw InvalidArgument(names[i], "must be finite and > 0, got " + format_value(v[i]));
+  if (!std::isfinite(v[kStartX])) throw InvalidArgument("start_x", "must be finite, got " + format_value(v[kStartX]));
 }
 
 double Minitaur::energy(int phase, const CRef& x, const CRef& p) const {

@@ -1,6 +1,7 @@
 #include "stridemap/models/pronking.hpp"
 
 #include <cmath>
+#include <limits>
 
 #include "stridemap/hybrid/common_guards.hpp"
 #include "stridemap/models/leg_length.hpp"
@@ -275,7 +276,7 @@ void Pronking::check_parameters(const CRef& v) const {
     if (!ok)
       throw InvalidArgument(names[static_cast<std::size_t>(i)],
                             std::string("must be finite and ") + (may_be_zero ? ">= 0" : "> 0") +
-                                ", got " + std::to_string(v[i]));
+                                ", got " + format_value(v[i]));
   }
 }
 
@@ -310,21 +311,30 @@ void Pronking::stance_leg_angle(Leg leg, const CRef& x, const CRef& p, double& g
 }
 
 double Pronking::design_inertia(double k, double m, double b, double d) {
-  if (!(k > 0.0) || !std::isfinite(k)) throw InvalidArgument("stiffness", "must be finite and > 0");
-  if (!(m > 0.0) || !std::isfinite(m)) throw InvalidArgument("mass", "must be finite and > 0");
-  if (!(b >= 0.0) || !std::isfinite(b)) throw InvalidArgument("damping", "must be finite and >= 0");
+  if (!(k > 0.0) || !std::isfinite(k)) throw InvalidArgument("stiffness", "must be finite and > 0, got " + format_value(k));
+  if (!(m > 0.0) || !std::isfinite(m)) throw InvalidArgument("mass", "must be finite and > 0, got " + format_value(m));
+  if (!(b >= 0.0) || !std::isfinite(b)) throw InvalidArgument("damping", "must be finite and >= 0, got " + format_value(b));
   if (!(d > 0.0) || !std::isfinite(d))
-    throw InvalidArgument("half_hip_spacing", "must be finite and > 0");
-  // (27), corrected: the double-stance duration is half the period of the
-  // vertical oscillation on two legs, T = pi sqrt(m / 2k).
-  const double T = M_PI * std::sqrt(m / (2.0 * k));
-  // (25) with n = 1, omega T = pi, omega from (16): pi^2 I^2 - 2 d^2 k T^2 I + b^2 d^4 T^2 = 0,
-  // whose larger root is taken (the seed's "(26)" is the same equation for n = 2, with
-  // 4 pi^2 in place of pi^2, and its smaller root; only the n = 1 larger root gives (28)).
-  const double disc = std::pow(d, 4) * k * k * std::pow(T, 4) - M_PI * M_PI * b * b * std::pow(d, 4) * T * T;
-  if (!(disc >= 0.0))
-    throw InvalidArgument("damping", "too large: 2 b^2 > m k, no real inertia satisfies (25)");
-  return (d * d * k * T * T + std::sqrt(disc)) / (M_PI * M_PI);
+    throw InvalidArgument("half_hip_spacing", "must be finite and > 0, got " + format_value(d));
+  // (27), corrected: the double-stance duration is half the period of the vertical
+  // oscillation on two legs, T = pi sqrt(m / 2k). (25) with n = 1, omega T = pi, omega
+  // from (16): pi^2 I^2 - 2 d^2 k T^2 I + b^2 d^4 T^2 = 0, whose larger root is taken
+  // (the seed's "(26)" is the same equation for n = 2, with 4 pi^2 in place of pi^2, and
+  // its smaller root; only the n = 1 larger root gives (28)). With T^2 = pi^2 m / 2k the
+  // root is (28), I = (1 + sqrt(1 - r)) m d^2 / 2 with r = 2 b^2 / (m k), evaluated in
+  // that form: its factors stay in range wherever the result does (d^4 k^2 T^4 of the
+  // quadratic's discriminant overflows for d ~ 1e77 already).
+  const double q = b / std::sqrt(m) / std::sqrt(k);  // b / sqrt(m k), without overflow
+  const double r = 2.0 * q * q;
+  if (!(r <= 1.0))
+    throw InvalidArgument("damping", "too large: 2 b^2 / (m k) = " + format_value(r) +
+                                         " > 1, no real inertia satisfies (25), got damping " + format_value(b));
+  const double I = 0.5 * (1.0 + std::sqrt(1.0 - r)) * m * d * d;
+  if (!std::isfinite(I) || !(I >= std::numeric_limits<double>::min()))
+    throw InvalidArgument("mass, half_hip_spacing",
+                          "the design inertia (1 + sqrt(1 - 2 b^2 / (m k))) m d^2 / 2 is outside the range of "
+                          "normal doubles for mass " + format_value(m) + " kg and half_hip_spacing " + format_value(d) + " m");
+  return I;
 }
 
 std::shared_ptr<const Section> Pronking::apex_section() const {

@@ -164,7 +164,7 @@ void Slip::check_parameters(const CRef& v) const {
   const char* names[] = {"mass", "stiffness", "leg_length", "gravity"};
   for (int i = 0; i < 4; ++i)
     if (!(v[i] > 0.0) || !std::isfinite(v[i]))
-      throw InvalidArgument(names[i], "must be finite and > 0, got " + std::to_string(v[i]));
+      throw InvalidArgument(names[i], "must be finite and > 0, got " + format_value(v[i]));
 }
 
 double Slip::energy(int phase, const CRef& x, const CRef& p) const {

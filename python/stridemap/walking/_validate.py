@@ -6,7 +6,7 @@ import numpy as np
 from .._validate import array, choice, count, flag, nonnegative, number, positive
 
 __all__ = ["positive", "nonnegative", "number", "count", "flag", "choice", "positive_array",
-           "real_array", "arithmetic_errors_as_value_errors"]
+           "real_array", "roll_angle", "arithmetic_errors_as_value_errors"]
 
 
 def real_array(name, value):
@@ -20,6 +20,17 @@ def positive_array(name, value):
     if not np.all(a > 0.0):
         raise ValueError(f"{name}: every entry must be > 0, got {a.tolist()}")
     return a
+
+
+def roll_angle(name, value):
+    """A roll angle limit of the supporting legs (rad) in (0, pi/2): at pi/2 the legs lie
+    flat on the floor (the default fall angle of the support phase), so a larger limit is
+    no roll the legs can reach; it is most likely an angle in degrees."""
+    v = number(name, value, minimum=0.0, exclusive=True)
+    if not v < 0.5 * np.pi:
+        raise ValueError(f"{name}: a roll angle in rad, must be < pi/2 (the legs lie flat there), got {v:g}"
+                         f" (in degrees? {v:g} deg is np.radians({v:g}) = {np.radians(v):.4g} rad)")
+    return v
 
 
 def _overflowed(value):

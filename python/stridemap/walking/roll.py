@@ -35,13 +35,15 @@ a = (m1 p1 + m2 l1) g / J and b = m2 p2 g / J (A18), when the coupling term
 m2 l1 p2 cos(xi1 - xi2) xi1'' is dropped as the seed does; keeping it (xi1'' ~ -b is not
 small) gives the slope a - b m2 l1 p2 / J instead (:attr:`PaceRoll.a_linearised`).
 """
+import math
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from ._validate import arithmetic_errors_as_value_errors, count, nonnegative, number, positive, real_array
+from ._validate import (arithmetic_errors_as_value_errors, count, nonnegative, number, positive, real_array,
+                        roll_angle)
 
 __all__ = ["PaceRoll", "body_roll", "SupportPhase", "simulate_support", "steady_residual", "SteadyWalk",
            "steady_walk", "linear_steady_motion", "max_period_pace", "max_period_pace_linear",
@@ -76,6 +78,21 @@ class PaceRoll:
             positive(name, getattr(self, name))
         for name in ("p1", "J1", "J2"):
             nonnegative(name, getattr(self, name))
+        # Found by a search over finite extreme parameters: J underflowed to 0 (a and b then
+        # divided by zero) or the coefficients of (A14) overflowed. Every coefficient the
+        # model uses must be finite, and J, a and b positive.
+        names = "m1, p1, J1, l1, m2, p2, J2, gravity"
+        try:
+            terms = {"J": self.J, "a": self.a, "b": self.b, "a_linearised": self.a_linearised,
+                     "J2 + m2 p2^2": self.J2 + self.m2 * self.p2**2, "m2 l1 p2": self.m2 * self.l1 * self.p2,
+                     "(m1 p1 + m2 l1) g": (self.m1 * self.p1 + self.m2 * self.l1) * self.gravity}
+        except (OverflowError, ZeroDivisionError) as e:
+            raise ValueError(f"{names}: a coefficient of (A14)/(A18) is out of the range of floating point "
+                             f"for {self!r} ({e}; rescale the units)") from None
+        for k, v in terms.items():
+            if not math.isfinite(v) or (k in ("J", "a", "b") and not v > 0.0):
+                raise ValueError(f"{names}: {k} of (A14)/(A18) is {v:g} for {self!r}, out of the range of "
+                                 "floating point (rescale the units)")
 
     @property
     def J(self):
@@ -369,15 +386,15 @@ def max_period_pace(b, xi_limit):
 
     From (5)-(9) with the term a xi1 of (8) ignored: xi1'' = -b gives the steady motion
     xi1 = (b/2) t (T0 - t) with peak b T0^2 / 8 = b T^2 / 32 at T0/2, and xi1_max < xi_limit.
-    ``xi_limit`` in rad (the seed's 10 deg is ``np.radians(10)``).
+    ``xi_limit`` in rad, in (0, pi/2) (the seed's 10 deg is ``np.radians(10)``).
     """
-    return float(np.sqrt(32.0 * positive("xi_limit", xi_limit) / positive("b", b)))
+    return float(np.sqrt(32.0 * roll_angle("xi_limit", xi_limit) / positive("b", b)))
 
 
 @arithmetic_errors_as_value_errors
 def b_from_max_period(T_max, xi_limit):
-    """The b for which (10) gives T_max: b = 32 xi_limit / T_max^2 (1/s^2)."""
-    return 32.0 * positive("xi_limit", xi_limit) / positive("T_max", T_max) ** 2
+    """The b for which (10) gives T_max: b = 32 xi_limit / T_max^2 (1/s^2); ``xi_limit`` in rad, in (0, pi/2)."""
+    return 32.0 * roll_angle("xi_limit", xi_limit) / positive("T_max", T_max) ** 2
 
 
 @arithmetic_errors_as_value_errors
@@ -385,7 +402,7 @@ def max_period_pace_linear(a, b, xi_limit):
     """Maximum period of the linear model (8) without dropping a xi1 (derived, not in the seed):
     the peak (b/a)(1 - 1/cosh(sqrt(a) T/4)) of :func:`linear_steady_motion` equals xi_limit at
     T = (4/sqrt(a)) arccosh(1 / (1 - a xi_limit / b)). Requires xi_limit < b/a (9)."""
-    a, b, xi_limit = positive("a", a), positive("b", b), positive("xi_limit", xi_limit)
+    a, b, xi_limit = positive("a", a), positive("b", b), roll_angle("xi_limit", xi_limit)
     if xi_limit >= b / a:
         raise ValueError(f"xi_limit: (9) requires xi_limit < b/a = {b / a:.6g} rad")
     return float(4.0 / np.sqrt(a) * np.arccosh(1.0 / (1.0 - a * xi_limit / b)))
@@ -394,8 +411,9 @@ def max_period_pace_linear(a, b, xi_limit):
 @arithmetic_errors_as_value_errors
 def max_period_pace_simulated(model, xi_limit, xi2_max=0.0, T_bracket=(0.05, 2.5)):
     """The period at which the steady motion of ``model`` peaks at xi_limit (bisection on
-    :func:`steady_walk`). Raises ValueError if the bracket does not contain it."""
-    xi_limit = positive("xi_limit", xi_limit)
+    :func:`steady_walk`; ``xi_limit`` in rad, in (0, pi/2)). Raises ValueError if the bracket
+    does not contain it."""
+    xi_limit = roll_angle("xi_limit", xi_limit)
 
     def f(T):
         return steady_walk(model, T, xi2_max).xi_max - xi_limit

@@ -34,16 +34,28 @@ class SwingTrajectory:
     def angle(self, t):
         c0, c1, c2, c3 = self.coefficients
         t = real_array("t", t)
-        return c0 + t * (c1 + t * (c2 + t * c3))
+        with np.errstate(over="ignore", invalid="ignore"):
+            return _finite_cubic(t, c0 + t * (c1 + t * (c2 + t * c3)))
 
     def velocity(self, t):
         _, c1, c2, c3 = self.coefficients
         t = real_array("t", t)
-        return c1 + t * (2.0 * c2 + 3.0 * t * c3)
+        with np.errstate(over="ignore", invalid="ignore"):
+            return _finite_cubic(t, c1 + t * (2.0 * c2 + 3.0 * t * c3))
 
     def acceleration(self, t):
         _, _, c2, c3 = self.coefficients
-        return 2.0 * c2 + 6.0 * c3 * real_array("t", t)
+        t = real_array("t", t)
+        with np.errstate(over="ignore", invalid="ignore"):
+            return _finite_cubic(t, 2.0 * c2 + 6.0 * c3 * t)
+
+
+def _finite_cubic(t, value):
+    """The cubic's value, or ValueError naming t where it overflows (|t| far beyond T0)."""
+    if not np.all(np.isfinite(value)):
+        raise ValueError(f"t: the swing cubic overflows at t = {t[~np.isfinite(value)].ravel()[0]:g} s "
+                         "(the swing lasts T0)")
+    return value
 
 
 @arithmetic_errors_as_value_errors

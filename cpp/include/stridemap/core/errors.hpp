@@ -89,6 +89,11 @@ class InvalidArgument : public std::invalid_argument {
   std::string name_;
 };
 
+/// A value for an InvalidArgument message: up to 10 significant digits, exponent form
+/// for large and small magnitudes (-1e+300, 1e-07, nan), unlike std::to_string's fixed
+/// six decimals (which print 1e-7 as 0.000000 and 1e300 with 300 digits).
+std::string format_value(double v);
+
 /// A numerical routine (Newton, NLopt, Riccati) failed to converge. Mapped to
 /// Python's RuntimeError subclass ConvergenceError.
 class ConvergenceError : public std::runtime_error {
