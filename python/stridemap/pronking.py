@@ -24,7 +24,7 @@ def _parameters(values):
     q = _core.PronkingParameters()
     for name, v in values.items():
         if name not in PRONKING_DEFAULTS:
-            raise TypeError(f"{name}: not a pronking parameter, got {name}={check.show(v)} "
+            raise TypeError(f"{name}: unknown pronking parameter, got {name}={check.show(v)} "
                             f"(known: {', '.join(PRONKING_DEFAULTS)})")
         setattr(q, name, check.finite(name, v))
     return q

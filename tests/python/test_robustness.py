@@ -19,6 +19,7 @@ the limit of each call that hangs; HYPOTHESIS_PROFILE=fuzz draws new ones.
 """
 import math
 import os
+import re
 
 import numpy as np
 import pytest
@@ -69,6 +70,47 @@ def assert_reaches_computation(module, minimum=0.5):
         pytest.skip(f"no fuzz target of {module} ran in this session")
     low = {k: f"{sum(v)}/{len(v)}" for k, v in ran.items() if not sum(v) > minimum * len(v)}
     assert not low, f"fuzz targets whose inputs mostly stop at the argument checks: {low}"
+
+
+#: Per fuzz target (test id): for each drawn input made invalid on purpose (one argument
+#: given a value outside its domain), (named, outcome): whether the call raised ValueError or
+#: TypeError whose message names that argument. assert_refused_by_name checks the fraction.
+NAMED = {}
+
+
+def names_argument(message, name):
+    """Whether ``message`` names the argument ``name`` (as a word: ``mass`` is not named by
+    ``body_mass``). pybind11's list of the accepted signatures ("incompatible function
+    arguments") spells every argument and names none."""
+    if "incompatible function arguments" in message or "incompatible constructor arguments" in message:
+        return False
+    return re.search(rf"(?<![A-Za-z0-9_]){re.escape(name)}(?![A-Za-z0-9_])", message) is not None
+
+
+def check_refusal(sandbox, fn, *args, bad=None, limit=LIMIT):
+    """:func:`check`, and for a draw made invalid in the argument ``bad`` (None: a valid
+    draw), a record in NAMED of whether the call refused it by name."""
+    out = check(sandbox, fn, *args, limit=limit)
+    if bad is not None:
+        named = out[0] == "raised" and out[1] in ("ValueError", "TypeError") and names_argument(out[2], bad)
+        if currently_in_test_context():
+            event("invalid draw refused by name" if named else "invalid draw NOT refused by name")
+        NAMED.setdefault(_test_id().split("[")[0], []).append((named, bad, out[:3]))
+    return out
+
+
+def assert_refused_by_name(module, minimum=0.95):
+    """Every fuzz target of ``module`` that drew invalid inputs refused at least ``minimum``
+    of them with a ValueError or TypeError naming the argument; returns the fractions."""
+    ran = {k: v for k, v in NAMED.items() if k.startswith(module + "::")}
+    if not ran:
+        pytest.skip(f"no fuzz target of {module} drew an invalid input in this session")
+    fractions = {k: sum(n for n, _, _ in v) / len(v) for k, v in ran.items()}
+    low = {k: (f"{sum(n for n, _, _ in ran[k])}/{len(ran[k])}",
+               [(b, *o[:2], str(o[2])[:160]) for n, b, o in ran[k] if not n][:3])
+           for k, f in fractions.items() if f < minimum}
+    assert not low, f"fuzz targets whose invalid inputs are not refused by name: {low}"
+    return {k: (f, len(ran[k])) for k, f in fractions.items()}
 
 
 # -- strategies -------------------------------------------------------------------------------
