@@ -164,7 +164,7 @@ def lemma1_residual(gait, x0=None, t=None, rtol=1e-12, atol=1e-12):
             t = ev["liftoff_posterior"]["time"] - ev["touchdown_posterior"]["time"]
     x0 = np.asarray(x0, dtype=float)
     if t is None:
-        raise ValueError("t: give the stance time when x0 is given")
+        raise ValueError("t: give the stance time when x0 is given, got t=None")
     p = np.array(p, dtype=float)
     p_sp, p_sa = p.copy(), p.copy()
     p_sp[ip("toe_posterior")] = 0.0

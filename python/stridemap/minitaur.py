@@ -63,9 +63,9 @@ class Minitaur(_core.Minitaur):
             ("mass", mass), ("inertia", inertia), ("hip_spacing", hip_spacing), ("gravity", gravity))}
         args["start_x"] = _finite("start_x", start_x)
         if leg is not None and not isinstance(leg, _core.FiveBarLeg):
-            raise TypeError("leg: expected sm.models.FiveBarLeg")
+            raise TypeError(f"leg: expected sm.models.FiveBarLeg, got {check.show(leg)} ({type(leg).__name__})")
         if terrain is not None and not isinstance(terrain, _core.Terrain):
-            raise TypeError("terrain: expected sm.models.Terrain")
+            raise TypeError(f"terrain: expected sm.models.Terrain, got {check.show(terrain)} ({type(terrain).__name__})")
         super().__init__(**args, leg=leg if leg is not None else _core.FiveBarLeg(),
                          terrain=terrain if terrain is not None else _core.Terrain())
 
@@ -114,10 +114,12 @@ class VirtualPivot:
                                                      ("theta_td_p", theta_td_p))}
         if self.symmetric:
             if l_a is not None or theta_td_a is not None:
-                raise ValueError("l_a, theta_td_a: given by the symmetry (4.7) when symmetric=True")
+                raise ValueError(f"l_a, theta_td_a: given by the symmetry (4.7) when symmetric=True, got l_a={l_a!r}, "
+                                 f"theta_td_a={theta_td_a!r}")
         else:
             if l_a is None or theta_td_a is None:
-                raise ValueError("l_a, theta_td_a: required when symmetric=False")
+                raise ValueError(f"l_a, theta_td_a: required when symmetric=False, got l_a={l_a!r}, "
+                                 f"theta_td_a={theta_td_a!r}")
             self.values["l_a"] = _finite("l_a", l_a)
             self.values["theta_td_a"] = _finite("theta_td_a", theta_td_a)
         if self.thrust:

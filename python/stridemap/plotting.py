@@ -167,7 +167,7 @@ def plot_trajectory(traj, ax=None, states=None, *, events=True, event_tags=True,
         else:
             raise ValueError(f"states: unknown state {s!r} (known: {names})")
     if not cols:
-        raise ValueError("states: nothing to plot")
+        raise ValueError(f"states: nothing to plot, got {states!r}")
 
     axes = _axes_list(ax)
     own = axes is None

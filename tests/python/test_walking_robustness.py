@@ -78,8 +78,12 @@ def test_gait_choice(sandbox, V):
     check(sandbox, call_choose, V)
 
 
+#: A roll limit: mostly valid (rad, below pi/2 where the legs lie flat), sometimes hostile.
+roll_limit = st.integers(0, 12).flatmap(lambda i: st.floats(0.01, 1.5) if i < 10 else _HOSTILE[i - 10])
+
+
 @settings(max_examples=80, deadline=None, phases=NO_SHRINK)
-@given(a=number, b=number, T=number, xi_limit=number)
+@given(a=number, b=number, T=number, xi_limit=roll_limit)
 def test_pace_roll(sandbox, a, b, T, xi_limit):
     check(sandbox, call_roll, a, b, T, xi_limit, limit=30.0)
 

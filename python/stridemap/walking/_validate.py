@@ -3,9 +3,9 @@
 ValueError naming the arguments."""
 import numpy as np
 
-from .._validate import array, choice, count, flag, nonnegative, number, positive
+from .._validate import array, choice, count, flag, nonnegative, number, positive, show
 
-__all__ = ["positive", "nonnegative", "number", "count", "flag", "choice", "positive_array",
+__all__ = ["positive", "nonnegative", "number", "count", "flag", "choice", "show", "positive_array",
            "real_array", "roll_angle", "arithmetic_errors_as_value_errors"]
 
 
@@ -28,8 +28,8 @@ def roll_angle(name, value):
     no roll the legs can reach; it is most likely an angle in degrees."""
     v = number(name, value, minimum=0.0, exclusive=True)
     if not v < 0.5 * np.pi:
-        raise ValueError(f"{name}: a roll angle in rad, must be < pi/2 (the legs lie flat there), got {v:g}"
-                         f" (in degrees? {v:g} deg is np.radians({v:g}) = {np.radians(v):.4g} rad)")
+        hint = f" (in degrees? {v:g} deg is np.radians({v:g}) = {np.radians(v):.4g} rad)" if v < 90.0 else ""
+        raise ValueError(f"{name}: a roll angle in rad, must be < pi/2 (the legs lie flat there), got {v:g}{hint}")
     return v
 
 
@@ -49,7 +49,15 @@ def arithmetic_errors_as_value_errors(fn):
     import functools
     import inspect
 
-    names = ", ".join(inspect.signature(fn).parameters)
+    signature = inspect.signature(fn)
+    names = ", ".join(signature.parameters)
+
+    def given(args, kwargs):
+        try:
+            bound = signature.bind(*args, **kwargs)
+        except TypeError:
+            return ""
+        return " (" + ", ".join(f"{k}={show(v, 40)}" for k, v in bound.arguments.items()) + ")"
 
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
@@ -57,9 +65,10 @@ def arithmetic_errors_as_value_errors(fn):
             with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
                 out = fn(*args, **kwargs)
         except (OverflowError, ZeroDivisionError, FloatingPointError) as e:
-            raise ValueError(f"{names}: out of the representable range in {fn.__name__} ({e})") from None
+            raise ValueError(f"{names}: out of the representable range in {fn.__name__} ({e})"
+                             f"{given(args, kwargs)}") from None
         if _overflowed(out):
-            raise ValueError(f"{names}: the result of {fn.__name__} is not finite for these arguments "
-                             "(out of the representable range)")
+            raise ValueError(f"{names}: the result of {fn.__name__} is not finite for these arguments"
+                             f"{given(args, kwargs)} (out of the representable range)")
         return out
     return wrapper

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validate import arithmetic_errors_as_value_errors, nonnegative, positive_array
+from ._validate import arithmetic_errors_as_value_errors, nonnegative, positive_array, show
 
 __all__ = ["EnergyCoefficients", "TABLE_A1", "coefficients", "energy_terms", "energy_per_distance",
            "energy_per_cycle", "energy_gradient", "optimal_period"]
@@ -65,7 +65,7 @@ def energy_terms(gait, T, V):
         terms = {"swing": c.C_sw * V / T**2, "up": c.C_up / (V * T**4), "support": c.C_sp * T**2 * V,
                  "body": c.C_body / V + 0.0 * T}
     if not all(np.all(np.isfinite(v)) for v in terms.values()):
-        raise ValueError("T, V: a term of (23) overflows")
+        raise ValueError(f"T, V: a term of (23) overflows for T = {show(T.tolist())} s, V = {show(V.tolist())} m/s")
     return {k: _scalar_or_array(v) for k, v in terms.items()}
 
 
@@ -124,9 +124,9 @@ def optimal_period(gait, V):
     """
     c = coefficients(gait)
     if c.C_sp == 0.0:
-        raise ValueError("gait: C_sp = 0, P decreases with T without bound and has no optimal period")
+        raise ValueError(f"gait: C_sp = 0, P decreases with T without bound and has no optimal period, got {c!r}")
     if c.C_sw == 0.0 and c.C_up == 0.0:
-        raise ValueError("gait: C_sw = C_up = 0, P increases with T and has no optimal period > 0")
+        raise ValueError(f"gait: C_sw = C_up = 0, P increases with T and has no optimal period > 0, got {c!r}")
     V = positive_array("V", V)
     out = np.vectorize(lambda v: _optimal_period_scalar(c, v), otypes=[float])(V)
     return _scalar_or_array(out)

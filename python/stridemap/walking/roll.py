@@ -43,7 +43,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from ._validate import (arithmetic_errors_as_value_errors, count, nonnegative, number, positive, real_array,
-                        roll_angle)
+                        roll_angle, show)
 
 __all__ = ["PaceRoll", "body_roll", "SupportPhase", "simulate_support", "steady_residual", "SteadyWalk",
            "steady_walk", "linear_steady_motion", "max_period_pace", "max_period_pace_linear",
@@ -149,7 +149,7 @@ class PaceRoll:
         """
         r = self.b / self.a
         if r >= 1.0:
-            raise ValueError("p2: b / a >= 1, the supporting legs have no balance angle")
+            raise ValueError(f"p2: b / a = {r:g} >= 1, the supporting legs have no balance angle (p2 = {self.p2:g} m)")
         return float(np.arcsin(r))
 
     @classmethod
@@ -185,7 +185,7 @@ def body_roll(t, T, xi2_max=0.0):
     T = positive("T", T)
     xi2_max = nonnegative("xi2_max", xi2_max)
     if xi2_max > 0.1:
-        raise ValueError("xi2_max: (A16) requires xi2_max < 0.1 rad")
+        raise ValueError(f"xi2_max: (A16) requires xi2_max < 0.1 rad, got {xi2_max:g}")
     return _body_roll(real_array("t", t), T, xi2_max)
 
 
@@ -214,7 +214,7 @@ def _linear_rhs(a, b):
 
 def _nonlinear_rhs(model, T, xi2_max):
     if xi2_max > 0.1:
-        raise ValueError("xi2_max: (A16) requires xi2_max < 0.1 rad")
+        raise ValueError(f"xi2_max: (A16) requires xi2_max < 0.1 rad, got {xi2_max:g}")
 
     def rhs(t, y):
         xi2, _, xi2dd = _body_roll(t, T, xi2_max)
@@ -228,7 +228,7 @@ def _model_ab(model):
     try:
         a, b = model
     except (TypeError, ValueError):
-        raise TypeError("model: expected a PaceRoll or a pair (a, b) of the linear model (8)") from None
+        raise TypeError(f"model: expected a PaceRoll or a pair (a, b) of the linear model (8), got {show(model)}") from None
     return nonnegative("a", a), positive("b", b)
 
 
@@ -252,7 +252,7 @@ def simulate_support(model, xi0, xid0, T, xi2_max=0.0, duration=None, fall_angle
     else:
         rhs = _linear_rhs(*_model_ab(model))
         if xi2_max:
-            raise ValueError("xi2_max: the linear model (8) assumes xi2_max = 0")
+            raise ValueError(f"xi2_max: the linear model (8) assumes xi2_max = 0, got {xi2_max:g}")
 
     def fall(t, y):
         return abs(y[0]) - fall_angle
@@ -362,7 +362,7 @@ def steady_walk(model, T, xi2_max=0.0):
 
     v_lo, v_hi = 0.0, max(float(linear_steady_motion(a, b, T, 0.0)[1]), 1e-3)
     if mid_rate(v_lo) >= 0.0:
-        raise ValueError("model: the supporting legs do not swing back (b must pull them inwards)")
+        raise ValueError(f"model: the supporting legs do not swing back (b must pull them inwards), got {show(model)}")
     for _ in range(60):
         if mid_rate(v_hi) > 0.0:
             break

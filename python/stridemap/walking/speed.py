@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validate import arithmetic_errors_as_value_errors, positive, positive_array, real_array
+from ._validate import arithmetic_errors_as_value_errors, positive, positive_array, real_array, show
 
 __all__ = [
     "walking_speed", "swing_trajectory", "SwingTrajectory", "peak_swing_acceleration", "swing_torque",
@@ -105,7 +105,7 @@ def max_stride(U_limit, J, l, T):
     with np.errstate(over="ignore"):
         out = U * l * T**2 / (48.0 * J)
     if not np.all(np.isfinite(out)):
-        raise ValueError("T: the stride bound U_limit l T^2 / (48 J) overflows")
+        raise ValueError(f"T: the stride bound U_limit l T^2 / (48 J) overflows for T = {show(T.tolist())} s")
     return float(out) if out.ndim == 0 else out
 
 
