@@ -71,14 +71,14 @@ def _vector(name, value, n, why):
     return a
 
 
-def _system(A, C=None, E=None):
-    """A, C and E checked against each other: (A, C, E, n, k, m)."""
+def _system(A, C, E, *, actuated=True):
+    """A, C and E checked against each other: (A, C, E, n, k, m); no C when not ``actuated``."""
     A = _mass_matrix(A)
     n = A.shape[0]
-    if C is not None:
+    if actuated:
         C = _matrix("C", C, n, None, why=" (one row per coordinate of A)")
     E = _constraints(E, n)
-    return A, C, E, n, (None if C is None else C.shape[1]), E.shape[0]
+    return A, C, E, n, (C.shape[1] if actuated else None), E.shape[0]
 
 
 def accelerations(A, C, u, g, E, h):
@@ -90,7 +90,7 @@ def accelerations(A, C, u, g, E, h):
 
 
 def projector(A, E):
-    A, _, E, *_ = _system(A, None, E)
+    A, _, E, *_ = _system(A, None, E, actuated=False)
     return _constrained.projector(A, E)
 
 

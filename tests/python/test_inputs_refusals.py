@@ -224,6 +224,17 @@ def test_constrained_shapes_are_checked_by_name(kw, name, shown):
         sm.constrained.accelerations(**args)
 
 
+@pytest.mark.parametrize("call", [
+    lambda: sm.constrained.accelerations(A, None, U, G, E, H),
+    lambda: sm.constrained.minimum_norm_torque(A, None, G, E, H, np.zeros(3)),
+    lambda: sm.constrained.reduced_equation(A, None, G, E, np.zeros(3)),
+], ids=["accelerations", "minimum_norm_torque", "reduced_equation"])
+def test_constrained_C_none_is_a_type_error_naming_C(call):
+    # C = None passed the Python check and reached pybind11's signature dump
+    with pytest.raises(TypeError, match=r"^C: expected an array of real numbers, got None"):
+        call()
+
+
 def test_constrained_without_constraints_takes_an_empty_E():
     # m = 0 given as [] (it was "E: expected m x 3, got 0 x 1"): xdd = A^-1 (C u + g)
     xdd, f = sm.constrained.accelerations(A, C, U, G, [], [])

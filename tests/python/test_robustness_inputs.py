@@ -225,7 +225,7 @@ def test_constrained(sandbox, what, data):
     names = FUNCTIONS[what]
     valid = {k: st.just(nominal[k]) for k in names}
     kw, bad = data.draw(draw_call(valid, {k: _bad_array(nominal[k], k) for k in names}, p_invalid=0.8))
-    if what == "complement_basis" and bad == "E" and np.shape(kw["E"]) == (2, 2):
+    if what == "complement_basis" and bad == "E" and isinstance(kw["E"], np.ndarray) and kw["E"].shape == (2, 2):
         bad = None      # E a column short is a valid E of two coordinates
     check_refusal(sandbox, call_constrained, what, kw, bad=bad)
 
@@ -289,6 +289,10 @@ def test_plot_axes(sandbox, what, data):
 
 # -- walking criteria (seed 001) ---------------------------------------------------------
 
+def _not_a_list(v):
+    return not isinstance(v, list)
+
+
 WALKING = {
     "max_period_pace": (dict(b=around(7.73), xi_limit=around(math.radians(10))),
                         dict(b=NOT_POSITIVE, xi_limit=NOT_A_ROLL_LIMIT)),
@@ -297,10 +301,11 @@ WALKING = {
     "max_period_pace_linear": (dict(a=around(20.0), b=around(7.73), xi_limit=around(math.radians(10))),
                                dict(a=NOT_POSITIVE, b=NOT_POSITIVE,
                                     xi_limit=st.one_of(NOT_A_ROLL_LIMIT, st.just(0.5)))),   # 0.5 >= b/a
+    # T and V broadcast over arrays: a list of one period is valid for them
     "max_stride": (dict(U_limit=st.one_of(around(1.15), MAGNITUDES), J=around(0.0153), l=around(0.3), T=around(0.8)),
-                   dict(U_limit=NOT_POSITIVE, J=NOT_POSITIVE, l=NOT_POSITIVE, T=NOT_POSITIVE)),
+                   dict(U_limit=NOT_POSITIVE, J=NOT_POSITIVE, l=NOT_POSITIVE, T=NOT_POSITIVE.filter(_not_a_list))),
     "optimal_period": (dict(gait=st.sampled_from(["trot", "pace"]), V=st.one_of(around(0.3), MAGNITUDES)),
-                       dict(gait=st.sampled_from(["crawl", None, 3, "Trot"]), V=NOT_POSITIVE)),
+                       dict(gait=st.sampled_from(["crawl", None, 3, "Trot"]), V=NOT_POSITIVE.filter(_not_a_list))),
     "PaceRoll": ({k: around(v) for k, v in dict(m1=1.02, p1=0.15, J1=0.00765, l1=0.3, m2=6.48, p2=0.0746,
                                                J2=0.027).items()},
                  {**{k: NOT_POSITIVE for k in ("m1", "l1", "m2", "p2")},
@@ -395,7 +400,7 @@ FLIGHT = {
                       dict(gamma_a_bar=NOT_A_LEG_ANGLE, gamma_p_lo_bar=NOT_A_LEG_ANGLE,
                            c=st.one_of(NOT_FINITE, st.sampled_from([1e300, -1e300])))),
     "FactoredMap": (dict(c=st.floats(-1.0, 1.0), posterior=st.sampled_from([None, 0.26])),
-                    dict(c=NOT_FINITE, posterior=NOT_A_LEG_ANGLE)),
+                    dict(c=NOT_FINITE, posterior=NOT_A_LEG_ANGLE.filter(lambda v: v is not None))),   # None: (32)
 }
 
 

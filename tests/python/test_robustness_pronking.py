@@ -166,9 +166,10 @@ def test_steady_gait(sandbox, kw):
 
 def call_design_inertia(k, m, b, d):
     I = sm.models.Pronking.design_inertia(k, m, b, d)
-    # Returned: (28), (1 + sqrt(1 - 2 b^2 / (m k))) m d^2 / 2, finite and >= 0 (0 only when
-    # m d^2 underflows).
-    assert math.isfinite(I) and I >= 0 and (I > 0 or m * d * d < 1e-300), I
+    # Returned: (28), (1 + sqrt(1 - 2 b^2 / (m k))) m d^2 / 2, a finite normal double (an
+    # overflow or underflow of m d^2 is refused), between m d^2 / 2 and m d^2.
+    assert math.isfinite(I) and I >= 2.2250738585072014e-308, I
+    assert 0.5 * m * d * d * (1 - 1e-15) <= I <= m * d * d * (1 + 1e-15) or not math.isfinite(m * d * d), (I, m, d)
     return True
 
 
