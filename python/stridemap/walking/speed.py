@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validate import arithmetic_errors_as_value_errors, positive, positive_array, real_array
+from ._validate import arithmetic_errors_as_value_errors, positive, positive_array, real_array, show
 
 __all__ = [
     "walking_speed", "swing_trajectory", "SwingTrajectory", "peak_swing_acceleration", "swing_torque",
@@ -34,16 +34,28 @@ class SwingTrajectory:
     def angle(self, t):
         c0, c1, c2, c3 = self.coefficients
         t = real_array("t", t)
-        return c0 + t * (c1 + t * (c2 + t * c3))
+        with np.errstate(over="ignore", invalid="ignore"):
+            return _finite_cubic(t, c0 + t * (c1 + t * (c2 + t * c3)))
 
     def velocity(self, t):
         _, c1, c2, c3 = self.coefficients
         t = real_array("t", t)
-        return c1 + t * (2.0 * c2 + 3.0 * t * c3)
+        with np.errstate(over="ignore", invalid="ignore"):
+            return _finite_cubic(t, c1 + t * (2.0 * c2 + 3.0 * t * c3))
 
     def acceleration(self, t):
         _, _, c2, c3 = self.coefficients
-        return 2.0 * c2 + 6.0 * c3 * real_array("t", t)
+        t = real_array("t", t)
+        with np.errstate(over="ignore", invalid="ignore"):
+            return _finite_cubic(t, 2.0 * c2 + 6.0 * c3 * t)
+
+
+def _finite_cubic(t, value):
+    """The cubic's value, or ValueError naming t where it overflows (|t| far beyond T0)."""
+    if not np.all(np.isfinite(value)):
+        raise ValueError(f"t: the swing cubic overflows at t = {t[~np.isfinite(value)].ravel()[0]:g} s "
+                         "(the swing lasts T0)")
+    return value
 
 
 @arithmetic_errors_as_value_errors
@@ -93,7 +105,7 @@ def max_stride(U_limit, J, l, T):
     with np.errstate(over="ignore"):
         out = U * l * T**2 / (48.0 * J)
     if not np.all(np.isfinite(out)):
-        raise ValueError("T: the stride bound U_limit l T^2 / (48 J) overflows")
+        raise ValueError(f"T: the stride bound U_limit l T^2 / (48 J) overflows for T = {show(T.tolist())} s")
     return float(out) if out.ndim == 0 else out
 
 
