@@ -245,7 +245,15 @@ class ReturnMap:
             if samples >= max_samples:
                 raise ValueError(f"max_samples: {strides} strides from z0 need more than "
                                  f"max_samples = {max_samples} samples at dense_dt = {dense_dt:g} s")
-            ev, (t, x, ph) = self._map.trajectory(z, alpha, dense_dt, max_samples - samples)
+            try:
+                ev, (t, x, ph) = self._map.trajectory(z, alpha, dense_dt, max_samples - samples)
+            except ValueError as err:
+                if "max_samples" not in str(err):
+                    raise
+                # the core was given what is left of the budget: report the call's limit
+                raise ValueError(f"max_samples: {strides} strides from z0 need more than max_samples = "
+                                 f"{max_samples} samples at dense_dt = {dense_dt:g} s (stride {len(zs)} "
+                                 f"ran out after {samples} samples); use a larger dense_dt or max_samples") from None
             samples += len(t)
             t = np.asarray(t) + t_off
             x = np.array(x)

@@ -312,8 +312,6 @@ def test_a_corrupt_state_is_a_value_error_naming_the_model(cls, state, why):
 
 # -- cases left to the owners of other modules (strict: these fail once fixed) ------------
 
-@pytest.mark.xfail(strict=True, reason="return_map.py passes the remaining sample budget to each stride's "
-                                       "trajectory and the core reports that as the limit (issue 20, item 12)")
 def test_simulate_reports_the_real_sample_limit():
     P = sm.ReturnMap(sm.models.Bounding(), sm.policies.FixedTouchdown(anterior=BOUNDING_TD[0], posterior=BOUNDING_TD[1]))
     with pytest.raises(ValueError, match=r"max_samples = 1000\b"):
