@@ -34,12 +34,15 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_strides import (  # noqa: E402  (also puts stridemap on the path)
+    MAX_LOAD,
     OtherLoad,
     after_run,
     fmt_time,
+    load_banner,
     log,
     machine_info,
     max_err,
+    require_idle,
     sm,
     timed,
     timed_for,
@@ -208,7 +211,8 @@ def fmt_counts(counts, n):
 def render(results):
     s, m = results["settings"], results["machine"]
     head = ("quantity", "C++ dop853", "C++ CVODES", "CVODES / dop853", "error dop853", "error CVODES")
-    lines = ["| " + " | ".join(head) + " |", "|" + "|".join([":---"] + ["---:"] * (len(head) - 1)) + "|"]
+    lines = [load_banner(m, results["after"]), ""]
+    lines += ["| " + " | ".join(head) + " |", "|" + "|".join([":---"] + ["---:"] * (len(head) - 1)) + "|"]
 
     def add(*cells):
         lines.append("| " + " | ".join(str(c) for c in cells) + " |")
@@ -284,7 +288,10 @@ def main(argv=None):
     ap.add_argument("--json", metavar="FILE", help="also write every sample and setting to FILE")
     ap.add_argument("--basin-samples", type=int, metavar="N",
                     help=f"samples of the basin run (default {FULL.basin_samples:,}; {QUICK.basin_samples:,} with --quick)")
+    ap.add_argument("--allow-load", action="store_true",
+                    help=f"measure even when the 1-minute load is >= {MAX_LOAD} (the results are then marked)")
     args = ap.parse_args(argv)
+    load = require_idle(args.allow_load, "bench_models.py")
     settings = QUICK if args.quick else FULL
     if args.basin_samples is not None:
         if args.basin_samples < 1:
@@ -295,7 +302,7 @@ def main(argv=None):
     for integrator in INTEGRATORS:   # fail early on a build without one of them
         sm.ReturnMap(sm.models.SLIP(), sm.policies.FixedTouchdown(angle=0.3), integrator=integrator)
 
-    results = dict(quick=args.quick, settings=asdict(settings), machine=machine_info())
+    results = dict(quick=args.quick, settings=asdict(settings), machine=machine_info() | load)
     results["models"] = {name: bench_model(name, settings) for name in MODELS}
     results["continuation"] = bench_continuation(settings)
     results["basin"] = bench_basin(settings)

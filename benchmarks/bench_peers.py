@@ -71,18 +71,22 @@ except ImportError:  # pragma: no cover - benchmark-only dependency
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_strides import (  # noqa: E402  (also puts stridemap and tests.reference on the path)
+    MAX_LOAD,
     TOUCHDOWN,
     Z_STAR,
     OtherLoad,
     batch_states,
     core_build,
+    load_banner,
     max_err,
     machine_info,
     parallel_baseline,
     ref,
+    require_idle,
     sm,
     summary,
     timed,
+    uptime,
 )
 
 # -- settings -------------------------------------------------------------------------------
@@ -651,7 +655,8 @@ def render(res):
     head = ("backend, setting", "compile (JIT)", "stride P(z)", "stride + DP",
             f"{n} strides, 1 core", "batch mode, 1 core",
             "error P(z)", "error DP (max abs / rel. to max\\|DP\\|)", f"error, {n} strides")
-    lines = ["| " + " | ".join(head) + " |", "|" + "|".join([":---"] + ["---:"] * (len(head) - 1)) + "|"]
+    lines = [load_banner(m, res["after"]), ""]
+    lines += ["| " + " | ".join(head) + " |", "|" + "|".join([":---"] + ["---:"] * (len(head) - 1)) + "|"]
     for r in res["heyoka"]:
         jit = r["jit"]
         lines.append("| " + " | ".join([
@@ -731,7 +736,10 @@ def render(res):
 
 def after_run(machine, other_load):
     after = dict(other_load=other_load, parallel_baseline=parallel_baseline(), core_build=core_build())
+    after["uptime_end"], after["load_end"] = uptime()
     warnings = []
+    if not max(machine.get("load_start", float("nan")), after["load_end"]) < MAX_LOAD:
+        warnings.append("WARNING: " + load_banner(machine, after))
     baselines = (machine["parallel_baseline"], after["parallel_baseline"])
     if min(baselines) < 1.6 or not other_load < 0.1:
         warnings.append(f"WARNING: the machine was busy (other processes used {other_load:.2f} cores on average "
@@ -755,7 +763,10 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="fewer iterations, repeats and states (about 30 s)")
     ap.add_argument("--json", metavar="FILE", help="also write every sample, setting and check to FILE")
+    ap.add_argument("--allow-load", action="store_true",
+                    help=f"measure even when the 1-minute load is >= {MAX_LOAD} (the results are then marked)")
     args = ap.parse_args(argv)
+    load = require_idle(args.allow_load, "bench_peers.py")
     s = QUICK if args.quick else FULL
     t_start = time.perf_counter()
     other_load = OtherLoad()
@@ -768,7 +779,7 @@ def main(argv=None):
         sys.exit("the scipy reference and sm.models.Bounding() have different parameters")
     Z_batch = batch_states(s.batch_n, model)
 
-    machine = machine_info()
+    machine = machine_info() | load
     machine.update(heyoka=hy.__version__, simd=hy.recommended_simd_size())
     res = dict(quick=args.quick, settings=asdict(s), machine=machine)
 

@@ -62,8 +62,8 @@ TOUCHDOWN = (0.20, 0.26)          #: (anterior, posterior) touchdown angles, rad
 SPEED = 1.2                       #: xd fixed in the fixed-point solves, m/s
 TOL = 1e-10                       #: rtol = atol of scipy; the default of sm.ReturnMap (checked)
 TOL_REF = 1e-13                   #: rtol = atol of the reference results
-TIGHT_TOLS = (1e-10, 3e-11, 1e-11, 3e-12, 1e-12, 3e-13)   #: candidates of the tight dop853 setting
-TIGHT_ERROR = 2e-11               #: stride error the tight setting must reach
+TIGHT_TOLS = (1e-10, 3e-11, 1e-11, 3e-12, 1e-12, 3e-13, 1e-13)   #: candidates of the tight dop853 setting
+TIGHT_ERROR = 1e-12               #: stride error the tight setting must reach
 PERTURBATION = 1e-3               #: size of the perturbations around Z_STAR
 FD_STEP = 3e-7                    #: central-difference step of the scipy Jacobian (see README)
 LSQ_TOL = 1e-10                   #: xtol = ftol = gtol of least_squares
@@ -73,16 +73,16 @@ DEFAULT_INTEGRATOR = "dop853"     #: the integrator of sm.ReturnMap(model, polic
 
 #: The project's targets (for the default integrator unless stated), shown beside the results.
 TARGETS = dict(
-    stride=10e-6,                 #: s, default settings
+    stride=12e-6,                 #: s, default settings (faster than heyoka's compiled stances)
     stride_error=3e-9,
-    stride_tight=28.6e-6,         #: s, heyoka's stride at tol = 2.2e-16 (bench_peers.py): to beat
-    jacobian=60e-6,               #: s, default settings (heyoka: 170 us)
+    stride_tight=25e-6,           #: s, at a stride error <= TIGHT_ERROR
+    jacobian=40e-6,               #: s, default settings (heyoka, bench_peers.py: about 230 us)
     jacobian_error=1e-8,          #: max |DP - DP_ref| / max |DP_ref|
     fixed_point=1e-3,             #: s
     batch_1=1e5,                  #: strides/s, one thread
     batch_scaling=1.9,            #: 2 threads / 1 thread
     speedup_stride=1000.0,        #: scipy time / C++ time, one stride
-    overhead=3e-6,                #: s, P(z) from Python minus the same call in C++
+    overhead=1e-6,                #: s, P(z) from Python minus the same call in C++
 )
 
 
@@ -427,6 +427,45 @@ def bench_overhead(exe, model, policy, s, integrator=DEFAULT_INTEGRATOR):
 
 
 # -- machine --------------------------------------------------------------------------------
+#: The 1-minute load average (``uptime``) from which timings are not figures to publish: with
+#: two cores, 0.5 means another process had a quarter of the machine on average.
+MAX_LOAD = 0.5
+
+
+def uptime():
+    """``uptime``'s line (its load averages over 1, 5 and 15 minutes) and the 1-minute load."""
+    load1 = os.getloadavg()[0]
+    try:
+        line = subprocess.run(["uptime"], capture_output=True, text=True, timeout=5).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        line = ""
+    return line or "load average: " + ", ".join(f"{x:.2f}" for x in os.getloadavg()), load1
+
+
+def require_idle(allow_load, script):
+    """Prints ``uptime`` and the CPU model; exits unless the 1-minute load is below MAX_LOAD
+    or ``allow_load`` (``--allow-load``) is set, in which case the results are marked."""
+    line, load = uptime()
+    log(f"{script}: CPU {cpu_model()}; uptime: {line}")
+    if load >= MAX_LOAD and not allow_load:
+        sys.exit(f"{script}: refusing to measure: the 1-minute load is {load:.2f} (>= {MAX_LOAD}); timings "
+                 f"taken now are not figures to publish. Re-run on an idle machine, or pass --allow-load to "
+                 f"measure anyway (every table is then marked as measured under load).")
+    return dict(uptime_start=line, load_start=load)
+
+
+def load_banner(machine, after):
+    """The line printed above and below the results: the CPU, ``uptime`` at the start and the
+    end, and a loud mark when either load was MAX_LOAD or more."""
+    loads = (machine.get("load_start", float("nan")), after.get("load_end", float("nan")))
+    text = (f"CPU {machine['cpu']}; uptime at the start: {machine.get('uptime_start', '?')}; at the end: "
+            f"{after.get('uptime_end', '?')}")
+    if not max(loads) < MAX_LOAD:
+        text = (f"**MEASURED UNDER LOAD (1-minute load {loads[0]:.2f} at the start, {loads[1]:.2f} at the end, "
+                f"limit {MAX_LOAD}): NOT FIGURES TO PUBLISH.** " + text)
+    return text
+
+
 def cpu_model():
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
@@ -539,12 +578,15 @@ def after_run(machine, other_load):
     the CPUs (times are then pessimistic, thread scaling unreliable), or when the compiled
     module was replaced while the benchmark ran."""
     after = dict(other_load=other_load, parallel_baseline=parallel_baseline(), core_build=core_build())
+    after["uptime_end"], after["load_end"] = uptime()
     warnings = []
     baselines = (machine["parallel_baseline"], after["parallel_baseline"])
     if min(baselines) < 1.6 or not other_load < 0.1:
         warnings.append(f"WARNING: the machine was busy (other processes used {other_load:.2f} cores on average "
                         f"during the run; hashlib 2-thread baseline {baselines[0]:.2f} before, "
                         f"{baselines[1]:.2f} after): times are pessimistic, the thread scaling is unreliable.")
+    if not max(machine.get("load_start", float("nan")), after["load_end"]) < MAX_LOAD:
+        warnings.append("WARNING: " + load_banner(machine, after))
     if after["core_build"] != machine["core_build"]:
         warnings.append(f"WARNING: the compiled module was replaced during the run (now {after['core_build']}); "
                         "the results mix two builds.")
@@ -611,14 +653,14 @@ def render(results):
         rows += [
             row(f"stride P(z), tight settings (dop853 at rtol = atol = {tight['tol']:g}), time",
                 default_only(fmt_time(tight["stride"]["median"])), "—", "—",
-                f"< {fmt_time(T['stride_tight'])} (heyoka)", tight["stride"]["median"] < T["stride_tight"]),
+                f"≤ {fmt_time(T['stride_tight'])}", tight["stride"]["median"] <= T["stride_tight"]),
             row("error of the tight stride", default_only(fmt_err(tight["stride_error"])), "—", "—",
                 f"≤ {TIGHT_ERROR:g}", tight["reached"]),
         ]
     rows += [
         row("stride + exact DP, default settings, time (scipy: central differences, 11 strides)",
             cells(lambda r: fmt_time(r["jacobian"]["median"])), fmt_time(s["jacobian"]["median"]),
-            speedups("jacobian"), f"≤ {fmt_time(T['jacobian'])} (heyoka 170 µs)",
+            speedups("jacobian"), f"≤ {fmt_time(T['jacobian'])}",
             d and d["jacobian"]["median"] <= T["jacobian"]),
         row("error of DP: max \\|DP − DP_ref\\| / max \\|DP_ref\\|", cells(lambda r: fmt_err(r["jacobian_rel_error"])),
             fmt_err(s["jacobian_rel_error"]), "—", f"≤ {T['jacobian_error']:g}",
@@ -657,7 +699,8 @@ def render(results):
     head = ("quantity", *(LABELS[n] for n in names), "scipy (DOP853)",
             f"speed-up C++ vs scipy ({' / '.join(LABELS[n][4:] for n in names)})", f"target ({DEFAULT_INTEGRATOR})",
             "met")
-    lines = ["| " + " | ".join(head) + " |", "|" + "|".join([":---"] + ["---:"] * (len(head) - 1)) + "|"]
+    lines = [load_banner(m, results["after"]), ""]
+    lines += ["| " + " | ".join(head) + " |", "|" + "|".join([":---"] + ["---:"] * (len(head) - 1)) + "|"]
     lines += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
 
     libs = ", ".join(f"{k} {v}" for k, v in m["libraries"].items()) or "unknown"
@@ -725,7 +768,10 @@ def main(argv=None):
     ap.add_argument("--json", metavar="FILE", help="also write every sample and setting to FILE")
     ap.add_argument("--bench-core", metavar="PATH",
                     help="the bench_core executable (default: the newest build*/bench_core of the repository)")
+    ap.add_argument("--allow-load", action="store_true",
+                    help=f"measure even when the 1-minute load is >= {MAX_LOAD} (the results are then marked)")
     args = ap.parse_args(argv)
+    load = require_idle(args.allow_load, "bench_strides.py")
     settings = QUICK if args.quick else FULL
     exe = find_bench_core(args.bench_core)
     t_start = time.perf_counter()
@@ -737,7 +783,7 @@ def main(argv=None):
     warnings = [w for w in (check_defaults(model, policy, integrators),) if w]
     Z_batch = batch_states(settings.batch_n, model)
     results = dict(quick=args.quick, settings=asdict(settings), targets=TARGETS, integrators=integrators,
-                   machine=machine_info())
+                   machine=machine_info() | load)
     refs = references(model, policy, Z_batch, integrators)
     for integrator in integrators:
         results[integrator] = bench_cpp(integrator, model, policy, settings, Z_batch, refs)
