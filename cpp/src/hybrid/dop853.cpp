@@ -16,6 +16,8 @@ namespace {
 
 constexpr double kEps = std::numeric_limits<double>::epsilon();
 constexpr double kInf = std::numeric_limits<double>::infinity();
+/// log(1e-4): the floor of the previous error norm in the PI controller (dop853.f's facold).
+constexpr double kLogErrFloor = -9.210340371976182;
 
 /// Compile-time unrolled linear combinations of the stages with the constant
 /// coefficients of dop853_tableau.hpp: zero coefficients generate no code, and
@@ -202,7 +204,7 @@ void Dop853Solver::start(OdeProblem& problem, double t0, const double* y0, const
   }
   steps_ = rejected_ = evaluations_ = 0;
   h_last_ = 0.0;
-  err_old_ = 1e-4;
+  log_err_old_ = kLogErrFloor;
   rejected_last_ = dense_ready_ = root_pending_ = fsal_pending_ = false;
   eval(t0, y_.data(), stage(0));
   use_rates_ = nroots_ > 0 && problem.roots_and_rates(t0, y_.data(), stage(0), g_.data(), gd_.data());
@@ -275,13 +277,15 @@ STRIDEMAP_MULTIVERSION void Dop853Solver::take_step() {
       ++rejected_;
       continue;
     }
-    const double fac11 = std::pow(err, expo);
+    // err^expo and err_old^beta by one log and one exp (err = 0 gives log = -inf,
+    // exp = 0, the largest increase, as the powers do).
+    const double log_err = std::log(err);
     if (err <= 1.0) {
-      double fac = fac11 / std::pow(err_old_, ctl_.beta);
+      double fac = std::exp(expo * log_err - ctl_.beta * log_err_old_);
       fac = std::max(1.0 / ctl_.max_factor, std::min(1.0 / ctl_.min_factor, fac / ctl_.safety));
       double h_new = h / fac;
       if (rejected_last_) h_new = std::min(h_new, h);
-      err_old_ = std::max(err, 1e-4);
+      log_err_old_ = std::max(log_err, kLogErrFloor);
       rejected_last_ = false;
       eval(t_ + h, ynew_.data(), stage(12));
       fsal_pending_ = true;
@@ -295,7 +299,7 @@ STRIDEMAP_MULTIVERSION void Dop853Solver::take_step() {
       dense_ready_ = false;
       return;
     }
-    h /= std::min(1.0 / ctl_.min_factor, fac11 / ctl_.safety);
+    h /= std::min(1.0 / ctl_.min_factor, std::exp(expo * log_err) / ctl_.safety);
     rejected_last_ = true;
     ++rejected_;
   }

@@ -108,7 +108,8 @@ class Dop853Solver final : public OdeSolver {
   int dep_ = 0;  ///< components the roots depend on
   bool use_rates_ = false;
 
-  double t_ = 0.0, t_prev_ = 0.0, h_ = 0.0, h_last_ = 0.0, err_old_ = 1e-4;
+  double t_ = 0.0, t_prev_ = 0.0, h_ = 0.0, h_last_ = 0.0;
+  double log_err_old_ = 0.0;  ///< log of the previous accepted step's error norm (at least 1e-4)
   bool rejected_last_ = false, dense_ready_ = false, root_pending_ = false;
   long steps_ = 0, rejected_ = 0, evaluations_ = 0;
   double t_root_ = 0.0;
