@@ -179,6 +179,12 @@ Dop853Solver::Dop853Solver(int n, int nroots, Dop853Controller controller)
 
 void Dop853Solver::eval(double t, const double* y, double* ydot) {
   problem_->rhs(t, y, ydot);
+  problem_->check_rhs(t, y, ydot);
+  ++evaluations_;
+}
+
+void Dop853Solver::eval_unchecked(double t, const double* y, double* ydot) {
+  problem_->rhs(t, y, ydot);
   ++evaluations_;
 }
 
@@ -258,7 +264,9 @@ STRIDEMAP_MULTIVERSION void Dop853Solver::take_step() {
     }
     if (!(h > 16.0 * kEps * std::max(1.0, std::abs(t_)))) raise_step_too_small(h, t_);
     const double t0 = t_;
-    auto f = [this](double t, const double* yy, double* dy) { eval(t, yy, dy); };
+    // Stages 1 to 11 are checked only when the error norm is not finite (a
+    // non-finite stage reaches it); the last stage (12) is checked as it is kept.
+    auto f = [this](double t, const double* yy, double* dy) { eval_unchecked(t, yy, dy); };
     const auto nc = static_cast<std::size_t>(nc_);
     double* yn = ynew_.data();
     double* yt = ytmp_.data();
@@ -271,7 +279,9 @@ STRIDEMAP_MULTIVERSION void Dop853Solver::take_step() {
       default: err = attempt(f, t0, h, y0, yn, yt, K, n, nc, rtol_, atol_); break;
     }
     if (!std::isfinite(err)) {
-      // A non-finite stage: retry with a much smaller step.
+      // The problem's verdict on a non-finite stage first (it may end the
+      // integration); otherwise retry with a much smaller step.
+      for (int s = 1; s < 12; ++s) problem_->check_rhs(t0 + dop853::kC[s] * h, y0, stage(s));
       h *= 0.1;
       rejected_last_ = true;
       ++rejected_;

@@ -145,10 +145,13 @@ STRIDEMAP_MULTIVERSION void variational_rhs(int nx, int nq, int nc, const double
 class PhaseOde final : public OdeProblem {
  public:
   PhaseOde(const HybridSystem& sys, const Phase& phase, const Vec& p, int nc, RunMemory& m,
-           int nroots, double tol, Workspace& ws)
+           int nroots, double tol, Workspace& ws, bool check_in_rhs)
       : ws_(ws),
         sys_(sys),
         phase_(phase),
+        kernel_(phase.field_kernel()),
+        pd_(p.data()),
+        check_in_rhs_(check_in_rhs),
         p_(p),
         m_(m),
         fx_(m.fx),
@@ -161,18 +164,30 @@ class PhaseOde final : public OdeProblem {
         nroots_(nroots),
         tol_(tol) {}
 
-  void rhs(double, const double* y, double* ydot) override {
+  void rhs(double t, const double* y, double* ydot) override {
     ws_.poll();
-    const CRef x(Eigen::Map<const Vec>(y, nx_));
-    VRef xd(Eigen::Map<Vec>(ydot, nx_));
-    phase_.vector_field(x, p_, xd);
-    if (!std::isfinite(xd.sum()))  // any NaN or infinity makes the sum non-finite
-      StrideError::raise(StrideStatus::kIntegratorFailure,
-                         "non-finite vector field in phase " + phase_.name(), "", 0.0, Vec(x));
+    if (kernel_ != nullptr) {
+      kernel_(phase_, y, pd_, ydot);
+    } else {
+      VRef xd(Eigen::Map<Vec>(ydot, nx_));
+      phase_.vector_field(CRef(Eigen::Map<const Vec>(y, nx_)), p_, xd);
+    }
+    if (check_in_rhs_) check_rhs(t, y, ydot);
     if (nc_ > 0) {
+      const CRef x(Eigen::Map<const Vec>(y, nx_));
       phase_.jacobians(x, p_, fx_, fp_);
       variational_rhs(nx_, nq_, nc_, m_.fx.data(), m_.fp.data(), m_.active, m_.Sp, y + nx_, ydot + nx_);
     }
+  }
+
+  /// A non-finite vector field ends the stride (an integrator failure).
+  void check_rhs(double, const double* y, const double* ydot) override {
+    double sum = 0.0;  // any NaN or infinity makes the sum non-finite
+    for (int i = 0; i < nx_; ++i) sum += ydot[i];
+    if (!std::isfinite(sum))
+      StrideError::raise(StrideStatus::kIntegratorFailure,
+                         "non-finite vector field in phase " + phase_.name(), "", 0.0,
+                         Vec(Eigen::Map<const Vec>(y, nx_)));
   }
 
   void roots(double, const double* y, double* g) override {
@@ -263,6 +278,9 @@ class PhaseOde final : public OdeProblem {
   Workspace& ws_;
   const HybridSystem& sys_;
   const Phase& phase_;
+  const Phase::FieldKernel kernel_;
+  const double* pd_;
+  bool check_in_rhs_;  // the SUNDIALS backends do not call check_rhs()
   const CRef p_;  // views built once per phase: Eigen::Ref construction is not free
   RunMemory& m_;
   MRef fx_, fp_;
@@ -616,7 +634,8 @@ class Run {
       for (int j = 0; j < np_; ++j)
         if (!m_.Sp.row(j).isZero(0.0)) m_.active.push_back(j);
     }
-    PhaseOde ode(sys_, ph, m_.p, nc_, m_, nroots, opt_.guard_tol, ws_);
+    PhaseOde ode(sys_, ph, m_.p, nc_, m_, nroots, opt_.guard_tol, ws_,
+                 opt_.integrator != IntegratorKind::kDop853);
     Vec& y = m_.y;
     const double t_limit = t_ + opt_.max_phase_time;
     const double t_stop = std::min(t_limit, t_final_);

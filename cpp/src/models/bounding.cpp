@@ -99,9 +99,8 @@ __attribute__((always_inline)) inline void leg_terms(B::Leg leg, const CRef& x, 
 }
 
 /// The stance vector field (legs on_[0] anterior, on_[1] posterior): one sincos of the pitch serves both legs.
-STRIDEMAP_MULTIVERSION void stance_vector_field(const bool on_[2], const CRef& x, const CRef& p, VRef f) {
-  const double* X = x.data();
-  const double* P = p.data();
+STRIDEMAP_MULTIVERSION void stance_vector_field(const bool on_[2], const double* X, const double* P,
+                                                double* out) {
   double sn, c;
   sincos(X[2], sn, c);
   double Fx = 0.0, Fy = 0.0, M = 0.0;
@@ -112,7 +111,6 @@ STRIDEMAP_MULTIVERSION void stance_vector_field(const bool on_[2], const CRef& x
     Fy += lf.Fy;
     M += lf.M;
   }
-  double* out = f.data();
   out[0] = X[3];
   out[1] = X[4];
   out[2] = X[5];
@@ -165,10 +163,12 @@ class Stance final : public Phase {
  public:
   Stance(std::string name, std::vector<int> guards, bool anterior, bool posterior)
       : Phase(std::move(name), std::move(guards), StrideStatus::kNoLiftoff),
-        on_{anterior, posterior} {}
+        on_{anterior, posterior} {
+    set_field_kernel(&field);
+  }
 
   void vector_field(const CRef& x, const CRef& p, VRef f) const override {
-    stance_vector_field(on_, x, p, f);
+    stance_vector_field(on_, x.data(), p.data(), f.data());
   }
 
   void jacobians(const CRef& x, const CRef& p, MRef fx, MRef fp) const override {
@@ -177,6 +177,9 @@ class Stance final : public Phase {
   int kinematic_rows() const override { return 3; }  // (xd, yd, thetad)
 
  private:
+  static void field(const Phase& phase, const double* x, const double* p, double* f) {
+    stance_vector_field(static_cast<const Stance&>(phase).on_, x, p, f);
+  }
   bool on_[2];
 };
 

@@ -83,7 +83,12 @@ class Dop853Solver final : public OdeSolver {
 
  private:
   double* stage(int s) { return K_.data() + static_cast<std::size_t>(s) * static_cast<std::size_t>(n_); }
+  /// f = rhs(t, y), checked by OdeProblem::check_rhs (the first stage, the last
+  /// stage of an accepted step, the first-step estimate and the dense output).
   void eval(double t, const double* y, double* ydot);
+  /// f = rhs(t, y) unchecked: the inner stages of a step, checked through its
+  /// error norm (take_step).
+  void eval_unchecked(double t, const double* y, double* ydot);
   double initial_step();
   void take_step();
   void build_dense();

@@ -26,6 +26,15 @@ class OdeProblem {
  public:
   virtual ~OdeProblem() = default;
   virtual void rhs(double t, const double* y, double* ydot) = 0;
+  /// Checks a value ydot = rhs(t, y) (e.g. throws for a non-finite vector
+  /// field); the default accepts every value. The native backend calls it on the
+  /// values it keeps (the first and last stage of every step, the dense-output
+  /// stages) and, when a step's error norm is not finite, on every stage of the
+  /// step (with y the step's start); a problem integrated by the native backend
+  /// need not check in rhs().
+  virtual void check_rhs(double t, const double* y, const double* ydot) {
+    (void)t, (void)y, (void)ydot;
+  }
   virtual void roots(double t, const double* y, double* g) = 0;
   /// Root function @p i alone at (t, y); @p scratch has room for every root.
   /// The default evaluates them all.

@@ -36,6 +36,14 @@ class Phase {
 
   /// Vector field f(x, p).
   virtual void vector_field(const CRef& x, const CRef& p, VRef f) const = 0;
+
+  /// A plain function giving the same values as vector_field() on contiguous
+  /// arrays x (nx), p (np) and f (nx), with the phase as its first argument.
+  using FieldKernel = void (*)(const Phase& phase, const double* x, const double* p, double* f);
+  /// The phase's field kernel, or null (the default): the simulator's
+  /// integration loop calls it instead of vector_field() when there is one (no
+  /// virtual call, no Eigen::Ref views per evaluation).
+  FieldKernel field_kernel() const { return field_kernel_; }
   /// Jacobians df/dx (nx x nx) and df/dp (nx x np).
   virtual void jacobians(const CRef& x, const CRef& p, MRef fx, MRef fp) const = 0;
 
@@ -56,7 +64,12 @@ class Phase {
   virtual double guard_curvature_bound(const Guard& g, const CRef& x0, const CRef& p,
                                        double t_max) const;
 
+ protected:
+  /// Declares the field kernel; it must give exactly what vector_field() gives.
+  void set_field_kernel(FieldKernel kernel) { field_kernel_ = kernel; }
+
  private:
+  FieldKernel field_kernel_ = nullptr;
   std::string name_;
   std::vector<int> guards_;
   StrideStatus timeout_status_;
