@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "stridemap/core/multiversion.hpp"
+#include "stridemap/core/sincos.hpp"
 #include "stridemap/hybrid/scalar_root.hpp"
 
 namespace stridemap {
@@ -86,8 +87,9 @@ struct RunMemory {
   Mat Dx, Dp, Sx;
   std::vector<double> t_cross, t_unmask;
   std::vector<std::pair<double, int>> order;
-  // guard bookkeeping of the current phase
-  std::vector<char> masked, reported;
+  // guard bookkeeping of the current phase (idle: an unwatched marker guard)
+  std::vector<char> masked, reported, idle;
+  std::vector<int> trig;  // Guard::trig_state() per slot
   std::vector<double> sign;
   Vec dense;
   bool busy = false;
@@ -204,7 +206,7 @@ class PhaseOde final : public OdeProblem {
     const CRef f(Eigen::Map<const Vec>(ydot, nx_));
     const auto& guards = phase_.guards();
     for (int i = 0; i < nroots_; ++i) {
-      if (i < static_cast<int>(guards.size())) {
+      if (i < static_cast<int>(guards.size()) && !m_.idle[static_cast<std::size_t>(i)]) {
         const auto si = static_cast<std::size_t>(i);
         const Guard& g = sys_.guard(guards[si]);
         double h, hdot;
@@ -224,15 +226,28 @@ class PhaseOde final : public OdeProblem {
     const CRef x(Eigen::Map<const Vec>(y, nx_));
     const CRef f(Eigen::Map<const Vec>(ydot, nx_));
     const auto& guards = phase_.guards();
+    // The guards that share a state angle get its sine and cosine from one sincos.
+    int angle = -1;
+    double sn = 0.0, c = 1.0;
     for (int i = 0; i < nroots_; ++i) {
-      if (i >= static_cast<int>(guards.size())) {
+      if (i >= static_cast<int>(guards.size()) || m_.idle[static_cast<std::size_t>(i)]) {
         g[i] = 1.0;
         gdot[i] = 0.0;
         continue;
       }
       const auto si = static_cast<std::size_t>(i);
+      const Guard& gi = sys_.guard(guards[si]);
       double h, hdot;
-      sys_.guard(guards[si]).value_and_rate(x, p_, f, h, hdot, hx_, hp_);
+      const int a = m_.trig[si];
+      if (a >= 0 && a < nx_) {
+        if (a != angle) {
+          sincos(y[a], sn, c);
+          angle = a;
+        }
+        gi.value_and_rate_trig(x, p_, f, sn, c, h, hdot);
+      } else {
+        gi.value_and_rate(x, p_, f, h, hdot, hx_, hp_);
+      }
       double s = m_.sign[si];
       if (m_.masked[si]) {
         if (s == 0.0) s = h >= 0.0 ? 1.0 : -1.0;  // |h| and d|h|/dt
@@ -265,11 +280,12 @@ class PhaseOde final : public OdeProblem {
   /// Root functions are the signed guard values s h, which fire decreasing
   /// through zero; a masked guard watches s h (|h| while the side of an
   /// "either" guard is unknown) rising through +tol instead. Slots beyond the
-  /// phase's guards are constant.
+  /// phase's guards, and idle markers, are constant.
   double root_value(int i, const CRef& x) const {
     const auto& guards = phase_.guards();
     if (i >= static_cast<int>(guards.size())) return 1.0;
     const auto si = static_cast<std::size_t>(i);
+    if (m_.idle[si]) return 1.0;
     const double h = sys_.guard(guards[si]).value(x, p_);
     const double s = m_.sign[si];
     return m_.masked[si] ? (s == 0.0 ? std::abs(h) : s * h) - tol_ : s * h;
@@ -443,6 +459,8 @@ class Run {
     m_.found.resize(nr);
     m_.reported.resize(nr);
     m_.masked.resize(nr);
+    m_.idle.resize(nr);
+    m_.trig.resize(nr);
     m_.sign.resize(nr);
     m_.t_cross.resize(nr);
     m_.t_unmask.resize(nr);
@@ -527,6 +545,19 @@ class Run {
     m_.p = m_.pp;
   }
 
+  /// Whether guard @p guard is an idle marker in the current phase: a marker
+  /// (Guard::is_marker) that neither ends the stride here nor is acted on by the
+  /// policy, so that its event would only split the phase.
+  bool idle_marker(int guard) const {
+    if (!sys_.guard(guard).is_marker()) return false;
+    if (policy_ && policy_->acts_on(guard)) return false;
+    if (section_ && guard == section_->end_guard()) {
+      const auto& ep = section_->end_phases();
+      if (std::find(ep.begin(), ep.end(), phase_) != ep.end()) return false;
+    }
+    return true;
+  }
+
   /// Computes the guard masks on entering phase_ and returns a guard that fires
   /// at once (or -1).
   int enter_phase() {
@@ -538,7 +569,10 @@ class Run {
     const double tol = opt_.guard_tol;
     int failure = -1, transition = -1;
     for (std::size_t i = 0; i < gl.size(); ++i) {
+      m_.idle[i] = idle_marker(gl[i]) ? 1 : 0;
+      if (m_.idle[i]) continue;
       const Guard& g = sys_.guard(gl[i]);
+      m_.trig[i] = g.trig_state();
       const double h = g.value(m_.x, m_.p);
       if (!std::isfinite(h))
         StrideError::raise(StrideStatus::kInvalidState, "guard '" + g.name() + "' is not finite",
@@ -578,7 +612,7 @@ class Run {
     int failure = -1, transition = -1;
     bool have_f = false;
     for (std::size_t i = 0; i < gl.size(); ++i) {
-      if (m_.masked[i]) continue;
+      if (m_.masked[i] || m_.idle[i]) continue;
       const Guard& g = sys_.guard(gl[i]);
       bool at_zero = m_.reported[i] != 0;
       if (!at_zero) {
@@ -805,6 +839,7 @@ class Run {
     // instant still take precedence in select_fired).
     m_.order.clear();
     for (std::size_t i = 0; i < gl.size(); ++i) {
+      if (m_.idle[i]) continue;
       const Guard& g = sys_.guard(gl[i]);
       m_.order.emplace_back(g.is_failure() ? kInf : ph.guard_curvature_bound(g, m_.x0, m_.p, span),
                             static_cast<int>(i));

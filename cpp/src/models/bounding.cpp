@@ -201,7 +201,7 @@ class Touchdown final : public Guard {
   double value(const CRef& x, const CRef& p) const override {
     double sn, c;
     sincos(x[2], sn, c);
-    return x[1] + sl_.s * p[B::kHipToCom] * sn - p[B::kLegLength] * std::cos(p[sl_.gamma]);
+    return x[1] + sl_.s * p[B::kHipToCom] * sn - p[B::kLegLength] * cos_gamma(p);
   }
   void gradient(const CRef& x, const CRef& p, VRef hx, VRef hp) const override {
     hx.setZero();
@@ -214,10 +214,15 @@ class Touchdown final : public Guard {
   }
   void value_and_rate(const CRef& x, const CRef& p, const CRef& f, double& h, double& hdot, VRef,
                       VRef) const override {
-    const double sL = sl_.s * p[B::kHipToCom];
     double sn, c;
     sincos(x[2], sn, c);
-    h = x[1] + sL * sn - p[B::kLegLength] * std::cos(p[sl_.gamma]);
+    value_and_rate_trig(x, p, f, sn, c, h, hdot);
+  }
+  int trig_state() const override { return 2; }
+  void value_and_rate_trig(const CRef& x, const CRef& p, const CRef& f, double sn, double c,
+                           double& h, double& hdot) const override {
+    const double sL = sl_.s * p[B::kHipToCom];
+    h = x[1] + sL * sn - p[B::kLegLength] * cos_gamma(p);
     hdot = f[1] + sL * c * f[2];
   }
   int target_phase(int from) const override {
@@ -246,6 +251,12 @@ class Touchdown final : public Guard {
   }
 
  private:
+  /// cos(gamma_i) by the inline sincos (the guard is evaluated at every step).
+  double cos_gamma(const CRef& p) const {
+    double sg, cg;
+    sincos(p[sl_.gamma], sg, cg);
+    return cg;
+  }
   B::Leg leg_;
   LegSlots sl_;
 };
@@ -280,9 +291,14 @@ class Liftoff final : public Guard {
   }
   void value_and_rate(const CRef& x, const CRef& p, const CRef& f, double& h, double& hdot, VRef,
                       VRef) const override {
-    const double sL = sl_.s * p[B::kHipToCom];
     double sn, c;
     sincos(x[2], sn, c);
+    value_and_rate_trig(x, p, f, sn, c, h, hdot);
+  }
+  int trig_state() const override { return 2; }
+  void value_and_rate_trig(const CRef& x, const CRef& p, const CRef& f, double sn, double c,
+                           double& h, double& hdot) const override {
+    const double sL = sl_.s * p[B::kHipToCom];
     const double dx = x[0] + sL * c - p[sl_.toe], dy = x[1] + sL * sn;
     const double l = std::sqrt(dx * dx + dy * dy);
     h = p[B::kLegLength] - l;

@@ -37,12 +37,13 @@ class CoordinateGuard : public Guard {
 };
 
 /// Apex: h = x[i], the vertical velocity, fires at the top of a flight (+ to -). It
-/// keeps the phase and the state: a no-op unless it ends the stride (a section's end
-/// guard).
+/// keeps the phase and the state: a marker (Guard::is_marker), watched only where it
+/// ends the stride (a section's end guard) or a policy acts on it.
 class ApexGuard final : public CoordinateGuard {
  public:
   ApexGuard(std::string name, int vertical_velocity) : CoordinateGuard(std::move(name), vertical_velocity) {}
   int target_phase(int from) const override { return from; }
+  bool is_marker() const override { return true; }
 };
 
 /// Ground contact of a point that must stay above the ground: h = x[i], its height,
@@ -85,9 +86,14 @@ class BodyPointGroundGuard final : public Guard {
   }
   void value_and_rate(const CRef& x, const CRef& p, const CRef& f, double& h, double& hdot, VRef,
                       VRef) const override {
-    const double sd = s_ * p[d_];
     double sn, c;
     sincos(x[th_], sn, c);
+    value_and_rate_trig(x, p, f, sn, c, h, hdot);
+  }
+  int trig_state() const override { return th_; }
+  void value_and_rate_trig(const CRef& x, const CRef& p, const CRef& f, double sn, double c,
+                           double& h, double& hdot) const override {
+    const double sd = s_ * p[d_];
     h = x[y_] + sd * sn - (ground_ ? ground_(x[0] + sd * c) : 0.0);
     hdot = f[y_] + sd * c * f[th_];
   }

@@ -1,6 +1,7 @@
 #pragma once
 /// @file
 /// Guards: the threshold functions h(x, p) whose zero crossing ends a phase.
+#include <stdexcept>
 #include <string>
 
 #include "stridemap/core/errors.hpp"
@@ -31,6 +32,13 @@ class Guard {
   CrossingDirection direction() const { return direction_; }
   StrideStatus failure() const { return failure_; }
   bool is_failure() const { return failure_ != StrideStatus::kOk; }
+  /// Whether this is a marker: a guard whose event changes nothing (its target is
+  /// the phase it fires in and its reset the identity), such as a flight apex. The
+  /// simulator watches a marker only where a section ends at it or the policy acts
+  /// on it; elsewhere its event would only split the phase. A no-op guard that
+  /// splits a phase on purpose (to restart the integrator past a kink of the
+  /// vector field) is not a marker. Default: false.
+  virtual bool is_marker() const { return false; }
 
   /// Guard value h(x, p).
   virtual double value(const CRef& x, const CRef& p) const = 0;
@@ -46,6 +54,18 @@ class Guard {
     h = value(x, p);
     gradient(x, p, hx, hp);
     hdot = hx.dot(f);
+  }
+  /// The index of a state angle (e.g. a pitch) whose sine and cosine
+  /// value_and_rate_trig() takes, or -1 (the default) when the guard has no such
+  /// form. The simulator then evaluates sin and cos of that angle once for all the
+  /// guards of a phase that share it.
+  virtual int trig_state() const { return -1; }
+  /// value_and_rate() given sn = sin(x[trig_state()]) and c = cos(x[trig_state()]);
+  /// called only for a guard whose trig_state() is >= 0, which overrides it.
+  virtual void value_and_rate_trig(const CRef& x, const CRef& p, const CRef& f, double sn, double c,
+                                   double& h, double& hdot) const {
+    (void)x, (void)p, (void)f, (void)sn, (void)c, (void)h, (void)hdot;
+    throw std::logic_error("guard '" + name_ + "' has no trigonometric form (trig_state() < 0)");
   }
   /// Phase entered when this guard fires while in phase @p from (-1 for failures).
   virtual int target_phase(int from) const = 0;
