@@ -445,10 +445,11 @@ Bounding::Bounding(const Parameters& q) {
   fall_a_ = add_guard(std::make_unique<BodyPointGroundGuard>("hip_anterior_ground", 1, 2, kHipToCom, +1));
   fall_p_ = add_guard(std::make_unique<BodyPointGroundGuard>("hip_posterior_ground", 1, 2, kHipToCom, -1));
   fall_c_ = add_guard(std::make_unique<BodyPointGroundGuard>("com_ground", 1, 2, kHipToCom, 0));
-  auto bound = [](const Guard& g, const CRef& x0, const CRef& p, double) {
+  const Guard* apex = &guard(apex_);  // compared by address: the bound runs in every flight
+  auto bound = [apex](const Guard& g, const CRef& x0, const CRef& p, double) {
     // Along the ballistic flow y'' = -g and theta'' = 0, so for h = y + s L sin(theta)
     // |h''| = |-g - s L thetad^2 sin(theta)| <= g + L thetad^2; the apex guard is linear.
-    if (g.name() == "apex") return 0.0;
+    if (&g == apex) return 0.0;
     return p[kGravity] + p[kHipToCom] * x0[5] * x0[5];
   };
   const std::vector<int> falls{fall_a_, fall_p_, fall_c_};

@@ -150,10 +150,11 @@ Slip::Slip(double mass, double stiffness, double leg_length, double gravity) {
   liftoff_ = add_guard(std::make_unique<Liftoff>());
   apex_ = add_guard(std::make_unique<ApexGuard>("apex", 3));
   fall_ = add_guard(std::make_unique<GroundGuard>("fall", 1));
-  auto bound = [](const Guard& g, const CRef&, const CRef& p, double) {
+  const Guard* apex = &guard(apex_);  // compared by address: the bound runs in every flight
+  auto bound = [apex](const Guard& g, const CRef&, const CRef& p, double) {
     // |h''| along the ballistic flow: touchdown and fall guards are y(t) (|y''| = g);
     // the apex guard yd(t) is linear.
-    return g.name() == "apex" ? 0.0 : p[kGravity];
+    return &g == apex ? 0.0 : p[kGravity];
   };
   add_phase(std::make_unique<BallisticFlight>("flight", std::vector<int>{touchdown_, apex_, fall_},
                                               2, kGravity, bound));
