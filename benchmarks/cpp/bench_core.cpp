@@ -11,9 +11,13 @@
 // computation as this executable.
 //
 //   bench_core [--quick] [--only dop853|cvodes|arkode] [--iters N] [--repeats R]
+//              [--model bounding|pronking]
 //
 // --iters is the number of dop853 stride calls per repeat (the Jacobian loop makes a
 // quarter of it, the SUNDIALS backends a twentieth); --repeats the number of repeats.
+// --model pronking times the controlled pronk instead (seed 000: PronkPitchControl at
+// 0.8 m/s and 0.29 m apex height, the default gains, on the apex section, from the
+// steady gait of tests/cpp/pronking_cases.hpp), for its P+DP / P ratio.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -27,7 +31,9 @@
 
 #include "stridemap/analysis/return_map.hpp"
 #include "stridemap/control/fixed_controls.hpp"
+#include "stridemap/control/pronk_pitch_control.hpp"
 #include "stridemap/models/bounding.hpp"
+#include "stridemap/models/pronking.hpp"
 
 using namespace stridemap;
 
@@ -52,7 +58,8 @@ const char* name(IntegratorKind k) {
 }
 
 int usage() {
-  std::fprintf(stderr, "usage: bench_core [--quick] [--only dop853|cvodes|arkode] [--iters N] [--repeats R]\n");
+  std::fprintf(stderr, "usage: bench_core [--quick] [--only dop853|cvodes|arkode] [--iters N] [--repeats R] "
+                       "[--model bounding|pronking]\n");
   return 2;
 }
 
@@ -60,7 +67,7 @@ int usage() {
 
 int main(int argc, char** argv) {
   int iters = 2000, repeats = 9;
-  std::string only;
+  std::string only, model_name = "bounding";
   for (int i = 1; i < argc; ++i) {
     const bool has_value = i + 1 < argc;
     if (std::strcmp(argv[i], "--quick") == 0) {
@@ -72,26 +79,41 @@ int main(int argc, char** argv) {
       iters = std::atoi(argv[++i]);
     } else if (std::strcmp(argv[i], "--repeats") == 0 && has_value) {
       repeats = std::atoi(argv[++i]);
+    } else if (std::strcmp(argv[i], "--model") == 0 && has_value) {
+      model_name = argv[++i];
     } else {
       return usage();
     }
   }
-  if (iters < 1 || repeats < 1 || !(only.empty() || only == "dop853" || only == "cvodes" || only == "arkode"))
+  if (iters < 1 || repeats < 1 || !(only.empty() || only == "dop853" || only == "cvodes" || only == "arkode") ||
+      !(model_name == "bounding" || model_name == "pronking"))
     return usage();
 
-  auto model = std::make_shared<Bounding>();
-  auto policy = std::make_shared<FixedControls>(
-      *model, std::vector<std::string>{"touchdown_anterior", "touchdown_posterior"},
-      (Vec(2) << 0.20, 0.26).finished());
-  Vec z(5);
-  z << 0.322965936451375, -0.023206545975564, 1.2, -0.048585848929677, -4.685648620654215;
+  std::shared_ptr<const HybridSystem> model;
+  std::shared_ptr<const StridePolicy> policy;
+  std::shared_ptr<const Section> section;
+  Vec z;
+  if (model_name == "bounding") {
+    auto b = std::make_shared<Bounding>();
+    policy = std::make_shared<FixedControls>(
+        *b, std::vector<std::string>{"touchdown_anterior", "touchdown_posterior"}, (Vec(2) << 0.20, 0.26).finished());
+    section = b->anterior_touchdown_section();
+    model = b;
+    z = (Vec(5) << 0.322965936451375, -0.023206545975564, 1.2, -0.048585848929677, -4.685648620654215).finished();
+  } else {
+    auto pr = std::make_shared<Pronking>();
+    policy = std::make_shared<PronkPitchControl>(*pr, PronkingParameters(), PronkControlGains(), true);
+    section = pr->apex_section();
+    model = pr;
+    z = (Vec(6) << 0.2864, -0.0012, 0.7003, 0.0325, 0.1492, 0.1956).finished();
+  }
   std::printf("{");
   bool first = true;
   for (IntegratorKind kind : {IntegratorKind::kDop853, IntegratorKind::kCvodes, IntegratorKind::kArkode}) {
     if (!only.empty() && only != name(kind)) continue;
     SimulationOptions opt;  // the defaults: rtol = atol = 1e-10
     opt.integrator = kind;
-    ReturnMap P(model, policy, model->anterior_touchdown_section(), opt);
+    ReturnMap P(model, policy, section, opt);
     Workspace ws;
     StrideEvaluation ev;
     const Vec& alpha = P.alpha();
