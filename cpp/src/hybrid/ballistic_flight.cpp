@@ -2,12 +2,18 @@
 
 namespace stridemap {
 
-void BallisticFlight::vector_field(const CRef& x, const CRef& p, VRef f) const {
-  for (int i = 0; i < nq_; ++i) {
-    f[i] = x[nq_ + i];
-    f[nq_ + i] = 0.0;
+void BallisticFlight::field(const Phase& phase, const double* x, const double* p, double* f) {
+  const auto& b = static_cast<const BallisticFlight&>(phase);
+  const int nq = b.nq_;
+  for (int i = 0; i < nq; ++i) {
+    f[i] = x[nq + i];
+    f[nq + i] = 0.0;
   }
-  f[nq_ + 1] = -p[ig_];
+  f[nq + 1] = -p[b.ig_];
+}
+
+void BallisticFlight::vector_field(const CRef& x, const CRef& p, VRef f) const {
+  field(*this, x.data(), p.data(), f.data());
 }
 
 void BallisticFlight::jacobians(const CRef&, const CRef&, MRef fx, MRef fp) const {

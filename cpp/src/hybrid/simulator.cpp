@@ -85,11 +85,12 @@ struct RunMemory {
   // closed-form phases
   Vec x0, xt, ft, hxt, hpt;
   Mat Dx, Dp, Sx;
-  std::vector<double> t_cross, t_unmask;
+  std::vector<double> t_cross, t_unmask, bound, v0, dv0;
   std::vector<std::pair<double, int>> order;
   // guard bookkeeping of the current phase (idle: an unwatched marker guard)
   std::vector<char> masked, reported, idle;
   std::vector<int> trig;  // Guard::trig_state() per slot
+  std::vector<const Guard*> guard;  // the guard of each slot
   std::vector<double> sign;
   Vec dense;
   bool busy = false;
@@ -208,7 +209,7 @@ class PhaseOde final : public OdeProblem {
     for (int i = 0; i < nroots_; ++i) {
       if (i < static_cast<int>(guards.size()) && !m_.idle[static_cast<std::size_t>(i)]) {
         const auto si = static_cast<std::size_t>(i);
-        const Guard& g = sys_.guard(guards[si]);
+        const Guard& g = *m_.guard[si];
         double h, hdot;
         g.value_and_rate(x, p_, f, h, hdot, hx_, hp_);
         double s = m_.sign[si];
@@ -236,7 +237,7 @@ class PhaseOde final : public OdeProblem {
         continue;
       }
       const auto si = static_cast<std::size_t>(i);
-      const Guard& gi = sys_.guard(guards[si]);
+      const Guard& gi = *m_.guard[si];
       double h, hdot;
       const int a = m_.trig[si];
       if (a >= 0 && a < nx_) {
@@ -268,7 +269,7 @@ class PhaseOde final : public OdeProblem {
     const auto si = static_cast<std::size_t>(i);
     m_.masked[si] = 0;
     if (m_.sign[si] == 0.0) {
-      const double h = sys_.guard(phase_.guards()[si]).value(CRef(Eigen::Map<const Vec>(y, nx_)), p_);
+      const double h = m_.guard[si]->value(CRef(Eigen::Map<const Vec>(y, nx_)), p_);
       m_.sign[si] = h > 0.0 ? 1.0 : -1.0;
     }
     return true;
@@ -286,7 +287,7 @@ class PhaseOde final : public OdeProblem {
     if (i >= static_cast<int>(guards.size())) return 1.0;
     const auto si = static_cast<std::size_t>(i);
     if (m_.idle[si]) return 1.0;
-    const double h = sys_.guard(guards[si]).value(x, p_);
+    const double h = m_.guard[si]->value(x, p_);
     const double s = m_.sign[si];
     return m_.masked[si] ? (s == 0.0 ? std::abs(h) : s * h) - tol_ : s * h;
   }
@@ -461,9 +462,13 @@ class Run {
     m_.masked.resize(nr);
     m_.idle.resize(nr);
     m_.trig.resize(nr);
+    m_.guard.resize(nr);
     m_.sign.resize(nr);
     m_.t_cross.resize(nr);
     m_.t_unmask.resize(nr);
+    m_.bound.resize(nr);
+    m_.v0.resize(nr);
+    m_.dv0.resize(nr);
     if (m_.order.capacity() < nr) m_.order.reserve(nr);
     if (m_.active.capacity() < static_cast<std::size_t>(np_)) m_.active.reserve(static_cast<std::size_t>(np_));
   }
@@ -570,6 +575,7 @@ class Run {
     int failure = -1, transition = -1;
     for (std::size_t i = 0; i < gl.size(); ++i) {
       m_.idle[i] = idle_marker(gl[i]) ? 1 : 0;
+      m_.guard[i] = &sys_.guard(gl[i]);
       if (m_.idle[i]) continue;
       const Guard& g = sys_.guard(gl[i]);
       m_.trig[i] = g.trig_state();
@@ -772,23 +778,29 @@ class Run {
     push_sample(t1, y.head(nx_));
   }
 
+  /// Guard slot i of a closed-form phase at time tau from the phase start: its
+  /// value h and rate dh/dt along the flow from m_.x0 (the state at tau in m_.xt).
+  void guard_along_flow(const Phase& ph, const Guard& g, double tau, double& h, double& hdot) {
+    ph.flow(tau, m_.x0, m_.p, m_.xt);
+    if (const Phase::FieldKernel kernel = ph.field_kernel())
+      kernel(ph, m_.xt.data(), m_.p.data(), m_.ft.data());
+    else
+      ph.vector_field(m_.xt, m_.p, m_.ft);
+    g.value_and_rate(m_.xt, m_.p, m_.ft, h, hdot, m_.hxt, m_.hpt);
+  }
+
   /// The first time in [0, t_b] (from the phase start) at which guard slot i of
-  /// a closed-form phase fires, +inf if none; also records when a masked guard
-  /// unmasks (t_unmask).
-  double closed_form_crossing(std::size_t i, double t_b) {
+  /// a closed-form phase fires, +inf if none, given the bound @p M of |h''| along
+  /// the flow and, unless NaN, the signed value @p v0 and rate @p dv0 at the
+  /// phase start; also records when a masked guard unmasks (t_unmask).
+  double closed_form_crossing(std::size_t i, double t_b, double M, double v0, double dv0) {
     const Phase& ph = sys_.phase(phase_);
     const Guard& g = sys_.guard(ph.guards()[i]);
-    // Views built once: Eigen::Ref construction is not free.
-    const CRef x0(m_.x0), p(m_.p), xt_in(m_.xt), ft_in(m_.ft);
-    VRef xt(m_.xt), ft(m_.ft), hxt(m_.hxt), hpt(m_.hpt);
-    const double M = ph.guard_curvature_bound(g, x0, p, t_b);
     // The guard fires when s h decreases through zero (sign from enter_phase).
     double s = m_.sign[i];
     auto F = [&](double tau, double& v, double& dv) {
-      ph.flow(tau, x0, p, xt);
-      ph.vector_field(xt_in, p, ft);
       double h, hdot;
-      g.value_and_rate(xt_in, p, ft_in, h, hdot, hxt, hpt);
+      guard_along_flow(ph, g, tau, h, hdot);
       v = s * h;
       dv = s * hdot;
     };
@@ -797,10 +809,8 @@ class Run {
       // Wait until s h (|h| for an "either" guard at zero) has risen above guard_tol.
       const double s_mask = s;
       auto G = [&](double tau, double& v, double& dv) {
-        ph.flow(tau, x0, p, xt);
-        ph.vector_field(xt_in, p, ft);
         double h, hdot;
-        g.value_and_rate(xt_in, p, ft_in, h, hdot, hxt, hpt);
+        guard_along_flow(ph, g, tau, h, hdot);
         const double sg = s_mask == 0.0 ? (h >= 0.0 ? 1.0 : -1.0) : s_mask;
         v = opt_.guard_tol - sg * h;
         dv = -sg * hdot;
@@ -811,13 +821,14 @@ class Run {
       m_.t_unmask[i] = start;
       if (!std::isfinite(start)) return kInf;
       if (s == 0.0) {
-        ph.flow(start, x0, p, xt);
-        s = g.value(xt_in, p) >= 0.0 ? 1.0 : -1.0;
+        ph.flow(start, m_.x0, m_.p, m_.xt);
+        s = g.value(m_.xt, m_.p) >= 0.0 ? 1.0 : -1.0;
         m_.sign[i] = s;
       }
+      v0 = dv0 = std::numeric_limits<double>::quiet_NaN();
     }
-    double v, dv;
-    F(start, v, dv);
+    double v = v0, dv = dv0;
+    if (std::isnan(v) || std::isnan(dv)) F(start, v, dv);
     return v > 0.0 ? first_zero(F, start, t_b, M, 1e-14, 400, v, dv) : start;
   }
 
@@ -832,23 +843,39 @@ class Run {
     std::fill(m_.t_unmask.begin(), m_.t_unmask.end(), 0.0);
     // Only the first crossing matters, so each guard is searched up to the
     // earliest crossing found so far (a crossing at that very instant still
-    // counts). The transition guards go first, those of least curvature first:
-    // they are the cheapest to locate (a linear guard in one Newton step) and
-    // bound the horizon of the rest, which a lower-bound parabola then mostly
-    // rules out at once; the failure guards follow (failure guards at the same
-    // instant still take precedence in select_fired).
+    // counts). The transition guards go first, the one expected first first: by
+    // the earliest crossing that the lower-bound parabola of first_zero allows
+    // from the phase start (F + F' s - M s^2 / 2 with F, F' the signed value and
+    // rate and M the curvature bound; the exact time of a linear guard), so that
+    // it bounds the horizon of the rest, which that parabola then mostly rules
+    // out at once; masked guards follow, then the failure guards (failure guards
+    // at the same instant still take precedence in select_fired).
     m_.order.clear();
     for (std::size_t i = 0; i < gl.size(); ++i) {
+      m_.v0[i] = m_.dv0[i] = std::numeric_limits<double>::quiet_NaN();
       if (m_.idle[i]) continue;
       const Guard& g = sys_.guard(gl[i]);
-      m_.order.emplace_back(g.is_failure() ? kInf : ph.guard_curvature_bound(g, m_.x0, m_.p, span),
-                            static_cast<int>(i));
+      m_.bound[i] = ph.guard_curvature_bound(g, m_.x0, m_.p, span);
+      double key = kInf;
+      if (m_.masked[i]) {
+        key = std::numeric_limits<double>::max();
+      } else if (!g.is_failure()) {
+        double h, hdot;
+        guard_along_flow(ph, g, 0.0, h, hdot);
+        const double v = m_.sign[i] * h, dv = m_.sign[i] * hdot, M = m_.bound[i];
+        m_.v0[i] = v;
+        m_.dv0[i] = dv;
+        const double disc = std::sqrt(dv * dv + 2.0 * M * std::max(v, 0.0));
+        key = v <= 0.0 ? 0.0 : dv < 0.0 ? 2.0 * v / (-dv + disc) : M > 0.0 ? (dv + disc) / M : kInf;
+        key = std::min(key, std::numeric_limits<double>::max() / 2.0);
+      }
+      m_.order.emplace_back(key, static_cast<int>(i));
     }
     std::sort(m_.order.begin(), m_.order.end());
     double t_first = kInf;
     for (const auto& o : m_.order) {
       const auto i = static_cast<std::size_t>(o.second);
-      m_.t_cross[i] = closed_form_crossing(i, std::min(span, t_first));
+      m_.t_cross[i] = closed_form_crossing(i, std::min(span, t_first), m_.bound[i], m_.v0[i], m_.dv0[i]);
       t_first = std::min(t_first, m_.t_cross[i]);
     }
     const double t_end = std::isfinite(t_first) ? t_first : span;

@@ -20,7 +20,9 @@ class BallisticFlight final : public Phase {
       : Phase(std::move(name), std::move(guards), StrideStatus::kNoTouchdown),
         nq_(num_positions),
         ig_(gravity_index),
-        bound_(std::move(bound)) {}
+        bound_(std::move(bound)) {
+    set_field_kernel(&field);
+  }
 
   void vector_field(const CRef& x, const CRef& p, VRef f) const override;
   void jacobians(const CRef& x, const CRef& p, MRef fx, MRef fp) const override;
@@ -33,6 +35,8 @@ class BallisticFlight final : public Phase {
   }
 
  private:
+  /// f = (qdot, 0, -g, 0, ...) on arrays (the field kernel and vector_field()).
+  static void field(const Phase& phase, const double* x, const double* p, double* f);
   int nq_;
   int ig_;
   CurvatureBound bound_;
