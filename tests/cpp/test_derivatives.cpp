@@ -16,6 +16,7 @@
 
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <map>
 #include <memory>
 #include <set>
@@ -596,6 +597,75 @@ TEST_P(ModelDerivatives, GuardGradients) {
   for (const auto& t : mc().transitions) check(t.guard, t.x, t.p, t.label);
   for (int gi = 0; gi < sys().num_guards(); ++gi)
     EXPECT_TRUE(checked.count(gi)) << "guard " << sys().guard(gi).name() << " never checked";
+}
+
+/// The hot path's forms of the vector field and the guards give what the general
+/// forms give: a phase's field kernel the values of vector_field() (bit for bit:
+/// the same arithmetic), jacobians_for_columns() those columns of jacobians(),
+/// variational_product() the product of the Jacobians,
+/// a guard's value_and_rate() its value() and the rate
+/// dh/dx . f of its gradient (checked above against finite differences), and the
+/// trigonometric form value_and_rate_trig() the same from the library's sin and cos.
+TEST_P(ModelDerivatives, HotPathFormsAgreeWithTheGeneralForms) {
+  for (const auto& s : mc().states) {
+    SCOPED_TRACE(s.label);
+    const Phase& ph = sys().phase(s.phase);
+    Vec f(nx());
+    ph.vector_field(s.x, s.p, f);
+    if (ph.field_kernel() != nullptr) {
+      Vec fk = Vec::Constant(nx(), std::numeric_limits<double>::quiet_NaN());
+      ph.field_kernel()(ph, s.x.data(), s.p.data(), fk.data());
+      EXPECT_EQ(fk, f) << "field kernel of phase " << ph.name();
+    }
+    // The Jacobians for a subset of the parameters (every other one, the last
+    // included): those columns as jacobians() gives them, to rounding (1e-13 of
+    // the largest entry: the same derivative arithmetic, other directions).
+    Mat fx(nx(), nx()), fp(nx(), np()), fx_c(nx(), nx()), fp_c = Mat::Zero(nx(), np());
+    ph.jacobians(s.x, s.p, fx, fp);
+    std::vector<int> columns;
+    for (int j = np() - 1; j >= 0; j -= 2) columns.push_back(j);
+    ph.jacobians_for_columns(s.x, s.p, columns, fx_c, fp_c);
+    const double scale = 1.0 + std::max(fx.cwiseAbs().maxCoeff(), fp.cwiseAbs().maxCoeff());
+    EXPECT_LE((fx_c - fx).cwiseAbs().maxCoeff(), 1e-13 * scale) << "df/dx for columns";
+    for (int j : columns)
+      EXPECT_LE((fp_c.col(j) - fp.col(j)).cwiseAbs().maxCoeff(), 1e-13 * scale) << "df/dp column " << j;
+    // The variational product f_x Sx + f_p Sp along 6 columns (rows `columns` of Sp
+    // nonzero), where the phase gives it directly: the product of the Jacobians above,
+    // to rounding (1e-13 of the largest term).
+    const int nc = 6;
+    Mat Sx(nx(), nc), Sp = Mat::Zero(np(), nc), dS(nx(), nc);
+    for (int i = 0; i < nx(); ++i)
+      for (int c = 0; c < nc; ++c) Sx(i, c) = std::sin(1.0 + i + 7.0 * c);  // a fixed, dense S
+    for (int j : columns)
+      for (int c = 0; c < nc; ++c) Sp(j, c) = std::cos(2.0 + j + 5.0 * c);
+    if (ph.variational_product(s.x, s.p, nc, Sx.data(), Sp, columns, dS.data())) {
+      const Mat ref = fx * Sx + fp * Sp;
+      const double sc = 1.0 + (fx.cwiseAbs() * Sx.cwiseAbs() + fp.cwiseAbs() * Sp.cwiseAbs()).maxCoeff();
+      EXPECT_LE((dS - ref).cwiseAbs().maxCoeff(), 1e-13 * sc) << "variational product";
+    }
+    for (int gi : ph.guards()) {
+      const Guard& g = sys().guard(gi);
+      SCOPED_TRACE("guard " + g.name());
+      Vec hx(nx()), hp(np());
+      g.gradient(s.x, s.p, hx, hp);
+      const double h_ref = g.value(s.x, s.p), rate_ref = hx.dot(f);
+      // Rounding of an expression of O(1) terms, rates of O(10) (m/s, rad/s).
+      const double tol_h = 1e-14 * (1.0 + std::abs(h_ref));
+      const double tol_rate = 1e-12 * (1.0 + hx.cwiseAbs().dot(f.cwiseAbs()));
+      double h, hdot;
+      Vec sx(nx()), sp(np());
+      g.value_and_rate(s.x, s.p, f, h, hdot, sx, sp);
+      EXPECT_NEAR(h, h_ref, tol_h);
+      EXPECT_NEAR(hdot, rate_ref, tol_rate);
+      const int a = g.trig_state();
+      if (a >= 0) {
+        ASSERT_LT(a, nx());
+        g.value_and_rate_trig(s.x, s.p, f, std::sin(s.x[a]), std::cos(s.x[a]), h, hdot);
+        EXPECT_NEAR(h, h_ref, tol_h);
+        EXPECT_NEAR(hdot, rate_ref, tol_rate);
+      }
+    }
+  }
 }
 
 TEST_P(ModelDerivatives, ResetJacobians) {

@@ -178,7 +178,12 @@ class PhaseOde final : public OdeProblem {
     if (check_in_rhs_) check_rhs(t, y, ydot);
     if (nc_ > 0) {
       const CRef x(Eigen::Map<const Vec>(y, nx_));
-      phase_.jacobians(x, p_, fx_, fp_);
+      // f_x S_x + f_p S_p as nc directional derivatives where the phase gives them and
+      // there are fewer columns than Jacobian columns to form (nx + active).
+      if (nc_ <= nx_ + static_cast<int>(m_.active.size()) &&
+          phase_.variational_product(x, p_, nc_, y + nx_, m_.Sp, m_.active, ydot + nx_))
+        return;
+      phase_.jacobians_for_columns(x, p_, m_.active, fx_, fp_);
       variational_rhs(nx_, nq_, nc_, m_.fx.data(), m_.fp.data(), m_.active, m_.Sp, y + nx_, ydot + nx_);
     }
   }

@@ -1,5 +1,6 @@
 #include "stridemap/models/bounding.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -119,15 +120,29 @@ STRIDEMAP_MULTIVERSION void stance_vector_field(const bool on_[2], const double*
   out[5] = M / P[B::kInertia];
 }
 
-/// Jacobians of the stance vector field (legs on_[0] anterior, on_[1] posterior).
-STRIDEMAP_MULTIVERSION void stance_jacobians(const bool on_[2], const CRef& x, const CRef& p, MRef fx, MRef fp) {
+constexpr int kNp = 14;  // physical parameters and internal slots
+
+/// Jacobians of the stance vector field (legs on_[0] anterior, on_[1] posterior):
+/// df/dx into fx and the columns @p columns (all, when null) of df/dp into fp (the
+/// other columns are not written).
+STRIDEMAP_MULTIVERSION void stance_jacobians(const bool on_[2], const CRef& x, const CRef& p,
+                                             const std::vector<int>* columns, MRef fx, MRef fp) {
   const double m = p[B::kMass], J = p[B::kInertia], im = 1.0 / m, iJ = 1.0 / J;
+  bool want[kNp];
+  std::fill_n(want, kNp, columns == nullptr);
   set_zero(fx);
-  set_zero(fp);
   // Raw column-major access: fx(r, c) = X[r + c * ldx].
   double* X = fx.data();
   double* P = fp.data();
   const Eigen::Index ldx = fx.outerStride(), ldp = fp.outerStride();
+  if (columns == nullptr) {
+    set_zero(fp);
+  } else {
+    for (int j : *columns) {
+      want[j] = true;
+      std::fill_n(P + j * ldp, kNx, 0.0);
+    }
+  }
   X[0 + 3 * ldx] = X[1 + 4 * ldx] = X[2 + 5 * ldx] = 1.0;
   V2 F = V2::Zero();
   double M = 0.0;
@@ -146,16 +161,19 @@ STRIDEMAP_MULTIVERSION void stance_jacobians(const bool on_[2], const CRef& x, c
     }
     const int pcols[5] = {B::kHipToCom, B::kLegLength, B::kStiffness, sl.tau, sl.toe};
     for (int j = 0; j < 5; ++j) {
+      if (!want[pcols[j]]) continue;
       double* c = P + pcols[j] * ldp;
       c[3] += t.Fp(0, j) * im;
       c[4] += t.Fp(1, j) * im;
       c[5] += t.Mp[j] * iJ;
     }
   }
-  P[3 + B::kMass * ldp] = -F.x() * im * im;
-  P[4 + B::kMass * ldp] = -F.y() * im * im;
-  P[5 + B::kInertia * ldp] = -M * iJ * iJ;
-  P[4 + B::kGravity * ldp] = -1.0;
+  if (want[B::kMass]) {
+    P[3 + B::kMass * ldp] = -F.x() * im * im;
+    P[4 + B::kMass * ldp] = -F.y() * im * im;
+  }
+  if (want[B::kInertia]) P[5 + B::kInertia * ldp] = -M * iJ * iJ;
+  if (want[B::kGravity]) P[4 + B::kGravity * ldp] = -1.0;
 }
 
 /// Stance with one or both legs on the ground (seed eq. 1 with the forces above).
@@ -172,7 +190,11 @@ class Stance final : public Phase {
   }
 
   void jacobians(const CRef& x, const CRef& p, MRef fx, MRef fp) const override {
-    stance_jacobians(on_, x, p, fx, fp);
+    stance_jacobians(on_, x, p, nullptr, fx, fp);
+  }
+  void jacobians_for_columns(const CRef& x, const CRef& p, const std::vector<int>& columns, MRef fx,
+                             MRef fp) const override {
+    stance_jacobians(on_, x, p, &columns, fx, fp);
   }
   int kinematic_rows() const override { return 3; }  // (xd, yd, thetad)
 

@@ -1,6 +1,7 @@
 #include "stridemap/models/minitaur.hpp"
 
 #include <cmath>
+#include <type_traits>
 
 #include "stridemap/core/autodiff.hpp"
 #include "stridemap/hybrid/ballistic_flight.hpp"
@@ -317,6 +318,22 @@ class Stance final : public Phase {
     stance_rhs_t<AD>(sl_, thrust_, s.x, s.p, f);
     ad::jacobian_into(f, 0, fx);
     ad::jacobian_into(f, x.size(), fp);
+  }
+  void jacobians_for_columns(const CRef& x, const CRef& p, const std::vector<int>& columns, MRef fx,
+                             MRef fp) const override {
+    auto f = [this](const auto& xs, const auto& ps, auto& out) {
+      using T = typename std::decay_t<decltype(xs)>::Scalar;
+      stance_rhs_t<T>(sl_, thrust_, xs, ps, out);
+    };
+    ad::column_jacobians(f, x, p, columns, fx, fp);
+  }
+  bool variational_product(const CRef& x, const CRef& p, int nc, const double* Sx, const Mat& Sp,
+                           const std::vector<int>& active, double* dSx) const override {
+    auto f = [this](const auto& xs, const auto& ps, auto& out) {
+      using T = typename std::decay_t<decltype(xs)>::Scalar;
+      stance_rhs_t<T>(sl_, thrust_, xs, ps, out);
+    };
+    return ad::directional_derivatives(f, x, p, nc, Sx, Sp, active, dSx);
   }
 
  private:

@@ -1,6 +1,7 @@
 #include "stridemap/models/pronking.hpp"
 
 #include <cmath>
+#include <type_traits>
 
 #include "stridemap/hybrid/common_guards.hpp"
 #include "stridemap/models/leg_length.hpp"
@@ -49,6 +50,24 @@ class PronkPhase final : public Phase {
     rhs<AD>(s.x, s.p, f);
     ad::jacobian_into(f, 0, fx);
     ad::jacobian_into(f, x.size(), fp);
+  }
+
+  void jacobians_for_columns(const CRef& x, const CRef& p, const std::vector<int>& columns, MRef fx,
+                             MRef fp) const override {
+    auto f = [this](const auto& xs, const auto& ps, auto& out) {
+      using T = typename std::decay_t<decltype(xs)>::Scalar;
+      rhs<T>(xs, ps, out);
+    };
+    ad::column_jacobians(f, x, p, columns, fx, fp);
+  }
+
+  bool variational_product(const CRef& x, const CRef& p, int nc, const double* Sx, const Mat& Sp,
+                           const std::vector<int>& active, double* dSx) const override {
+    auto f = [this](const auto& xs, const auto& ps, auto& out) {
+      using T = typename std::decay_t<decltype(xs)>::Scalar;
+      rhs<T>(xs, ps, out);
+    };
+    return ad::directional_derivatives(f, x, p, nc, Sx, Sp, active, dSx);
   }
 
  private:

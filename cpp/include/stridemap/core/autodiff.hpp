@@ -26,6 +26,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>  // before the AutoDiff module, which does not include it
 #include <unsupported/Eigen/AutoDiff>
@@ -129,6 +130,128 @@ inline void jacobian_into(const VecT<AD>& a, Eigen::Index first, MRef J) {
   for (Eigen::Index i = 0; i < J.rows(); ++i) derivatives_into(a[i], first, J.row(i));
 }
 
+/// Value and first derivatives with respect to exactly N variables, in fixed-size
+/// storage: the loops over the directions have a compile-time trip count (unrolled,
+/// vectorised), where AD loops over a run-time size.
+template <int N>
+using ADN = Eigen::AutoDiffScalar<Eigen::Matrix<double, N, 1>>;
+
+namespace detail {
+
+/// Zero derivatives of @p a: n of them for AD, all N for ADN<N>.
+template <class T>
+void zero_derivatives(T& a, Eigen::Index n) {
+  if constexpr (T::DerType::SizeAtCompileTime == Eigen::Dynamic)
+    a.derivatives().setZero(n);
+  else
+    a.derivatives().setZero();
+}
+
+template <class T, class Rhs>
+void column_jacobians_t(Rhs& rhs, const CRef& x, const CRef& p, const std::vector<int>& columns, MRef fx,
+                        MRef fp) {
+  const Eigen::Index nx = x.size(), np = p.size(), nf = fx.rows();
+  const Eigen::Index n = nx + static_cast<Eigen::Index>(columns.size());
+  VecT<T> xs(nx), ps(np), f(nf);
+  for (Eigen::Index i = 0; i < nx; ++i) {
+    xs[i].value() = x[i];
+    zero_derivatives(xs[i], n);
+    xs[i].derivatives()[i] = 1.0;
+  }
+  for (Eigen::Index j = 0; j < np; ++j) {
+    ps[j].value() = p[j];
+    zero_derivatives(ps[j], n);
+  }
+  for (std::size_t k = 0; k < columns.size(); ++k) {
+    const int j = columns[k];
+    if (j < 0 || j >= np)
+      throw std::logic_error("stridemap::ad: parameter column " + std::to_string(j) + " outside the " +
+                             std::to_string(np) + " parameters");
+    ps[j].derivatives()[nx + static_cast<Eigen::Index>(k)] = 1.0;
+  }
+  rhs(xs, ps, f);
+  for (Eigen::Index i = 0; i < nf; ++i) {
+    const auto& d = f[i].derivatives();
+    const bool constant = d.size() == 0;  // a dynamic AD left without derivatives
+    for (Eigen::Index j = 0; j < nx; ++j) fx(i, j) = constant ? 0.0 : d[j];
+    for (std::size_t k = 0; k < columns.size(); ++k)
+      fp(i, columns[k]) = constant ? 0.0 : d[nx + static_cast<Eigen::Index>(k)];
+  }
+}
+
+template <class T, class Rhs>
+void directional_t(Rhs& rhs, const CRef& x, const CRef& p, int nc, const double* Sx, const Mat& Sp,
+                   const std::vector<int>& active, double* dSx) {
+  const Eigen::Index nx = x.size(), np = p.size();
+  VecT<T> xs(nx), ps(np), f(nx);
+  for (Eigen::Index i = 0; i < nx; ++i) {
+    xs[i].value() = x[i];
+    zero_derivatives(xs[i], nc);
+    for (int c = 0; c < nc; ++c) xs[i].derivatives()[c] = Sx[c * nx + i];
+  }
+  for (Eigen::Index j = 0; j < np; ++j) {
+    ps[j].value() = p[j];
+    zero_derivatives(ps[j], nc);
+  }
+  for (int j : active) {
+    if (j < 0 || j >= np)
+      throw std::logic_error("stridemap::ad: parameter row " + std::to_string(j) + " outside the " +
+                             std::to_string(np) + " parameters");
+    for (int c = 0; c < nc; ++c) ps[j].derivatives()[c] = Sp(j, c);
+  }
+  rhs(xs, ps, f);
+  for (Eigen::Index i = 0; i < nx; ++i) {
+    const auto& d = f[i].derivatives();
+    for (int c = 0; c < nc; ++c) dSx[c * nx + i] = d.size() == 0 ? 0.0 : d[c];
+  }
+}
+
+}  // namespace detail
+
+/// The directional derivatives dSx = f_x Sx + f_p Sp of f = rhs(x, p) (rhs as for
+/// column_jacobians()) along the nc columns of Sx (nx x nc, column-major) and of the
+/// rows @p active of Sp (the other rows zero), into dSx (nx x nc, column-major): nc
+/// directions in the fixed storage ADN<8>, ADN<16> or ADN<32> that holds them.
+/// Returns false (nothing written) for more than 32 columns.
+template <class Rhs>
+bool directional_derivatives(Rhs&& rhs, const CRef& x, const CRef& p, int nc, const double* Sx, const Mat& Sp,
+                             const std::vector<int>& active, double* dSx) {
+  check_size("vector size", x.size(), kMaxEntries);
+  check_size("vector size", p.size(), kMaxEntries);
+  if (nc <= 8)
+    detail::directional_t<ADN<8>>(rhs, x, p, nc, Sx, Sp, active, dSx);
+  else if (nc <= 16)
+    detail::directional_t<ADN<16>>(rhs, x, p, nc, Sx, Sp, active, dSx);
+  else if (nc <= 32)
+    detail::directional_t<ADN<32>>(rhs, x, p, nc, Sx, Sp, active, dSx);
+  else
+    return false;
+  return true;
+}
+
+/// df/dx into @p fx and the columns @p columns of df/dp into @p fp (the other
+/// columns are not written) of a model function written once as a template, called
+/// as rhs(x, p, f) with VecT<T> arguments for an AD type T (a generic lambda): by
+/// forward AD seeded with the state and those parameters only, n = nx +
+/// columns.size() directions, in the fixed storage ADN<16> or ADN<32> that holds
+/// them (AD beyond). For the variational equations, whose term f_p S_p needs only
+/// the parameters that vary.
+template <class Rhs>
+void column_jacobians(Rhs&& rhs, const CRef& x, const CRef& p, const std::vector<int>& columns, MRef fx,
+                      MRef fp) {
+  check_size("vector size", x.size(), kMaxEntries);
+  check_size("vector size", p.size(), kMaxEntries);
+  check_size("vector size", fx.rows(), kMaxEntries);
+  const Eigen::Index n = x.size() + static_cast<Eigen::Index>(columns.size());
+  check_size("number of directions", n, kMaxDirections);
+  if (n <= 16)
+    detail::column_jacobians_t<ADN<16>>(rhs, x, p, columns, fx, fp);
+  else if (n <= 32)
+    detail::column_jacobians_t<ADN<32>>(rhs, x, p, columns, fx, fp);
+  else
+    detail::column_jacobians_t<AD>(rhs, x, p, columns, fx, fp);
+}
+
 /// atan2(a, b) with its derivative (b da - a db) / (a^2 + b^2) in the storage of
 /// the arguments' type; an argument with an empty derivative vector is a constant.
 template <class S>
@@ -216,6 +339,10 @@ inline stridemap::ad::AD atan2(const stridemap::ad::AD& a, const stridemap::ad::
   return stridemap::ad::atan2_same_storage(a, b);
 }
 inline stridemap::ad::Dual atan2(const stridemap::ad::Dual& a, const stridemap::ad::Dual& b) {
+  return stridemap::ad::atan2_same_storage(a, b);
+}
+template <int N>
+stridemap::ad::ADN<N> atan2(const stridemap::ad::ADN<N>& a, const stridemap::ad::ADN<N>& b) {
   return stridemap::ad::atan2_same_storage(a, b);
 }
 

@@ -46,6 +46,28 @@ class Phase {
   FieldKernel field_kernel() const { return field_kernel_; }
   /// Jacobians df/dx (nx x nx) and df/dp (nx x np).
   virtual void jacobians(const CRef& x, const CRef& p, MRef fx, MRef fp) const = 0;
+  /// df/dx and the columns @p columns of df/dp (the other columns of @p fp may be
+  /// left as they were): what the variational equations need, whose term f_p S_p
+  /// involves only the parameters that vary (the nonzero rows of S_p). The
+  /// default computes every column (jacobians()); a model whose Jacobians cost
+  /// per parameter (automatic differentiation) overrides it.
+  virtual void jacobians_for_columns(const CRef& x, const CRef& p, const std::vector<int>& columns,
+                                     MRef fx, MRef fp) const {
+    (void)columns;
+    jacobians(x, p, fx, fp);
+  }
+  /// The variational right-hand side dSx = f_x Sx + f_p Sp for the @p nc columns of
+  /// Sx (nx x nc, column-major) and the rows @p active of Sp (np x nc; its other
+  /// rows are zero), into dSx (nx x nc, column-major), computed directly as nc
+  /// directional derivatives of f (forward AD seeded with the columns of S instead
+  /// of the nx + active.size() Jacobian columns). Returns false, the default, when
+  /// the phase does not provide it; the simulator then forms f_x and the columns of
+  /// f_p (jacobians_for_columns()).
+  virtual bool variational_product(const CRef& x, const CRef& p, int nc, const double* Sx, const Mat& Sp,
+                                   const std::vector<int>& active, double* dSx) const {
+    (void)x, (void)p, (void)nc, (void)Sx, (void)Sp, (void)active, (void)dSx;
+    return false;
+  }
 
   /// The number nq of leading components of the vector field that are the
   /// state's own rates, f_i(x, p) = x_{nq + i} for i < nq (a mechanical state
