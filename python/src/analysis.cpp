@@ -4,6 +4,8 @@
 #include <chrono>
 #include <thread>
 
+#include <pybind11/numpy.h>
+
 #include "bindings.hpp"
 #include "interrupt.hpp"
 #include "stridemap/analysis/batch.hpp"
@@ -24,6 +26,79 @@ Derivatives parse_derivatives(const std::string& d) {
   throw InvalidArgument("derivatives", "must be 'none', 'state' or 'all', got '" + d + "'");
 }
 
+/// The section state of a direct call, when @p z is exactly a NumPy float64 array
+/// of shape (nz,) (any stride): copied into @p out. False for anything else, which
+/// the Python layer's checked path handles (and names in its errors).
+bool exact_state_array(py::handle z, Eigen::Index nz, Vec& out) {
+  // numpy.ndarray itself (not a subclass), looked up once (the GIL is held).
+  static PyObject* const ndarray = py::object(py::module_::import("numpy").attr("ndarray")).release().ptr();
+  if (reinterpret_cast<PyObject*>(Py_TYPE(z.ptr())) != ndarray) return false;
+  const auto a = py::reinterpret_borrow<py::array>(z);
+  if (a.ndim() != 1 || a.shape(0) != nz) return false;
+  const py::dtype dt = a.dtype();  // a borrowed view of the array's descriptor
+  if (dt.num() != py::dtype::num_of<double>() || dt.byteorder() != '=')  // native byte order
+    return false;
+  const auto* base = static_cast<const char*>(a.data());
+  const py::ssize_t stride = a.strides(0);
+  out.resize(nz);
+  for (Eigen::Index i = 0; i < nz; ++i)
+    out[i] = *reinterpret_cast<const double*>(base + i * stride);
+  return true;
+}
+
+/// A new C-ordered NumPy array with the entries of @p m (rows x cols).
+py::array_t<double> to_array(const Mat& m) {
+  py::array_t<double> a({m.rows(), m.cols()});
+  double* d = a.mutable_data();
+  for (Eigen::Index r = 0; r < m.rows(); ++r)
+    for (Eigen::Index c = 0; c < m.cols(); ++c) *d++ = m(r, c);
+  return a;
+}
+
+py::array_t<double> to_array(const Vec& v) {
+  py::array_t<double> a(v.size());
+  std::copy(v.data(), v.data() + v.size(), a.mutable_data());
+  return a;
+}
+
+/// stridemap.ReturnMap.__call__ and .jacobian, bound directly: for z an exact
+/// float64 array of the map's dimension and no alpha, the C++ map of the Python
+/// object (its `_map`) runs at once (the GIL released, Ctrl-C polled); any other
+/// argument goes to the Python layer's checked path, `_call_checked` or
+/// `_jacobian_checked`, which validates it and raises its errors.
+void bind_return_map_calls(py::object cls) {
+  cls.attr("__call__") = py::cpp_function(
+      [](py::handle self, py::handle z, py::handle alpha) -> py::object {
+        thread_local StrideEvaluation ev;
+        thread_local Vec zz;
+        const auto& P = py::cast<const ReturnMap&>(self.attr("_map"));
+        if (!alpha.is_none() || !exact_state_array(z, P.dim(), zz))
+          return self.attr("_call_checked")(z, alpha);
+        interruptible([&](Workspace& ws) {
+          P.evaluate_into(zz, P.alpha(), Derivatives::kNone, ws, ev);
+          return 0;
+        });
+        return to_array(ev.z);
+      },
+      py::name("__call__"), py::is_method(cls), py::arg("z"), py::arg("alpha") = py::none(),
+      "P(z, alpha) as an array of shape (dim,).");
+  cls.attr("jacobian") = py::cpp_function(
+      [](py::handle self, py::handle z, py::handle alpha) -> py::object {
+        thread_local StrideEvaluation ev;
+        thread_local Vec zz;
+        const auto& P = py::cast<const ReturnMap&>(self.attr("_map"));
+        if (!alpha.is_none() || !exact_state_array(z, P.dim(), zz))
+          return self.attr("_jacobian_checked")(z, alpha);
+        interruptible([&](Workspace& ws) {
+          P.evaluate_into(zz, P.alpha(), Derivatives::kState, ws, ev);
+          return 0;
+        });
+        return py::make_tuple(to_array(ev.z), to_array(ev.jacobian));
+      },
+      py::name("jacobian"), py::is_method(cls), py::arg("z"), py::arg("alpha") = py::none(),
+      "(P(z), dP/dz) with the exact Jacobian (variational equations + saltation).");
+}
+
 py::tuple trajectory_tuple(const Trajectory& traj, int nx) {
   Mat X(static_cast<Eigen::Index>(traj.x.size()), nx);
   for (std::size_t i = 0; i < traj.x.size(); ++i) X.row(static_cast<Eigen::Index>(i)) = traj.x[i].transpose();
@@ -33,6 +108,8 @@ py::tuple trajectory_tuple(const Trajectory& traj, int nx) {
 }  // namespace
 
 void init_analysis(py::module_& m) {
+  m.def("bind_return_map_calls", &bind_return_map_calls, py::arg("cls"),
+        "Installs the direct __call__ and jacobian of stridemap.ReturnMap on @p cls.");
   m.def(
       "minimize",
       [](const py::function& f, const Vec& x0, const Vec& lower, const Vec& upper, bool use_gradient,

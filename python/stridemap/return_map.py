@@ -161,16 +161,13 @@ class ReturnMap:
         ev = self._map.evaluate(_as_vector("z", z, self.dim), self._alpha(alpha), derivatives)
         return self._stride(ev)
 
-    def __call__(self, z, alpha=None):
-        """P(z, alpha) as an array of shape (dim,)."""
-        if alpha is None and type(z) is np.ndarray and z.dtype == np.float64 and z.shape == (self.dim,):
-            return self._map.image(z, None)  # already validated by its type and shape
+    # __call__(z, alpha=None) -> P(z, alpha) and jacobian(z, alpha=None) -> (P(z), dP/dz)
+    # are bound in C++ (after the class): a float64 array z of shape (dim,) without
+    # alpha goes straight to the core; any other argument comes here to be checked.
+    def _call_checked(self, z, alpha=None):
         return self._map.image(_as_vector("z", z, self.dim), self._alpha(alpha))
 
-    def jacobian(self, z, alpha=None):
-        """(P(z), dP/dz) with the exact Jacobian (variational equations + saltation)."""
-        if alpha is None and type(z) is np.ndarray and z.dtype == np.float64 and z.shape == (self.dim,):
-            return self._map.image_and_jacobian(z, None)
+    def _jacobian_checked(self, z, alpha=None):
         return self._map.image_and_jacobian(_as_vector("z", z, self.dim), self._alpha(alpha))
 
     def parameter_jacobian(self, z, alpha=None):
@@ -268,3 +265,7 @@ class ReturnMap:
         return Trajectory(t=np.concatenate(ts), x=np.vstack(xs), phase=np.concatenate(phs),
                           phase_names=list(self._phase_names), state_names=list(self.model.state_names),
                           events=events, z=zs)
+
+
+# The direct bindings of ReturnMap.__call__ and ReturnMap.jacobian (python/src/analysis.cpp).
+_core.bind_return_map_calls(ReturnMap)
