@@ -1,7 +1,7 @@
 /// @file
 /// The shortcuts of the simulator's hot path give the results of the general path:
-/// an unused marker guard (the flight apex) is not watched, and the stride equals
-/// the one in which it is; a non-finite vector field is still an integrator failure
+/// an unused marker guard (the flight apex) is not watched (unless a trajectory is
+/// recorded), and the stride equals the one in which it is; a non-finite vector field is still an integrator failure
 /// when the native backend checks it once per step.
 #include <gtest/gtest.h>
 
@@ -82,6 +82,14 @@ TEST(Markers, AnUnusedApexDoesNotSplitTheFlight) {
     EXPECT_LT((a.z - b.z).cwiseAbs().maxCoeff(), 1e-12);
     EXPECT_LT(std::abs(a.period - b.period), 1e-12);
     EXPECT_LT((a.jacobian - b.jacobian).cwiseAbs().maxCoeff(), 1e-9 * b.jacobian.cwiseAbs().maxCoeff());
+    // A run that records a trajectory (for plots) watches the apex too: the same
+    // stride (without DP: the steps of the state alone) with an apex event per flight.
+    const StrideEvaluation plain = P.evaluate(z, Derivatives::kNone, ws);
+    Trajectory traj;
+    const StrideEvaluation plotted = P.evaluate(z, Derivatives::kNone, ws, &traj);
+    EXPECT_EQ(count_guard(plain.simulation, model->guard_apex()), 0);
+    EXPECT_EQ(count_guard(plotted.simulation, model->guard_apex()), count_guard(b.simulation, model->guard_apex()));
+    EXPECT_LT((plain.z - plotted.z).cwiseAbs().maxCoeff(), 1e-12);
   }
 }
 

@@ -557,9 +557,10 @@ class Run {
 
   /// Whether guard @p guard is an idle marker in the current phase: a marker
   /// (Guard::is_marker) that neither ends the stride here nor is acted on by the
-  /// policy, so that its event would only split the phase.
+  /// policy, so that its event would only split the phase. A run that records a
+  /// trajectory watches every marker (plots show the apexes).
   bool idle_marker(int guard) const {
-    if (!sys_.guard(guard).is_marker()) return false;
+    if (traj_ != nullptr || !sys_.guard(guard).is_marker()) return false;
     if (policy_ && policy_->acts_on(guard)) return false;
     if (section_ && guard == section_->end_guard()) {
       const auto& ep = section_->end_phases();

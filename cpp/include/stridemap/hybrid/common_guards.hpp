@@ -38,7 +38,8 @@ class CoordinateGuard : public Guard {
 
 /// Apex: h = x[i], the vertical velocity, fires at the top of a flight (+ to -). It
 /// keeps the phase and the state: a marker (Guard::is_marker), watched only where it
-/// ends the stride (a section's end guard) or a policy acts on it.
+/// ends the stride (a section's end guard), a policy acts on it, or a trajectory is
+/// recorded.
 class ApexGuard final : public CoordinateGuard {
  public:
   ApexGuard(std::string name, int vertical_velocity) : CoordinateGuard(std::move(name), vertical_velocity) {}

@@ -34,8 +34,9 @@ class Guard {
   bool is_failure() const { return failure_ != StrideStatus::kOk; }
   /// Whether this is a marker: a guard whose event changes nothing (its target is
   /// the phase it fires in and its reset the identity), such as a flight apex. The
-  /// simulator watches a marker only where a section ends at it or the policy acts
-  /// on it; elsewhere its event would only split the phase. A no-op guard that
+  /// simulator watches a marker only where a section ends at it, the policy acts
+  /// on it or a trajectory is recorded; elsewhere its event would only split the
+  /// phase. A no-op guard that
   /// splits a phase on purpose (to restart the integrator past a kink of the
   /// vector field) is not a marker. Default: false.
   virtual bool is_marker() const { return false; }
