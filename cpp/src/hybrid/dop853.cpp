@@ -16,6 +16,8 @@ namespace {
 
 constexpr double kEps = std::numeric_limits<double>::epsilon();
 constexpr double kInf = std::numeric_limits<double>::infinity();
+/// log(1e-4): the floor of the previous error norm in the PI controller (dop853.f's facold).
+constexpr double kLogErrFloor = -9.210340371976182;
 
 /// Compile-time unrolled linear combinations of the stages with the constant
 /// coefficients of dop853_tableau.hpp: zero coefficients generate no code, and
@@ -177,6 +179,12 @@ Dop853Solver::Dop853Solver(int n, int nroots, Dop853Controller controller)
 
 void Dop853Solver::eval(double t, const double* y, double* ydot) {
   problem_->rhs(t, y, ydot);
+  problem_->check_rhs(t, y, ydot);
+  ++evaluations_;
+}
+
+void Dop853Solver::eval_unchecked(double t, const double* y, double* ydot) {
+  problem_->rhs(t, y, ydot);
   ++evaluations_;
 }
 
@@ -202,7 +210,7 @@ void Dop853Solver::start(OdeProblem& problem, double t0, const double* y0, const
   }
   steps_ = rejected_ = evaluations_ = 0;
   h_last_ = 0.0;
-  err_old_ = 1e-4;
+  log_err_old_ = kLogErrFloor;
   rejected_last_ = dense_ready_ = root_pending_ = fsal_pending_ = false;
   eval(t0, y_.data(), stage(0));
   use_rates_ = nroots_ > 0 && problem.roots_and_rates(t0, y_.data(), stage(0), g_.data(), gd_.data());
@@ -256,7 +264,9 @@ STRIDEMAP_MULTIVERSION void Dop853Solver::take_step() {
     }
     if (!(h > 16.0 * kEps * std::max(1.0, std::abs(t_)))) raise_step_too_small(h, t_);
     const double t0 = t_;
-    auto f = [this](double t, const double* yy, double* dy) { eval(t, yy, dy); };
+    // Stages 1 to 11 are checked only when the error norm is not finite (a
+    // non-finite stage reaches it); the last stage (12) is checked as it is kept.
+    auto f = [this](double t, const double* yy, double* dy) { eval_unchecked(t, yy, dy); };
     const auto nc = static_cast<std::size_t>(nc_);
     double* yn = ynew_.data();
     double* yt = ytmp_.data();
@@ -269,19 +279,23 @@ STRIDEMAP_MULTIVERSION void Dop853Solver::take_step() {
       default: err = attempt(f, t0, h, y0, yn, yt, K, n, nc, rtol_, atol_); break;
     }
     if (!std::isfinite(err)) {
-      // A non-finite stage: retry with a much smaller step.
+      // The problem's verdict on a non-finite stage first (it may end the
+      // integration); otherwise retry with a much smaller step.
+      for (int s = 1; s < 12; ++s) problem_->check_rhs(t0 + dop853::kC[s] * h, y0, stage(s));
       h *= 0.1;
       rejected_last_ = true;
       ++rejected_;
       continue;
     }
-    const double fac11 = std::pow(err, expo);
+    // err^expo and err_old^beta by one log and one exp (err = 0 gives log = -inf,
+    // exp = 0, the largest increase, as the powers do).
+    const double log_err = std::log(err);
     if (err <= 1.0) {
-      double fac = fac11 / std::pow(err_old_, ctl_.beta);
+      double fac = std::exp(expo * log_err - ctl_.beta * log_err_old_);
       fac = std::max(1.0 / ctl_.max_factor, std::min(1.0 / ctl_.min_factor, fac / ctl_.safety));
       double h_new = h / fac;
       if (rejected_last_) h_new = std::min(h_new, h);
-      err_old_ = std::max(err, 1e-4);
+      log_err_old_ = std::max(log_err, kLogErrFloor);
       rejected_last_ = false;
       eval(t_ + h, ynew_.data(), stage(12));
       fsal_pending_ = true;
@@ -295,7 +309,7 @@ STRIDEMAP_MULTIVERSION void Dop853Solver::take_step() {
       dense_ready_ = false;
       return;
     }
-    h /= std::min(1.0 / ctl_.min_factor, fac11 / ctl_.safety);
+    h /= std::min(1.0 / ctl_.min_factor, std::exp(expo * log_err) / ctl_.safety);
     rejected_last_ = true;
     ++rejected_;
   }

@@ -83,7 +83,12 @@ class Dop853Solver final : public OdeSolver {
 
  private:
   double* stage(int s) { return K_.data() + static_cast<std::size_t>(s) * static_cast<std::size_t>(n_); }
+  /// f = rhs(t, y), checked by OdeProblem::check_rhs (the first stage, the last
+  /// stage of an accepted step, the first-step estimate and the dense output).
   void eval(double t, const double* y, double* ydot);
+  /// f = rhs(t, y) unchecked: the inner stages of a step, checked through its
+  /// error norm (take_step).
+  void eval_unchecked(double t, const double* y, double* ydot);
   double initial_step();
   void take_step();
   void build_dense();
@@ -108,7 +113,8 @@ class Dop853Solver final : public OdeSolver {
   int dep_ = 0;  ///< components the roots depend on
   bool use_rates_ = false;
 
-  double t_ = 0.0, t_prev_ = 0.0, h_ = 0.0, h_last_ = 0.0, err_old_ = 1e-4;
+  double t_ = 0.0, t_prev_ = 0.0, h_ = 0.0, h_last_ = 0.0;
+  double log_err_old_ = 0.0;  ///< log of the previous accepted step's error norm (at least 1e-4)
   bool rejected_last_ = false, dense_ready_ = false, root_pending_ = false;
   long steps_ = 0, rejected_ = 0, evaluations_ = 0;
   double t_root_ = 0.0;
