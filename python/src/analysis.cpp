@@ -108,7 +108,7 @@ py::tuple trajectory_tuple(const Trajectory& traj, int nx) {
 }  // namespace
 
 void init_analysis(py::module_& m) {
-  m.def("bind_return_map_calls", &bind_return_map_calls, py::arg("cls"),
+  m.def("_bind_return_map_calls", &bind_return_map_calls, py::arg("cls"),
         "Installs the direct __call__ and jacobian of stridemap.ReturnMap on @p cls.");
   m.def(
       "minimize",

@@ -1,4 +1,6 @@
 // Bindings of the hybrid layer: systems, sections, options, simulation.
+#include <optional>
+
 #include "bindings.hpp"
 #include "interrupt.hpp"
 #include "stridemap/hybrid/hybrid_system.hpp"
@@ -33,9 +35,25 @@ void init_hybrid(py::module_& m) {
       .def_readwrite("confirm_failures", &SimulationOptions::confirm_failures)
       .def("validate", &SimulationOptions::validate);
 
+  // Before HybridSystem, whose section() returns one (the signature names the class).
+  py::class_<Section, std::shared_ptr<Section>>(m, "Section", "A Poincare section.")
+      .def_property_readonly("name", &Section::name)
+      .def_property_readonly("coordinates", &Section::coordinates)
+      .def_property_readonly("dim", &Section::dim);
+
   py::class_<HybridSystem, std::shared_ptr<HybridSystem>>(m, "HybridSystem",
                                                           "Base class of all models.")
       .def_property_readonly("name", &HybridSystem::name)
+      .def(
+          "section",
+          [](const HybridSystem& s, const std::optional<std::string>& name) {
+            const auto names = s.section_names();
+            if (!name && names.empty()) throw InvalidArgument("section", s.name() + " declares no section");
+            return s.section(name ? *name : names.front());
+          },
+          py::arg("name") = py::none(),
+          "The section the model declares under this name (default: the first declared).")
+      .def("section_names", &HybridSystem::section_names, "The names of the sections the model declares.")
       .def_property_readonly("state_names", &HybridSystem::state_names)
       .def_property_readonly("parameter_names", &HybridSystem::parameter_names)
       .def_property_readonly("internal_names", &HybridSystem::internal_names)
@@ -82,11 +100,6 @@ void init_hybrid(py::module_& m) {
              return finite_result(s.guard(guard).value(x, p), "x, p", "the guard value");
            },
            py::arg("guard"), py::arg("x"), py::arg("p"));
-
-  py::class_<Section, std::shared_ptr<Section>>(m, "Section", "A Poincare section.")
-      .def_property_readonly("name", &Section::name)
-      .def_property_readonly("coordinates", &Section::coordinates)
-      .def_property_readonly("dim", &Section::dim);
 
   py::class_<EventRecord>(m, "EventRecord", "One event of a simulation.")
       .def_readonly("guard", &EventRecord::guard)

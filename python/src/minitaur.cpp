@@ -104,12 +104,6 @@ void init_minitaur(py::module_& m) {
            py::arg("terrain") = Terrain())
       .def_property_readonly("leg", &Minitaur::leg)
       .def_property_readonly("terrain", &Minitaur::terrain)
-      .def("section",
-           [](const Minitaur& mi, const std::string& name) -> std::shared_ptr<const Section> {
-             if (name == "posterior_liftoff") return mi.posterior_liftoff_section();
-             throw InvalidArgument("section", "unknown section '" + name + "' (known: posterior_liftoff)");
-           },
-           py::arg("name") = "posterior_liftoff")
       .def(
           "torso_state",
           [](const Minitaur& mi, const Vec& z, const Vec& toe, double hip_spacing) {
@@ -172,13 +166,9 @@ void init_minitaur(py::module_& m) {
             const Vec v = pickle_parameters(t, 3, 5, "Minitaur");
             const FiveBarLeg leg = pickle_item<FiveBarLeg>(t, 1, "a FiveBarLeg", "Minitaur");
             const Terrain terrain = pickle_item<Terrain>(t, 2, "a Terrain", "Minitaur");
-            MinitaurParameters q;
-            q.mass = v[0];
-            q.inertia = v[1];
-            q.hip_spacing = v[2];
-            q.gravity = v[3];
-            q.start_x = v[4];
-            return rebuild_from_state("Minitaur", [&] { return std::make_shared<Minitaur>(q, leg, terrain); });
+            return rebuild_from_state("Minitaur", [&] {
+              return std::make_shared<Minitaur>(MinitaurParameters::from_vector(v), leg, terrain);
+            });
           }));
 
   py::class_<VirtualPivot, StridePolicy, std::shared_ptr<VirtualPivot>>(

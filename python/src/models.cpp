@@ -12,12 +12,6 @@ void init_models(py::module_& m) {
       "(toe ahead positive). Section 'apex': z = (y, xd).")
       .def(py::init<double, double, double, double>(), py::arg("mass") = 80.0,
            py::arg("stiffness") = 20000.0, py::arg("leg_length") = 1.0, py::arg("gravity") = 9.81)
-      .def("section",
-           [](const Slip& s, const std::string& name) -> std::shared_ptr<const Section> {
-             if (name == "apex") return s.apex_section();
-             throw InvalidArgument("section", "unknown section '" + name + "' (known: apex)");
-           },
-           py::arg("name") = "apex")
       // Pickling (sweeps send models to worker processes): the physical parameters as floats.
       .def(py::pickle([](const Slip& s) { return py::make_tuple(parameters_state(s.parameters())); },
                       [](const py::tuple& t) {
@@ -44,20 +38,6 @@ void init_models(py::module_& m) {
            }),
            py::arg("mass") = 20.865, py::arg("inertia") = 1.39, py::arg("hip_to_com") = 0.276,
            py::arg("leg_length") = 0.323, py::arg("stiffness") = 7040.0, py::arg("gravity") = 9.81)
-      .def("section",
-           [](const Bounding& b, const std::string& name) -> std::shared_ptr<const Section> {
-             if (name == "anterior_touchdown") return b.anterior_touchdown_section();
-             if (name == "apex") return b.apex_section();
-             if (name == "anterior_touchdown_to_posterior_liftoff")
-               return b.anterior_touchdown_to_posterior_liftoff_section();
-             if (name == "posterior_liftoff_to_anterior_touchdown")
-               return b.posterior_liftoff_to_anterior_touchdown_section();
-             throw InvalidArgument("section", "unknown section '" + name +
-                                                  "' (known: anterior_touchdown, apex, "
-                                                  "anterior_touchdown_to_posterior_liftoff, "
-                                                  "posterior_liftoff_to_anterior_touchdown)");
-           },
-           py::arg("name") = "anterior_touchdown")
       .def_static(
           "leg_angle",
           [](const std::string& leg, const Vec& x, const Vec& p) {
@@ -76,14 +56,9 @@ void init_models(py::module_& m) {
       .def(py::pickle([](const Bounding& b) { return py::make_tuple(parameters_state(b.parameters())); },
                       [](const py::tuple& t) {
                         const Vec v = pickle_parameters(t, 1, 6, "Bounding");
-                        BoundingParameters q;
-                        q.mass = v[0];
-                        q.inertia = v[1];
-                        q.hip_to_com = v[2];
-                        q.leg_length = v[3];
-                        q.stiffness = v[4];
-                        q.gravity = v[5];
-                        return rebuild_from_state("Bounding", [&] { return std::make_shared<Bounding>(q); });
+                        return rebuild_from_state("Bounding", [&] {
+                          return std::make_shared<Bounding>(BoundingParameters::from_vector(v));
+                        });
                       }));
 }
 

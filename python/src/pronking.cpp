@@ -43,12 +43,6 @@ void init_pronking(py::module_& m) {
            }),
            py::arg("parameters"), py::arg("seed_mass_form") = true)
       .def_property_readonly("seed_mass_form", &Pronking::seed_mass_form)
-      .def("section",
-           [](const Pronking& s, const std::string& name) -> std::shared_ptr<const Section> {
-             if (name == "apex") return s.apex_section();
-             throw InvalidArgument("section", "unknown section '" + name + "' (known: apex)");
-           },
-           py::arg("name") = "apex")
       .def_static("design_inertia", &Pronking::design_inertia, py::arg("stiffness"),
                   py::arg("mass"), py::arg("damping"), py::arg("half_hip_spacing"),
                   "Body inertia of the design rule (seed eqs 25-28), kg m^2.")
@@ -99,19 +93,9 @@ void init_pronking(py::module_& m) {
           [](const py::tuple& t) {
             const Vec v = pickle_parameters(t, 2, 11, "Pronking");
             const bool seed_mass_form = pickle_item<py::bool_>(t, 1, "a bool (seed_mass_form)", "Pronking");
-            PronkingParameters q;
-            q.body_mass = v[0];
-            q.body_inertia = v[1];
-            q.half_hip_spacing = v[2];
-            q.leg_length = v[3];
-            q.stiffness = v[4];
-            q.damping = v[5];
-            q.leg_mass = v[6];
-            q.leg_inertia = v[7];
-            q.leg_com = v[8];
-            q.gravity = v[9];
-            q.positioning_time = v[10];
-            return rebuild_from_state("Pronking", [&] { return std::make_shared<Pronking>(q, seed_mass_form); });
+            return rebuild_from_state("Pronking", [&] {
+              return std::make_shared<Pronking>(PronkingParameters::from_vector(v), seed_mass_form);
+            });
           }));
 
   py::class_<PronkControlGains>(m, "PronkControlGains",

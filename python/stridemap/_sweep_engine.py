@@ -65,7 +65,7 @@ def check_grid(grid, known=None):
             raise ValueError(f"grid: unknown name {name!r} (known: {', '.join(known)})")
         where = f"grid[{name!r}]"
         if isinstance(values, (str, bytes, dict, set)) or values is None:
-            raise TypeError(f"{where}: expected a 1-D array of real numbers, got {check._show(values)}")
+            raise TypeError(f"{where}: expected a 1-D array of real numbers, got {check.show(values)}")
         try:
             a = np.asarray(values)
         except (TypeError, ValueError):
@@ -74,10 +74,10 @@ def check_grid(grid, known=None):
             try:
                 a = np.array([check.number(where, v, finite=False) for v in a.ravel()], float).reshape(a.shape)
             except TypeError:
-                raise TypeError(f"{where}: expected a 1-D array of real numbers, got {check._show(values)}") from None
+                raise TypeError(f"{where}: expected a 1-D array of real numbers, got {check.show(values)}") from None
         elif a.dtype.kind not in "fiu":
             kind = {"b": "bool", "c": "complex", "U": "str", "S": "bytes"}.get(a.dtype.kind, str(a.dtype))
-            raise TypeError(f"{where}: expected real numbers, got {kind} values {check._show(values)}")
+            raise TypeError(f"{where}: expected real numbers, got {kind} values {check.show(values)}")
         a = np.atleast_1d(a.astype(float))
         if a.ndim != 1:
             raise ValueError(f"{where}: expected a 1-D array, got shape {a.shape}")

@@ -276,4 +276,4 @@ class ReturnMap:
 
 
 # The direct bindings of ReturnMap.__call__ and ReturnMap.jacobian (python/src/analysis.cpp).
-_core.bind_return_map_calls(ReturnMap)
+_core._bind_return_map_calls(ReturnMap)

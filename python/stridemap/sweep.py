@@ -139,7 +139,7 @@ def _result_row(r):
         except ValueError:   # ragged nested sequences
             a = np.empty(0, object)
         if engine.kind_of(a.dtype) is None:
-            raise TypeError(f"fn: returned {name!r} = {check._show(v)}, which is not a number, a bool, a string or "
+            raise TypeError(f"fn: returned {name!r} = {check.show(v)}, which is not a number, a bool, a string or "
                             "an array of one of them")
         row[name] = a
     return row
@@ -403,7 +403,7 @@ def _check_units(units):
     if units is None:
         return {}
     if not isinstance(units, dict) or not all(isinstance(k, str) and isinstance(v, str) for k, v in units.items()):
-        raise TypeError(f"units: expected a dict name -> unit (strings), got {check._show(units)}")
+        raise TypeError(f"units: expected a dict name -> unit (strings), got {check.show(units)}")
     return dict(units)
 
 
@@ -423,7 +423,7 @@ def run(fn, grid, *, store=None, client=None, chunks=None, progress=True, thread
     (the helpers of its module recursively) are its fingerprint.
     """
     if not callable(fn):
-        raise TypeError(f"fn: expected a function, got {check._show(fn)} ({type(fn).__name__})")
+        raise TypeError(f"fn: expected a function, got {check.show(fn)} ({type(fn).__name__})")
     grid = _check_grid(grid)
     store, chunks, progress, threads = engine.check_engine(store=store, client=client, chunks=chunks,
                                                            progress=progress, threads=threads)

@@ -82,14 +82,25 @@ TEST(Markers, AnUnusedApexDoesNotSplitTheFlight) {
     EXPECT_LT((a.z - b.z).cwiseAbs().maxCoeff(), 1e-12);
     EXPECT_LT(std::abs(a.period - b.period), 1e-12);
     EXPECT_LT((a.jacobian - b.jacobian).cwiseAbs().maxCoeff(), 1e-9 * b.jacobian.cwiseAbs().maxCoeff());
-    // A run that records a trajectory (for plots) watches the apex too: the same
-    // stride (without DP: the steps of the state alone) with an apex event per flight.
+    // A run that records a trajectory (for plots) records the apex crossings without
+    // watching them: bitwise the same stride, with an apex event per flight (at the
+    // time of the watched run's apex).
     const StrideEvaluation plain = P.evaluate(z, Derivatives::kNone, ws);
     Trajectory traj;
     const StrideEvaluation plotted = P.evaluate(z, Derivatives::kNone, ws, &traj);
     EXPECT_EQ(count_guard(plain.simulation, model->guard_apex()), 0);
     EXPECT_EQ(count_guard(plotted.simulation, model->guard_apex()), count_guard(b.simulation, model->guard_apex()));
-    EXPECT_LT((plain.z - plotted.z).cwiseAbs().maxCoeff(), 1e-12);
+    EXPECT_EQ(plain.z, plotted.z);
+    for (const auto& e : plotted.simulation.events) {
+      if (e.guard != model->guard_apex()) continue;
+      EXPECT_EQ(e.from_phase, e.to_phase);
+      double t_watched = -1.0;
+      for (const auto& w : b.simulation.events)
+        if (w.guard == e.guard && std::abs(w.t - e.t) < 1e-6) t_watched = w.t;
+      EXPECT_NEAR(e.t, t_watched, 1e-9);
+    }
+    // The trajectory has a sample at each apex, in time order.
+    for (std::size_t k = 1; k < traj.t.size(); ++k) EXPECT_LE(traj.t[k - 1], traj.t[k]);
   }
 }
 

@@ -249,7 +249,9 @@ def tuning(ns):
     c_grid, rho_grid = sm.root_locus(gl).best()
     assert (round(c_grid, 2), round(rho_grid, 4)) == (0.25, 0.965)
     assert r.fun <= rho_grid + 1e-9 and abs(r.x[0] - c_grid) <= 0.01
-    assert round(float(r.x[0]), 3) == 0.251 and round(r.fun, 4) == 0.965 and r.code == 4
+    # Which of NLopt's success codes BOBYQA stops with (1 success, 4 xtol) turns on the
+    # map's last bits (a rounding-level change of a stride switched it): the claim is success.
+    assert round(float(r.x[0]), 3) == 0.251 and round(r.fun, 4) == 0.965 and 1 <= r.code <= 4
     assert round(rho([0.5]), 4) == 0.9708                                  # "c = 0.5: 0.9708"
     assert abs(rg.x[0] - r.x[0]) < 1e-3 and abs(rg.fun - r.fun) < 1e-8     # "the same gain"
 

@@ -87,6 +87,29 @@ int HybridSystem::add_guard(std::unique_ptr<Guard> guard) {
   return static_cast<int>(guards_.size()) - 1;
 }
 
+void HybridSystem::add_section(std::shared_ptr<const Section> section) {
+  if (!section) throw InvalidArgument("section", "must not be null");
+  for (const auto& s : sections_)
+    if (s->name() == section->name())
+      throw InvalidArgument("section", "a section named '" + section->name() + "' is already declared");
+  sections_.push_back(std::move(section));
+}
+
+std::shared_ptr<const Section> HybridSystem::section(const std::string& name) const {
+  for (const auto& s : sections_)
+    if (s->name() == name) return s;
+  std::string known;
+  for (const auto& s : sections_) known += (known.empty() ? "" : ", ") + s->name();
+  throw InvalidArgument("section", "unknown section '" + name + "' of " + this->name() + " (known: " +
+                                       (known.empty() ? "none" : known) + ")");
+}
+
+std::vector<std::string> HybridSystem::section_names() const {
+  std::vector<std::string> names;
+  for (const auto& s : sections_) names.push_back(s->name());
+  return names;
+}
+
 void HybridSystem::require_positive(const std::string& name, bool allow_zero) const {
   const double v = parameters_[parameter_index(name)];
   if (!(allow_zero ? v >= 0.0 : v > 0.0))

@@ -93,6 +93,9 @@ struct RunMemory {
   std::vector<const Guard*> guard;  // the guard of each slot
   std::vector<double> sign;
   Vec dense;
+  // marker crossings recorded for a trajectory (time, slot) and their states
+  std::vector<std::pair<double, int>> marks;
+  Vec mark_x, mark_xb;
   bool busy = false;
 };
 
@@ -440,6 +443,8 @@ class Run {
     shape(m_.pp, np_);
     shape(m_.x0, nx_);
     shape(m_.xt, nx_);
+    shape(m_.mark_x, nx_);
+    shape(m_.mark_xb, nx_);
     shape(m_.ft, nx_);
     shape(m_.hxt, nx_);
     shape(m_.hpt, np_);
@@ -558,9 +563,11 @@ class Run {
   /// Whether guard @p guard is an idle marker in the current phase: a marker
   /// (Guard::is_marker) that neither ends the stride here nor is acted on by the
   /// policy, so that its event would only split the phase. A run that records a
-  /// trajectory watches every marker (plots show the apexes).
+  /// trajectory records the crossings of its idle markers (plots show the apexes)
+  /// without watching them: see record_markers(); the integration, and so the
+  /// stride, is bitwise the one of a run without a trajectory.
   bool idle_marker(int guard) const {
-    if (traj_ != nullptr || !sys_.guard(guard).is_marker()) return false;
+    if (!sys_.guard(guard).is_marker()) return false;
     if (policy_ && policy_->acts_on(guard)) return false;
     if (section_ && guard == section_->end_guard()) {
       const auto& ep = section_->end_phases();
@@ -769,19 +776,86 @@ class Run {
   }
 
   void record_dense(OdeSolver& solver, double t0, double t1, const Vec& y) {
+    shape(m_.dense, y.size());
+    auto state_at = [&](double t, Vec& x) {
+      solver.interpolate(t, m_.dense.data());
+      x = m_.dense.head(nx_);
+    };
+    record_markers(t0, t1, state_at);
+    std::size_t next = 0;  // the next marker crossing to record, in time order
     if (opt_.dense_dt > 0.0) {
-      shape(m_.dense, y.size());
       // Sample times k dense_dt with an integer k: no accumulated rounding, and
       // every iteration advances.
       for (double k = std::floor(t0 / opt_.dense_dt) + 1.0;; k += 1.0) {
         const double tk = k * opt_.dense_dt;
         if (!(tk < t1)) break;
         if (tk <= t0) continue;
+        next = push_markers_before(tk, next);
         solver.interpolate(tk, m_.dense.data());
         push_sample(tk, m_.dense.head(nx_));
       }
     }
+    push_markers_before(t1, next);
     push_sample(t1, y.head(nx_));
+  }
+
+  /// The crossings of the idle markers of the current phase in (t0, t1], found on
+  /// the state x(t) = state_at(t, x) (a step's dense output, or a closed-form
+  /// flow), into m_.marks (time, slot), in time order. A crossing is a sign change
+  /// of the signed value between the ends of a step (one crossing per marker and
+  /// step: an apex cannot dip twice within one step of a flight), located by
+  /// bisection to 1e-15 s. Only a run that records a trajectory looks for them.
+  /// Event times are t_offset + t (a closed-form flow's time runs from the phase start).
+  template <class StateAt>
+  void record_markers(double t0, double t1, StateAt&& state_at, double t_offset = 0.0) {
+    m_.marks.clear();
+    if (!traj_ || !(t1 > t0)) return;
+    const auto& gl = sys_.phase(phase_).guards();
+    bool any = false;
+    for (std::size_t i = 0; i < gl.size() && !any; ++i) any = m_.idle[i] != 0;
+    if (!any) return;
+    Vec& xa = m_.mark_x;
+    state_at(t0, xa);
+    for (std::size_t i = 0; i < gl.size(); ++i) {
+      if (!m_.idle[i]) continue;
+      const Guard& g = sys_.guard(gl[i]);
+      const double ha = g.value(xa, m_.p);
+      const int dir = static_cast<int>(g.direction());
+      const double s = dir < 0 ? 1.0 : dir > 0 ? -1.0 : (ha >= 0.0 ? 1.0 : -1.0);
+      if (!(s * ha > 0.0)) continue;
+      state_at(t1, m_.mark_xb);
+      if (!(s * g.value(m_.mark_xb, m_.p) <= 0.0)) continue;
+      double lo = t0, hi = t1;
+      for (int it = 0; it < 200 && hi - lo > 1e-15; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        if (mid <= lo || mid >= hi) break;
+        state_at(mid, m_.mark_xb);
+        (s * g.value(m_.mark_xb, m_.p) > 0.0 ? lo : hi) = mid;
+      }
+      m_.marks.emplace_back(hi, static_cast<int>(i));
+    }
+    std::sort(m_.marks.begin(), m_.marks.end());
+    for (auto& mk : m_.marks) {
+      state_at(mk.first, m_.mark_xb);
+      EventRecord& rec = record();
+      rec.guard = gl[static_cast<std::size_t>(mk.second)];
+      rec.from_phase = phase_;
+      rec.to_phase = phase_;
+      rec.t = t_offset + mk.first;
+      rec.x = m_.mark_xb;
+      rec.p = m_.p;
+      rec.S.resize(0, 0);  // a marker recorded for a plot carries no sensitivities
+      rec.dt.resize(0);
+    }
+  }
+
+  /// Pushes the trajectory samples of the recorded marker crossings m_.marks[next..]
+  /// before time t (each the state of its event record); returns the next one left.
+  std::size_t push_markers_before(double t, std::size_t next) {
+    const std::size_t first = nrec_ - m_.marks.size();
+    for (; next < m_.marks.size() && out_.events[first + next].t < t; ++next)
+      traj_->push(out_.events[first + next].t, out_.events[first + next].x, phase_);
+    return next;
   }
 
   /// Guard slot i of a closed-form phase at time tau from the phase start: its
@@ -886,13 +960,19 @@ class Run {
     }
     const double t_end = std::isfinite(t_first) ? t_first : span;
     if (traj_) {
+      // The idle markers' crossings on the closed-form flow (an apex of a ballistic
+      // flight is found exactly once: the flow is one step).
+      record_markers(0.0, t_end, [&](double tau, Vec& x) { ph.flow(tau, m_.x0, m_.p, x); }, t0);
       const double dt = opt_.dense_dt > 0.0 ? opt_.dense_dt : std::max(span, 1e-3) / 50.0;
+      std::size_t next = 0;
       for (double k = 1.0;; k += 1.0) {
         const double tk = k * dt;
         if (!(tk < t_end)) break;
+        next = push_markers_before(t0 + tk, next);
         ph.flow(tk, m_.x0, m_.p, m_.xt);
         push_sample(t0 + tk, m_.xt);
       }
+      push_markers_before(t0 + t_end, next);
     }
     ph.flow(t_end, m_.x0, m_.p, m_.xt);
     if (sens_) {

@@ -449,9 +449,7 @@ class ApexSection final : public Section {
 
 Bounding::Bounding(const Parameters& q) {
   set_states({"x", "y", "theta", "xd", "yd", "thetad"});
-  Vec v(6);
-  v << q.mass, q.inertia, q.hip_to_com, q.leg_length, q.stiffness, q.gravity;
-  set_parameters({"mass", "inertia", "hip_to_com", "leg_length", "stiffness", "gravity"}, v);
+  set_parameters(Parameters::names(), q.to_vector());
   Vec d = Vec::Zero(8);
   set_internal({"touchdown_anterior", "touchdown_posterior", "torque_anterior", "torque_posterior",
                 "toe_anterior", "toe_posterior", "had_anterior", "had_posterior"},
@@ -484,6 +482,11 @@ Bounding::Bounding(const Parameters& q) {
   add_phase(std::make_unique<Stance>("stance_anterior", with_falls({lo_a_, td_p_}), true, false));
   add_phase(std::make_unique<Stance>("stance_posterior", with_falls({lo_p_, td_a_}), false, true));
   add_phase(std::make_unique<Stance>("double_stance", with_falls({lo_a_, lo_p_}), true, true));
+  add_section(std::make_shared<AnteriorTouchdownSection>("anterior_touchdown", td_a_, std::vector<int>{kFlight}));
+  add_section(std::make_shared<ApexSection>(apex_));
+  add_section(std::make_shared<AnteriorTouchdownSection>("anterior_touchdown_to_posterior_liftoff", lo_p_,
+                                                         std::vector<int>{kStanceP}));
+  add_section(std::make_shared<PosteriorLiftoffSection>(td_a_));
 }
 
 void Bounding::check_parameters(const CRef& v) const {
@@ -557,22 +560,16 @@ void Bounding::energy_gradient(int phase, const CRef& x, const CRef& p, VRef ex,
   }
 }
 
-std::shared_ptr<const Section> Bounding::anterior_touchdown_section() const {
-  return std::make_shared<AnteriorTouchdownSection>("anterior_touchdown", td_a_,
-                                                    std::vector<int>{kFlight});
-}
+std::shared_ptr<const Section> Bounding::anterior_touchdown_section() const { return section("anterior_touchdown"); }
 
 std::shared_ptr<const Section> Bounding::anterior_touchdown_to_posterior_liftoff_section() const {
-  return std::make_shared<AnteriorTouchdownSection>("anterior_touchdown_to_posterior_liftoff", lo_p_,
-                                                    std::vector<int>{kStanceP});
+  return section("anterior_touchdown_to_posterior_liftoff");
 }
 
 std::shared_ptr<const Section> Bounding::posterior_liftoff_to_anterior_touchdown_section() const {
-  return std::make_shared<PosteriorLiftoffSection>(td_a_);
+  return section("posterior_liftoff_to_anterior_touchdown");
 }
 
-std::shared_ptr<const Section> Bounding::apex_section() const {
-  return std::make_shared<ApexSection>(apex_);
-}
+std::shared_ptr<const Section> Bounding::apex_section() const { return section("apex"); }
 
 }  // namespace stridemap

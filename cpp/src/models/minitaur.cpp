@@ -4,6 +4,7 @@
 #include <type_traits>
 
 #include "stridemap/core/autodiff.hpp"
+#include "stridemap/hybrid/ad_guard.hpp"
 #include "stridemap/hybrid/ballistic_flight.hpp"
 #include "stridemap/hybrid/common_guards.hpp"
 #include "stridemap/models/leg_length.hpp"
@@ -397,9 +398,7 @@ Minitaur::Minitaur(const Parameters& q, const FiveBarLeg& leg, const Terrain& te
     : leg_(leg), terrain_(terrain) {
   leg_.validate();
   set_states({"x", "y", "theta", "xd", "yd", "thetad"});
-  Vec v(5);
-  v << q.mass, q.inertia, q.hip_spacing, q.gravity, q.start_x;
-  set_parameters({"mass", "inertia", "hip_spacing", "gravity", "start_x"}, v);
+  set_parameters(Parameters::names(), q.to_vector());
   // Internal slots default to the passive gait (4.1).
   Vec d(14);
   d << 2300.0, 2300.0, 0.2, 0.2, 1.8294, 1.5632, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0;
@@ -459,6 +458,7 @@ Minitaur::Minitaur(const Parameters& q, const FiveBarLeg& leg, const Terrain& te
                                      true));
   add_phase(std::make_unique<Stance>("stance_posterior_thrust", with_falls({lo_p_, ds_a_}),
                                      kPosterior, true));
+  add_section(std::make_shared<PosteriorLiftoffSection>(lo_p_, leg_, terrain_));
 }
 
 void Minitaur::check_parameters(const CRef& v) const {
@@ -547,8 +547,6 @@ LegLoad Minitaur::leg_load(Leg leg, const CRef& x, const CRef& p, bool thrust) c
   return r;
 }
 
-std::shared_ptr<const Section> Minitaur::posterior_liftoff_section() const {
-  return std::make_shared<PosteriorLiftoffSection>(lo_p_, leg_, terrain_);
-}
+std::shared_ptr<const Section> Minitaur::posterior_liftoff_section() const { return section("posterior_liftoff"); }
 
 }  // namespace stridemap

@@ -4,6 +4,7 @@
 #include <limits>
 #include <type_traits>
 
+#include "stridemap/hybrid/ad_guard.hpp"
 #include "stridemap/hybrid/common_guards.hpp"
 #include "stridemap/models/leg_length.hpp"
 #include "stridemap/models/pronking_terms.hpp"
@@ -250,12 +251,8 @@ T energy_t(int phase, const CRefT<T>& x, const CRefT<T>& p, bool seed_mass_form)
 
 Pronking::Pronking(const Parameters& q, bool seed_mass_form) : seed_mass_form_(seed_mass_form) {
   set_states({"x", "y", "theta", "xd", "yd", "thetad", "clock_back", "clock_front"});
-  Vec v(kNumPhysical);
-  v << q.body_mass, q.body_inertia, q.half_hip_spacing, q.leg_length, q.stiffness, q.damping,
-      q.leg_mass, q.leg_inertia, q.leg_com, q.gravity, q.positioning_time;
-  set_parameters({"body_mass", "body_inertia", "half_hip_spacing", "leg_length", "stiffness",
-                  "damping", "leg_mass", "leg_inertia", "leg_com", "gravity", "positioning_time"},
-                 v);
+  static_assert(Parameters::kFields.size() == kNumPhysical, "one field per physical parameter");
+  set_parameters(Parameters::names(), q.to_vector());
   set_internal({"touchdown_back", "touchdown_front", "torque_back", "torque_front", "toe_back",
                 "toe_front", "had_back", "had_front", "swing_angle_back", "swing_angle_front",
                 "swing_rate_back", "swing_rate_front"},
@@ -285,6 +282,7 @@ Pronking::Pronking(const Parameters& q, bool seed_mass_form) : seed_mass_form_(s
                                          seed_mass_form));
   add_phase(std::make_unique<PronkPhase>("double_stance", with_falls({lo_b_, lo_f_}), kDouble,
                                          seed_mass_form));
+  add_section(std::make_shared<ApexSection>(apex_));
 }
 
 void Pronking::check_parameters(const CRef& v) const {
@@ -356,8 +354,6 @@ double Pronking::design_inertia(double k, double m, double b, double d) {
   return I;
 }
 
-std::shared_ptr<const Section> Pronking::apex_section() const {
-  return std::make_shared<ApexSection>(apex_);
-}
+std::shared_ptr<const Section> Pronking::apex_section() const { return section("apex"); }
 
 }  // namespace stridemap

@@ -159,6 +159,7 @@ Slip::Slip(double mass, double stiffness, double leg_length, double gravity) {
   add_phase(std::make_unique<BallisticFlight>("flight", std::vector<int>{touchdown_, apex_, fall_},
                                               2, kGravity, bound));
   add_phase(std::make_unique<Stance>(std::vector<int>{liftoff_, fall_}));
+  add_section(std::make_shared<ApexSection>(apex_));
 }
 
 void Slip::check_parameters(const CRef& v) const {
@@ -198,8 +199,6 @@ void Slip::energy_gradient(int phase, const CRef& x, const CRef& p, VRef ex, VRe
   }
 }
 
-std::shared_ptr<const Section> Slip::apex_section() const {
-  return std::make_shared<ApexSection>(apex_);
-}
+std::shared_ptr<const Section> Slip::apex_section() const { return section("apex"); }
 
 }  // namespace stridemap

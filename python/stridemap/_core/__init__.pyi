@@ -207,6 +207,19 @@ class SimulationOptions:
     @rtol.setter
     def rtol(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
+class Section:
+    """
+    A Poincare section.
+    """
+    @property
+    def coordinates(self) -> list[str]:
+        ...
+    @property
+    def dim(self) -> int:
+        ...
+    @property
+    def name(self) -> str:
+        ...
 class HybridSystem:
     """
     Base class of all models.
@@ -225,6 +238,14 @@ class HybridSystem:
         ...
     def phase_index(self, name: str) -> int:
         ...
+    def section(self, name: str | None = None) -> Section:
+        """
+        The section the model declares under this name (default: the first declared).
+        """
+    def section_names(self) -> list[str]:
+        """
+        The names of the sections the model declares.
+        """
     def vector_field(self, phase: typing.SupportsInt | typing.SupportsIndex, x: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], p: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
         ...
     @property
@@ -253,19 +274,6 @@ class HybridSystem:
         """
         The model's :class:`~stridemap.traits.ModelTraits` (``TypeError`` if it has none).
         """
-class Section:
-    """
-    A Poincare section.
-    """
-    @property
-    def coordinates(self) -> list[str]:
-        ...
-    @property
-    def dim(self) -> int:
-        ...
-    @property
-    def name(self) -> str:
-        ...
 class EventRecord:
     """
     One event of a simulation.
@@ -335,8 +343,6 @@ class SLIP(HybridSystem):
         ...
     def __init__(self, mass: typing.SupportsFloat | typing.SupportsIndex = 80.0, stiffness: typing.SupportsFloat | typing.SupportsIndex = 20000.0, leg_length: typing.SupportsFloat | typing.SupportsIndex = 1.0, gravity: typing.SupportsFloat | typing.SupportsIndex = 9.81) -> None:
         ...
-    def section(self, name: str = 'apex') -> Section:
-        ...
 class Bounding(HybridSystem):
     """
     Sagittal bounding model with massless springy legs (seed 003, Table I). State (x, y, theta, xd, yd, thetad); theta > 0 nose up; leg angles from the vertical, toe ahead positive. Sections 'anterior_touchdown' (z = y, theta, xd, yd, thetad) and 'apex' (z = y, theta, xd, thetad).
@@ -354,8 +360,6 @@ class Bounding(HybridSystem):
     def __getstate__(self) -> tuple[tuple]:
         ...
     def __init__(self, mass: typing.SupportsFloat | typing.SupportsIndex = 20.865, inertia: typing.SupportsFloat | typing.SupportsIndex = 1.39, hip_to_com: typing.SupportsFloat | typing.SupportsIndex = 0.276, leg_length: typing.SupportsFloat | typing.SupportsIndex = 0.323, stiffness: typing.SupportsFloat | typing.SupportsIndex = 7040.0, gravity: typing.SupportsFloat | typing.SupportsIndex = 9.81) -> None:
-        ...
-    def section(self, name: str = 'anterior_touchdown') -> Section:
         ...
 class StridePolicy:
     """
@@ -529,8 +533,6 @@ class Minitaur(HybridSystem):
         """
         Motor angles/speeds/torques (tau = J^T F, (2.2)) and the ground reaction force of a stance leg at (x, p).
         """
-    def section(self, name: str = 'posterior_liftoff') -> Section:
-        ...
     def section_state(self, x: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], toe: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], hip_spacing: typing.SupportsFloat | typing.SupportsIndex) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
         """
         Thesis coordinates z of the torso state x with the posterior toe at toe.
@@ -666,8 +668,6 @@ class Pronking(HybridSystem):
     def __getstate__(self) -> tuple[tuple, bool]:
         ...
     def __init__(self, parameters: PronkingParameters, seed_mass_form: bool = True) -> None:
-        ...
-    def section(self, name: str = 'apex') -> Section:
         ...
     @property
     def seed_mass_form(self) -> bool:
@@ -916,6 +916,10 @@ class DlqrResult:
     @property
     def closed_loop_eigenvalues(self) -> typing.Annotated[numpy.typing.NDArray[numpy.complex128], "[m, 1]"]:
         ...
+def _bind_return_map_calls(cls: typing.Any) -> None:
+    """
+    Installs the direct __call__ and jacobian of stridemap.ReturnMap on @p cls.
+    """
 def _clear_thread_interrupt(ident: typing.SupportsInt | typing.SupportsIndex) -> None:
     """
     Withdraws _interrupt_thread(ident).

@@ -159,6 +159,7 @@ Hopper::Hopper(double mass, double stiffness, double hardening, double leg_lengt
   add_phase(std::make_unique<BallisticFlight>("flight", std::vector<int>{touchdown_, apex_, fall_}, 2,
                                               kGravity, bound));
   add_phase(std::make_unique<Stance>(std::vector<int>{liftoff_, fall_}));
+  add_section(std::make_shared<ApexSection>(apex_));
 }
 
 void Hopper::check_parameters(const CRef& v) const {
@@ -201,6 +202,6 @@ void Hopper::energy_gradient(int phase, const CRef& x, const CRef& p, VRef ex, V
   }
 }
 
-std::shared_ptr<const Section> Hopper::apex_section() const { return std::make_shared<ApexSection>(apex_); }
+std::shared_ptr<const Section> Hopper::apex_section() const { return section("apex"); }
 
 }  // namespace stridemap::testing

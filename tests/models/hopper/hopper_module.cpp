@@ -1,6 +1,7 @@
 // The binding of the test-only hopper: its own pybind11 module over the installed
 // stridemap headers and core library. The classes it derives from (HybridSystem,
-// Section) and the error translators come from stridemap._core, imported first.
+// Section), their methods (the sections the model declares, section(name)) and the
+// error translators come from stridemap._core, imported first.
 #include <pybind11/eigen.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -9,8 +10,6 @@
 
 namespace py = pybind11;
 using stridemap::HybridSystem;
-using stridemap::InvalidArgument;
-using stridemap::Section;
 using stridemap::testing::Hopper;
 
 PYBIND11_MODULE(_hopper, m) {
@@ -22,11 +21,5 @@ PYBIND11_MODULE(_hopper, m) {
       "the vertical (toe ahead positive). Section 'apex': z = (y, xd).")
       .def(py::init<double, double, double, double, double>(), py::arg("mass") = 10.0,
            py::arg("stiffness") = 4000.0, py::arg("hardening") = 4e5, py::arg("leg_length") = 0.5,
-           py::arg("gravity") = 9.81)
-      .def("section",
-           [](const Hopper& h, const std::string& name) -> std::shared_ptr<const Section> {
-             if (name == "apex") return h.apex_section();
-             throw InvalidArgument("section", "unknown section '" + name + "' (known: apex)");
-           },
-           py::arg("name") = "apex");
+           py::arg("gravity") = 9.81);
 }

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "stridemap/control/stride_policy.hpp"
+#include "stridemap/hybrid/stride_policy.hpp"
 #include "stridemap/hybrid/hybrid_system.hpp"
 #include "stridemap/hybrid/section.hpp"
 #include "stridemap/hybrid/simulator.hpp"

@@ -3,7 +3,7 @@
 /// Stride policies of seed 003 for the bounding model: the symmetric touchdown
 /// policy (32)-(33), the stance energy controller (35) and the velocity
 /// feedback (36), combined as in section IV-B.
-#include "stridemap/control/stride_policy.hpp"
+#include "stridemap/hybrid/stride_policy.hpp"
 #include "stridemap/models/bounding.hpp"
 
 namespace stridemap {

@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "stridemap/control/stride_policy.hpp"
+#include "stridemap/hybrid/stride_policy.hpp"
 
 namespace stridemap {
 

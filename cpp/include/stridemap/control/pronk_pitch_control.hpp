@@ -4,7 +4,7 @@
 /// 000, Cherouvim & Papadopoulos, sections III-IV), with a speed and height law
 /// for the sum of the touchdown angles and the stance hip torque (the seed leaves
 /// that design open; ours is documented below).
-#include "stridemap/control/stride_policy.hpp"
+#include "stridemap/hybrid/stride_policy.hpp"
 #include "stridemap/models/pronking.hpp"
 
 namespace stridemap {

@@ -2,7 +2,7 @@
 /// @file
 /// The virtual pivot point stride policy of seed 002 (sections 3.2 and 4.1.4)
 /// for the Minitaur model.
-#include "stridemap/control/stride_policy.hpp"
+#include "stridemap/hybrid/stride_policy.hpp"
 #include "stridemap/models/minitaur.hpp"
 
 namespace stridemap {

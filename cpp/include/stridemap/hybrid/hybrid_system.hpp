@@ -10,6 +10,7 @@
 
 #include "stridemap/hybrid/guard.hpp"
 #include "stridemap/hybrid/phase.hpp"
+#include "stridemap/hybrid/section.hpp"
 
 namespace stridemap {
 
@@ -51,6 +52,12 @@ class HybridSystem {
   /// Largest number of guards watched by any one phase.
   int max_guards_per_phase() const;
 
+  /// The Poincare sections the model declares (registered by its constructor with
+  /// add_section()), by name; throws InvalidArgument naming the known ones if unknown.
+  std::shared_ptr<const Section> section(const std::string& name) const;
+  /// The names of the declared sections, in the order of declaration.
+  std::vector<std::string> section_names() const;
+
   /// Index of a phase / guard / physical parameter / internal slot (into p) by
   /// name; throws InvalidArgument naming @p what if unknown.
   int phase_index(const std::string& name) const;
@@ -78,6 +85,9 @@ class HybridSystem {
   void set_internal(std::vector<std::string> names, Vec defaults);
   int add_phase(std::unique_ptr<Phase> phase);
   int add_guard(std::unique_ptr<Guard> guard);
+  /// Declares a section (its name unique among the model's sections); sections are
+  /// immutable and shared by every map built on them.
+  void add_section(std::shared_ptr<const Section> section);
   /// Throws InvalidArgument unless parameter @p name is > 0 (or >= 0).
   void require_positive(const std::string& name, bool allow_zero = false) const;
 
@@ -89,6 +99,7 @@ class HybridSystem {
   Vec internal_defaults_;
   std::vector<std::unique_ptr<Phase>> phases_;
   std::vector<std::unique_ptr<Guard>> guards_;
+  std::vector<std::shared_ptr<const Section>> sections_;
 };
 
 }  // namespace stridemap

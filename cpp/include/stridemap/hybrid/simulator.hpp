@@ -32,7 +32,7 @@
 #include <tuple>
 #include <vector>
 
-#include "stridemap/control/stride_policy.hpp"
+#include "stridemap/hybrid/stride_policy.hpp"
 #include "stridemap/core/interrupt.hpp"
 #include "stridemap/hybrid/hybrid_system.hpp"
 #include "stridemap/hybrid/ode_solver.hpp"

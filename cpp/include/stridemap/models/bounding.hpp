@@ -49,6 +49,7 @@
 
 #include "stridemap/hybrid/hybrid_system.hpp"
 #include "stridemap/hybrid/section.hpp"
+#include "stridemap/models/parameter_struct.hpp"
 
 namespace stridemap {
 
@@ -56,6 +57,19 @@ namespace stridemap {
 struct BoundingParameters {
   double mass = 20.865, inertia = 1.39, hip_to_com = 0.276, leg_length = 0.323,
          stiffness = 7040.0, gravity = 9.81;
+  /// The fields in the order of the model's parameter vector (parameter_struct.hpp).
+  static constexpr std::array<Field<BoundingParameters>, 6> kFields{
+      {{"mass", &BoundingParameters::mass},
+       {"inertia", &BoundingParameters::inertia},
+       {"hip_to_com", &BoundingParameters::hip_to_com},
+       {"leg_length", &BoundingParameters::leg_length},
+       {"stiffness", &BoundingParameters::stiffness},
+       {"gravity", &BoundingParameters::gravity}}};
+  Vec to_vector() const { return parameters_to_vector(*this); }
+  static BoundingParameters from_vector(const CRef& v) {
+    return parameters_from_vector<BoundingParameters>(v, "parameters");
+  }
+  static std::vector<std::string> names() { return parameter_field_names<BoundingParameters>(); }
 };
 
 class Bounding final : public HybridSystem {

@@ -61,6 +61,7 @@
 #include "stridemap/hybrid/hybrid_system.hpp"
 #include "stridemap/hybrid/section.hpp"
 #include "stridemap/models/five_bar_leg.hpp"
+#include "stridemap/models/parameter_struct.hpp"
 #include "stridemap/models/terrain.hpp"
 
 namespace stridemap {
@@ -79,6 +80,18 @@ struct MinitaurParameters {
     q.inertia = 0.054464;
     return q;
   }
+  /// The fields in the order of the model's parameter vector (parameter_struct.hpp).
+  static constexpr std::array<Field<MinitaurParameters>, 5> kFields{
+      {{"mass", &MinitaurParameters::mass},
+       {"inertia", &MinitaurParameters::inertia},
+       {"hip_spacing", &MinitaurParameters::hip_spacing},
+       {"gravity", &MinitaurParameters::gravity},
+       {"start_x", &MinitaurParameters::start_x}}};
+  Vec to_vector() const { return parameters_to_vector(*this); }
+  static MinitaurParameters from_vector(const CRef& v) {
+    return parameters_from_vector<MinitaurParameters>(v, "parameters");
+  }
+  static std::vector<std::string> names() { return parameter_field_names<MinitaurParameters>(); }
 };
 
 /// Everything measured at one instant of a stance (per-stride diagnostics).

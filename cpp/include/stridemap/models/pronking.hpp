@@ -72,6 +72,7 @@
 
 #include "stridemap/hybrid/hybrid_system.hpp"
 #include "stridemap/hybrid/section.hpp"
+#include "stridemap/models/parameter_struct.hpp"
 
 namespace stridemap {
 
@@ -82,6 +83,24 @@ struct PronkingParameters {
          stiffness = 14000.0, damping = 20.0, leg_mass = 1.22,
          leg_inertia = 1.22 * 0.25 * 0.25 / 12.0, leg_com = 0.125, gravity = 9.81,
          positioning_time = 0.05;
+  /// The fields in the order of the model's parameter vector (parameter_struct.hpp).
+  static constexpr std::array<Field<PronkingParameters>, 11> kFields{
+      {{"body_mass", &PronkingParameters::body_mass},
+       {"body_inertia", &PronkingParameters::body_inertia},
+       {"half_hip_spacing", &PronkingParameters::half_hip_spacing},
+       {"leg_length", &PronkingParameters::leg_length},
+       {"stiffness", &PronkingParameters::stiffness},
+       {"damping", &PronkingParameters::damping},
+       {"leg_mass", &PronkingParameters::leg_mass},
+       {"leg_inertia", &PronkingParameters::leg_inertia},
+       {"leg_com", &PronkingParameters::leg_com},
+       {"gravity", &PronkingParameters::gravity},
+       {"positioning_time", &PronkingParameters::positioning_time}}};
+  Vec to_vector() const { return parameters_to_vector(*this); }
+  static PronkingParameters from_vector(const CRef& v) {
+    return parameters_from_vector<PronkingParameters>(v, "parameters");
+  }
+  static std::vector<std::string> names() { return parameter_field_names<PronkingParameters>(); }
 };
 
 class Pronking final : public HybridSystem {
