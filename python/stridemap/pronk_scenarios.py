@@ -33,6 +33,8 @@ class ScenarioResult:
     phases: list = field(default_factory=list)   #: phase names of each stride
     fell: bool = False                    #: a stride failed (fall or other StrideError)
     failure: str = ""                     #: the error message if it did
+    #: with ``dense_dt``: the largest |pitch| of each stride's dense trajectory, rad
+    dense_pitch: np.ndarray = None
 
     @property
     def strides(self):
@@ -55,13 +57,17 @@ class ScenarioResult:
                 last_change = i
             steady[i] = i - last_change >= settle
         err = np.abs(xd - self.commanded_speed)[steady]
-        return dict(
+        out = dict(
             max_abs_apex_pitch_deg=float(np.degrees(np.max(np.abs(self.z[:, 1])))) if self.strides else float("nan"),
             max_abs_gamma_dif_deg=float(np.degrees(np.max(np.abs(self.gamma_dif)))) if self.strides else float("nan"),
             speed_range_m_s=[float(min(self.commanded_speed.min(), xd.min())),
                              float(max(self.commanded_speed.max(), xd.max()))] if self.strides else [],
             max_steady_speed_error_m_s=float(err.max()) if err.size else float("nan"),
             strides=int(self.strides), fell=bool(self.fell))
+        if self.dense_pitch is not None:
+            out["max_abs_dense_pitch_deg"] = (float(np.degrees(np.max(self.dense_pitch))) if len(self.dense_pitch)
+                                              else float("nan"))
+        return out
 
 
 def speed_profile(low=0.35, high=1.3, hold=12, ramp_strides=40, steps=5):
@@ -113,13 +119,18 @@ def steady_gait(model, policy, z0, strides=60, tol=1e-9):
 
 def run_scenario(model, speeds, z0=None, *, apex_height=0.29, speed_integral_gain=0.5,
                  pitch_control=True, controller_model=None, speed_gain=0.15, energy_gain=0.5,
-                 seed_law_gain=1.0, pitch_gain=0.0, pitch_rate_gain=0.0, map_options=None):
+                 seed_law_gain=1.0, pitch_gain=0.0, pitch_rate_gain=0.0, map_options=None, dense_dt=None):
     """Runs ``len(speeds)`` strides of ``model`` under :class:`PronkPitchControl` with the
     commanded speed ``speeds[n]`` at stride n. Stops at the first failed stride
     (``fell=True``). ``seed_law_gain``, ``pitch_gain`` and ``pitch_rate_gain`` are the
     policy's leg-positioning pitch feedback (the defaults are the seed's controller).
     ``map_options``: keyword arguments of the :class:`ReturnMap` (integrator, rtol, atol,
-    confirm_failures, ...; default: its defaults)."""
+    confirm_failures, ...; default: its defaults).
+
+    ``dense_dt`` (s): also samples each stride's trajectory (every ``dense_dt``, at every
+    integrator step and event; :meth:`ReturnMap.simulate` from the same apex state and
+    parameters) and records its largest |pitch| in ``dense_pitch``: the pitch between two
+    apexes, which the apex record misses. It costs a second run of each stride."""
     _pronking(model)
     speeds = check.vector("speeds", speeds)
     if len(speeds) == 0:
@@ -131,8 +142,10 @@ def run_scenario(model, speeds, z0=None, *, apex_height=0.29, speed_integral_gai
                                pitch_gain=pitch_gain, pitch_rate_gain=pitch_rate_gain)
     if map_options is not None and not isinstance(map_options, dict):
         raise TypeError(f"map_options: expected a dict of ReturnMap options, got {type(map_options).__name__}")
+    dense_dt = check.optional(check.positive, "dense_dt", dense_dt)
     P = ReturnMap(model, policy, **(map_options or {}))
     iv = _alpha_index(P, "forward_speed")
+    ith = model.state_names.index("theta")
     alpha = P.alpha
     if z0 is None:
         q = dict(zip(model.parameter_names, model.parameter_values))
@@ -140,16 +153,20 @@ def run_scenario(model, speeds, z0=None, *, apex_height=0.29, speed_integral_gai
                                 / (2 * q["leg_length"]))))
         z0 = [apex_height, 0.0, speeds[0], 0.0, g, g]
     z = check.vector("z0", z0, P.dim)
-    rec = dict(cmd=[], z=[], gb=[], gf=[], tau=[], phases=[])
+    rec = dict(cmd=[], z=[], gb=[], gf=[], tau=[], phases=[], dense=[])
     integral = 0.0
     fell, failure = False, ""
     for v in speeds:
         alpha[iv] = v + speed_integral_gain * integral
         try:
             s = P.evaluate(z, alpha)
+            if dense_dt is not None:
+                traj = P.simulate(z, 1, dense_dt=dense_dt, alpha=alpha)
         except _core.StrideError as e:
             fell, failure = True, f"{type(e).__name__}: {e}"
             break
+        if dense_dt is not None:
+            rec["dense"].append(float(np.max(np.abs(traj.x[:, ith]))))
         taus = [e["p"][model.internal_index("torque_back")] for e in s.events if e["guard"].startswith("liftoff")]
         rec["cmd"].append(v)
         rec["gb"].append(z[4])
@@ -161,4 +178,5 @@ def run_scenario(model, speeds, z0=None, *, apex_height=0.29, speed_integral_gai
         integral += v - z[2]
     return ScenarioResult(commanded_speed=np.array(rec["cmd"]), z=np.array(rec["z"]).reshape(-1, 6),
                           gamma_b_td=np.array(rec["gb"]), gamma_f_td=np.array(rec["gf"]),
-                          torque=np.array(rec["tau"]), phases=rec["phases"], fell=fell, failure=failure)
+                          torque=np.array(rec["tau"]), phases=rec["phases"], fell=fell, failure=failure,
+                          dense_pitch=None if dense_dt is None else np.array(rec["dense"]))

@@ -22,6 +22,8 @@ import numpy as np
 from . import _validate as check
 from . import pronk_scenarios as ps
 from .pronk_control import PronkPitchControl
+from .pronking import Pronking
+from .tuning import Scenarios, tune
 
 __all__ = ["GAINS", "TUNED_X", "TUNED_GAINS", "tuning_scenarios", "StaircasePitch", "steady_spectral_radius",
            "tune_pitch_feedback", "start_state"]
@@ -48,7 +50,6 @@ def tuning_scenarios(steps="both"):
     ``"seed"``, the staircase of Fig 4 as the example runs it (12 strides at each end, a step
     every 8 strides, 64 strides); ``"fast"``, the example's quick staircase (6 strides at each
     end, a step every 4 strides, 32 strides; names end in ``_fast_steps``); ``"both"``."""
-    from .pronking import Pronking
     check.choice("steps", steps, ("seed", "fast", "both"))
     profiles = {"seed": ("", 12, 40), "fast": ("_fast_steps", 6, 20)}
     chosen = ("seed", "fast") if steps == "both" else (steps,)
@@ -154,7 +155,6 @@ def tune_pitch_feedback(*, max_evaluations=300, grid=GRID, bounds=BOUNDS, robust
 
     Returns ``(results, grid_best_x, grid_best_value, grid_evaluations)`` with ``results``
     the TuneResult of each stage."""
-    from .tuning import tune
     nominal = StaircasePitch(tuning_scenarios("seed"))
     pts = np.array(np.meshgrid(*grid, indexing="ij")).reshape(len(grid), -1).T
     vals = np.array([nominal(p) for p in pts])
@@ -165,3 +165,114 @@ def tune_pitch_feedback(*, max_evaluations=300, grid=GRID, bounds=BOUNDS, robust
         wide = StaircasePitch(initial_pitch_deg=(-0.5, 0.0, 0.5))
         results.append(tune(wide, results[0].x, bounds, max_evaluations=max_evaluations, initial_step=step))
     return results, pts[i], float(vals[i]), len(pts)
+
+
+# --- robust tuning: starts x plant errors, a held-out set ------------------------------------
+
+#: The three cases of the seed's claim: (nominal plant stiffness in N/m, what the controller
+#: believes: None for the nominal plant, or parameter overrides).
+CASES = {"k14": (14000.0, None), "k7": (7000.0, None), "k7_model_error": (7000.0, MODEL_ERROR_K7)}
+
+#: The held-out set's initial pitches (deg): every 0.1 deg in [-1, 1].
+HELD_OUT_PITCH_DEG = tuple(round(0.1 * i, 1) for i in range(-10, 11))
+
+#: The held-out set's plant stiffness errors: the plant's stiffness is the nominal one times
+#: these factors, while the controller keeps its belief (the nominal plant, or the 10 %
+#: overestimates of Fig 7).
+HELD_OUT_STIFFNESS_FACTORS = (0.9, 1.0, 1.1)
+
+#: The training set of the robust tuning (:func:`robust_objective`): initial pitches (deg)
+#: and stiffness factors off the held-out grid, at and beyond its edges.
+TRAINING_PITCH_DEG = (-1.05, -0.55, 0.45, 1.05)
+TRAINING_STIFFNESS_FACTORS = (0.88, 1.12)
+
+
+def scenario_set(cases=tuple(CASES), pitches_deg=HELD_OUT_PITCH_DEG, stiffness_factors=HELD_OUT_STIFFNESS_FACTORS):
+    """The scenarios ``(case, initial pitch in deg, stiffness factor)`` of the product."""
+    cases = tuple(cases)
+    for c in cases:
+        check.choice("cases", c, tuple(CASES))
+    pitches = check.vector("pitches_deg", pitches_deg)
+    factors = check.vector("stiffness_factors", stiffness_factors)
+    if not np.all(factors > 0):
+        raise ValueError(f"stiffness_factors: every factor must be > 0, got {factors.tolist()}")
+    return [(c, float(p), float(f)) for c in cases for p in pitches for f in factors]
+
+
+#: The parameters the robust tuning may set: the pitch law's three gains, the policy's speed
+#: and energy gains (its law for gamma_sum and the stance torque) and the scenario driver's
+#: outer speed loop gain.
+ROBUST_NAMES = GAINS + ("speed_gain", "energy_gain", "speed_integral_gain")
+
+#: The defaults of the names beyond GAINS (PronkPitchControl's, and the driver's 0.3).
+ROBUST_DEFAULTS = {"speed_gain": 0.15, "energy_gain": 0.5, "speed_integral_gain": 0.3}
+
+
+def robust_parameters(x, names=GAINS):
+    """``{name: value}`` for the parameter vector x over ``names`` (a subset of
+    :data:`ROBUST_NAMES`), the other names at their defaults."""
+    if isinstance(names, str):
+        names = (names,)
+    names = tuple(names)
+    for n in names:
+        check.choice("names", n, ROBUST_NAMES)
+    x = check.vector("x", x, len(names))
+    out = dict(ROBUST_DEFAULTS)
+    out.update(zip(GAINS, (1.0, 0.0, 0.0)))
+    out.update(zip(names, (float(v) for v in x)))
+    return out
+
+
+def run_robust_scenario(x, scenario, *, names=GAINS, speeds=None, dense_dt=None):
+    """Runs one scenario ``(case, initial pitch in deg, stiffness factor)`` at the parameters
+    x (over ``names``, see :func:`robust_parameters`): the plant of ``CASES[case]`` with its
+    stiffness times the factor, the controller's belief unchanged, from :func:`start_state`
+    tilted by the initial pitch, over ``speeds`` (default: the seed's staircase). Returns the
+    :class:`~stridemap.pronk_scenarios.ScenarioResult`."""
+    case, pitch_deg, factor = scenario
+    check.choice("case", case, tuple(CASES))
+    factor = check.positive("stiffness factor", factor)
+    k, belief = CASES[case]
+    plant = Pronking(stiffness=k * factor)
+    nominal = {"stiffness": k} if belief is None else dict(belief)
+    if speeds is None:
+        speeds = ps.speed_profile(0.35, 1.3, hold=12, ramp_strides=40, steps=5)
+    g = robust_parameters(x, names)
+    z0 = start_state(plant, speeds[0], np.radians(check.finite("initial pitch", pitch_deg)))
+    return ps.run_scenario(plant, speeds, z0, controller_model=nominal, dense_dt=dense_dt, **g)
+
+
+def scenario_peak(x, scenario, *, names=GAINS, dense_dt=None, fall_penalty_deg=90.0, speeds=None):
+    """``(value, details)`` of one robust scenario for :class:`stridemap.tuning.Scenarios`:
+    the peak |apex pitch| in deg, or for a fall ``fall_penalty_deg`` plus the strides not
+    run (finite and ordered, as :class:`StaircasePitch`). ``details``: the apex peak, the
+    dense peak (with ``dense_dt``), strides, fell and the failure."""
+    if speeds is None:
+        speeds = ps.speed_profile(0.35, 1.3, hold=12, ramp_strides=40, steps=5)
+    r = run_robust_scenario(x, scenario, names=names, speeds=speeds, dense_dt=dense_dt)
+    s = r.summary()
+    value = fall_penalty_deg + (len(speeds) - r.strides) if r.fell else s["max_abs_apex_pitch_deg"]
+    details = dict(apex_peak_deg=s["max_abs_apex_pitch_deg"], strides=r.strides, fell=r.fell, failure=r.failure,
+                   max_abs_gamma_dif_deg=s["max_abs_gamma_dif_deg"])
+    if dense_dt is not None:
+        details["dense_peak_deg"] = s["max_abs_dense_pitch_deg"]
+    return value, details
+
+
+def robust_objective(*, names=GAINS, training=None, held_out=None, aggregate="max", q=0.9, dense_dt=None,
+                     threads=1):
+    """The robust pronk objective, a :class:`stridemap.tuning.Scenarios`: the worst
+    (``aggregate="max"``) peak |apex pitch| (deg; a fall scores 90 deg plus the strides not
+    run) over the ``training`` scenarios (default: the three cases x
+    :data:`TRAINING_PITCH_DEG` x :data:`TRAINING_STIFFNESS_FACTORS`, 24 staircases), with the
+    held-out set of the claim (default: the three cases x :data:`HELD_OUT_PITCH_DEG` x
+    :data:`HELD_OUT_STIFFNESS_FACTORS`, 189 staircases) reported apart. With ``dense_dt``
+    every stride is also sampled densely and the reports hold the dense peak pitch."""
+    if training is None:
+        training = scenario_set(pitches_deg=TRAINING_PITCH_DEG, stiffness_factors=TRAINING_STIFFNESS_FACTORS)
+    if held_out is None:
+        held_out = scenario_set()
+    dense_dt = check.optional(check.positive, "dense_dt", dense_dt)
+    robust_parameters(np.zeros(len(names) if not isinstance(names, str) else 1), names)   # checks the names
+    return Scenarios(lambda x, s: scenario_peak(x, s, names=names, dense_dt=dense_dt), training, held_out,
+                     aggregate=aggregate, q=q, threads=threads)
