@@ -132,7 +132,7 @@ def _start_and_bounds(x0, bounds):
     except (TypeError, ValueError):
         raise TypeError(f"bounds: expected {n} (lower, upper) pairs of real numbers, got {check._show(bounds)}") from None
     if b.shape != (n, 2):
-        raise ValueError(f"bounds: expected {n} (lower, upper) pairs, got shape {b.shape}")
+        raise ValueError(f"bounds: expected one (lower, upper) pair per entry of x0 ({n}), got shape {b.shape}")
     if not np.all(np.isfinite(b)) or not np.all(b[:, 0] < b[:, 1]):
         raise ValueError(f"bounds: each pair must be finite with lower < upper, got {b.tolist()}")
     outside = np.flatnonzero((x0 < b[:, 0]) | (x0 > b[:, 1]))
@@ -191,7 +191,9 @@ def tune(objective, x0, bounds, *, algorithm="LN_BOBYQA", gradient=None, max_eva
     NLopt's relative tolerances on x and f; ``stopval`` stops at the first f <= stopval;
     ``local_algorithm`` is the local optimiser of algorithms that need one
     (``"G_MLSL_LDS"``, ``"AUGLAG"``). ``progress=True`` shows a tqdm bar of the evaluations
-    with the best value so far.
+    with the best value so far. ``max_evaluations`` is NLopt's maxeval, which some
+    algorithms exceed by an evaluation (``LD_LBFGS`` checks it between line searches,
+    ``GN_DIRECT_L`` after dividing a box).
 
     ``constraints`` are callables ``c(x)``, feasible where ``c(x) <= 0`` (to
     ``constraint_tol``); with a gradient-based algorithm each returns ``(value,
@@ -305,6 +307,11 @@ def tune(objective, x0, bounds, *, algorithm="LN_BOBYQA", gradient=None, max_eva
                      evaluations=int(r.evaluations), history=np.array(r.history_f),
                      history_x=np.array(r.history_x).reshape(-1, n), algorithm=algorithm,
                      failures=failures[0], max_constraint=float(r.max_constraint))
+    if not constraints and len(res.history) and np.min(res.history) < res.fun:
+        # NLopt's COBYLA may return its last iterate rather than the best point it evaluated;
+        # without constraints the best is the lowest value of the history.
+        i = int(np.argmin(res.history))
+        res.x, res.fun = res.history_x[i].copy(), float(res.history[i])
     if res.x.tobytes() in failed_x:
         if failures[0] >= res.evaluations:
             raise ValueError(f"objective: it failed at every one of the {res.evaluations} trial points "
