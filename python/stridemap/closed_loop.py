@@ -24,12 +24,15 @@ import numpy as np
 from . import _core
 from . import _validate as valid
 from .continuation import nontrivial_eigenvalues
-from .gait import Gait
+from .gait import Gait, find_gait
 from .policies import BoundingController
 from .return_map import ReturnMap
+from .stride_lqr import StrideLqr
+from .tuning import BasinFraction, Scenarios
 
 __all__ = ["RootLocus", "root_locus", "closed_loop_map", "closed_loop_jacobian",
-           "perturb_at_energy", "iterate"]
+           "perturb_at_energy", "iterate", "GAMMA_A_020_REQUESTS", "gamma_a_020_gaits", "StrideLqrDesign",
+           "basin_objective"]
 
 
 @dataclass
@@ -146,3 +149,104 @@ def root_locus(gait, c=None, *, check=True, rtol=1e-11, atol=1e-11, **options):
                      spectral_radius=np.max(np.abs(nt), axis=1),
                      abs_det=np.abs(np.array([np.linalg.det(A0 + ci * M) for ci in c])),
                      affinity_error=err)
+
+
+# --- the stride LQR over (32)-(36) at the gamma_a = 0.20 gaits (notebook 07) ----------------------
+
+#: The gamma_a = 0.20 passive gaits of seed 003 at 1.0-1.3 m/s that no gain c of (32)-(33)
+#: stabilises (notebook 01): (forward speed in m/s, posterior touchdown angle in rad, solved for).
+GAMMA_A_020_REQUESTS = ((1.0, 0.20631700925641652), (1.1, 0.23488617850156576),
+                        (1.2, 0.26002687687946846), (1.3, 0.2796448023480489))
+
+
+def gamma_a_020_gaits(model=None):
+    """The four gaits of :data:`GAMMA_A_020_REQUESTS` (``find_gait`` on ``model``, default
+    ``sm.models.Bounding()``)."""
+    if model is None:
+        model = _core.Bounding()
+    if not isinstance(model, _core.Bounding):
+        raise TypeError(f"model: expected a sm.models.Bounding, got {type(model).__name__}")
+    return [find_gait(model, forward_speed=v, touchdown=(0.20, gp)) for v, gp in GAMMA_A_020_REQUESTS]
+
+
+class StrideLqrDesign:
+    """The stride LQR of notebook 07 over (32)-(36) at a bounding ``gait``, as a function of
+    a parameter vector x over ``names``:
+
+    - ``"K"``, ``"K_vel"``: the gains of (35) and (36); ``"c"``: the gain of (32)-(33);
+    - ``"log10_q_<coordinate>"`` (coordinates y, theta, xd, yd, thetad): log10 of the LQR
+      state weights (Q diagonal, default 1); ``"log10_r"``: log10 of the input weight (R =
+      10**x I, default I).
+
+    The other names keep ``fixed`` (default: c = 0.5, K = 0.05, K_vel = -0.05, the weights
+    1: notebook 07's untuned controller). ``inputs`` are the policy parameters the LQR sets
+    (default the nominal anterior touchdown angle ``gamma_a_td_bar``).
+    :meth:`controller` raises ConvergenceError when (A, B) is not stabilisable.
+    """
+
+    #: The names a design may tune, and their defaults.
+    DEFAULTS = {"c": 0.5, "K": 0.05, "K_vel": -0.05, "log10_q_y": 0.0, "log10_q_theta": 0.0, "log10_q_xd": 0.0,
+                "log10_q_yd": 0.0, "log10_q_thetad": 0.0, "log10_r": 0.0}
+
+    def __init__(self, gait, names=("K", "K_vel"), *, inputs=("gamma_a_td_bar",), fixed=None):
+        if not isinstance(gait, Gait) or not isinstance(gait.model, _core.Bounding):
+            raise TypeError(f"gait: expected a Gait of sm.models.Bounding, got {gait!r}")
+        self.gait = gait
+        if isinstance(names, str):
+            names = (names,)
+        self.names = tuple(valid.choice("names", n, tuple(self.DEFAULTS)) for n in names)
+        if len(set(self.names)) != len(self.names):
+            raise ValueError(f"names: expected distinct names, got {list(self.names)}")
+        if isinstance(inputs, str):
+            raise TypeError(f"inputs: expected a list of parameter names, got {inputs!r}")
+        self.inputs = list(inputs)
+        fixed = {} if fixed is None else dict(fixed)
+        for k in fixed:
+            valid.choice("fixed", k, tuple(self.DEFAULTS))
+        self.fixed = {**self.DEFAULTS, **{k: valid.finite(k, v) for k, v in fixed.items()}}
+
+    def values(self, x):
+        """``{name: value}`` of every parameter at x."""
+        x = valid.vector("x", x, len(self.names))
+        return {**self.fixed, **dict(zip(self.names, (float(v) for v in x)))}
+
+    def controller(self, x):
+        """The :class:`~stridemap.StrideLqr` of x at the gait."""
+        v = self.values(x)
+        P = ReturnMap(self.gait.model, BoundingController(self.gait, v["c"], v["K"], v["K_vel"]))
+        q = 10.0 ** np.array([v["log10_q_" + c] for c in ("y", "theta", "xd", "yd", "thetad")])
+        return StrideLqr(P, self.gait.z, inputs=self.inputs, Q=np.diag(q),
+                         R=10.0 ** v["log10_r"] * np.eye(len(self.inputs)))
+
+
+def basin_objective(designs, scale=1e-3, *, samples=200, distribution="box", radius_bound=0.8,
+                    radius_weight=10.0, held_out_samples=None, held_out_seed=1, seed=0, max_strides=200,
+                    threads=None):
+    """The basin-size objective of the Scout II demonstration: a
+    :class:`~stridemap.tuning.Scenarios` over the designs (one per gait, :class:`StrideLqrDesign`)
+    whose value for a design is ``1 - (fraction of the sampled starts z* + scale u that
+    converge)`` (:class:`~stridemap.tuning.BasinFraction`, ``samples`` draws of u from
+    ``seed``) plus ``radius_weight`` times the closed loop's spectral radius above
+    ``radius_bound``; the aggregate is the worst design. The held-out set is the same
+    designs with ``held_out_samples`` (default ``samples``) other draws (``held_out_seed``).
+    A design without a stabilising LQR fails (an infeasible point of ``sm.tune``). The
+    details of each scenario hold the fraction and the radius."""
+    designs = list(designs)
+    if not designs or not all(isinstance(d, StrideLqrDesign) for d in designs):
+        raise TypeError("designs: expected a list of closed_loop.StrideLqrDesign")
+    radius_bound = valid.positive("radius_bound", radius_bound)
+    radius_weight = valid.nonnegative("radius_weight", radius_weight)
+    held_out_samples = samples if held_out_samples is None else held_out_samples
+    train = [BasinFraction(d.controller, scale, samples=samples, distribution=distribution, seed=seed,
+                           max_strides=max_strides, threads=threads) for d in designs]
+    held = [BasinFraction(d.controller, scale, samples=held_out_samples, distribution=distribution,
+                          seed=held_out_seed, max_strides=max_strides, threads=threads) for d in designs]
+
+    def f(x, scenario):
+        which, i = scenario
+        b = (train if which == "training" else held)[i]
+        frac = b.fraction(x)
+        rho = designs[i].controller(x).spectral_radius
+        return (1.0 - frac) + radius_weight * max(0.0, rho - radius_bound), dict(fraction=frac, radius=rho)
+    return Scenarios(f, [("training", i) for i in range(len(designs))],
+                     held_out=[("held_out", i) for i in range(len(designs))])

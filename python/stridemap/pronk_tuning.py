@@ -242,18 +242,38 @@ def run_robust_scenario(x, scenario, *, names=GAINS, speeds=None, dense_dt=None)
     return ps.run_scenario(plant, speeds, z0, controller_model=nominal, dense_dt=dense_dt, **g)
 
 
-def scenario_peak(x, scenario, *, names=GAINS, dense_dt=None, fall_penalty_deg=90.0, speeds=None):
+#: The largest steady speed error (m/s, :meth:`ScenarioResult.summary`) the robust tuning
+#: accepts without a penalty: the staircase must still be tracked (the seed's law misses it by
+#: 0.22-0.43 m/s, the nominal tuned law by 0.035-0.05 m/s).
+SPEED_ERROR_BOUND = 0.1
+
+#: The penalty per m/s of steady speed error above SPEED_ERROR_BOUND, deg: 0.01 m/s over the
+#: bound costs 1 deg of pitch (an exact penalty: a point that tracks within the bound is scored
+#: by its pitch alone).
+SPEED_ERROR_WEIGHT = 100.0
+
+
+def scenario_peak(x, scenario, *, names=GAINS, dense_dt=None, fall_penalty_deg=90.0, speeds=None,
+                  speed_error_bound=SPEED_ERROR_BOUND, speed_error_weight=SPEED_ERROR_WEIGHT):
     """``(value, details)`` of one robust scenario for :class:`stridemap.tuning.Scenarios`:
-    the peak |apex pitch| in deg, or for a fall ``fall_penalty_deg`` plus the strides not
-    run (finite and ordered, as :class:`StaircasePitch`). ``details``: the apex peak, the
-    dense peak (with ``dense_dt``), strides, fell and the failure."""
+    the peak |apex pitch| in deg plus ``speed_error_weight`` times the steady speed error
+    above ``speed_error_bound`` (m/s), or for a fall ``fall_penalty_deg`` plus the strides
+    not run (finite and ordered, as :class:`StaircasePitch`). ``details``: the apex peak,
+    the dense peak (with ``dense_dt``), the steady speed error, strides, fell and the
+    failure."""
     if speeds is None:
         speeds = ps.speed_profile(0.35, 1.3, hold=12, ramp_strides=40, steps=5)
+    bound = check.positive("speed_error_bound", speed_error_bound)
+    weight = check.nonnegative("speed_error_weight", speed_error_weight)
     r = run_robust_scenario(x, scenario, names=names, speeds=speeds, dense_dt=dense_dt)
     s = r.summary()
-    value = fall_penalty_deg + (len(speeds) - r.strides) if r.fell else s["max_abs_apex_pitch_deg"]
+    err = s["max_steady_speed_error_m_s"]
+    if r.fell:
+        value = fall_penalty_deg + (len(speeds) - r.strides)
+    else:
+        value = s["max_abs_apex_pitch_deg"] + weight * max(0.0, err - bound)
     details = dict(apex_peak_deg=s["max_abs_apex_pitch_deg"], strides=r.strides, fell=r.fell, failure=r.failure,
-                   max_abs_gamma_dif_deg=s["max_abs_gamma_dif_deg"])
+                   max_abs_gamma_dif_deg=s["max_abs_gamma_dif_deg"], steady_speed_error_m_s=err)
     if dense_dt is not None:
         details["dense_peak_deg"] = s["max_abs_dense_pitch_deg"]
     return value, details

@@ -18,6 +18,8 @@ is unreachable by touchdown angles): ``sm.dlqr`` then raises ConvergenceError na
 import numpy as np
 
 from . import _validate as check
+from .return_map import ReturnMap
+from .stability import dlqr
 
 __all__ = ["StrideLqr"]
 
@@ -29,7 +31,6 @@ class StrideLqr:
     (m, m; default identity)."""
 
     def __init__(self, P, z_star, inputs=None, Q=None, R=None):
-        from .return_map import ReturnMap
         if not isinstance(P, ReturnMap):
             raise TypeError(f"P: expected a stridemap.ReturnMap, got {type(P).__name__}")
         self.P = P
@@ -58,7 +59,6 @@ class StrideLqr:
         self.Q = np.eye(n) if Q is None else check.array("Q", Q, (n, n))
         self.R = np.eye(m) if R is None else check.array("R", R, (m, m))
         self.r = np.array(P.alpha, float)
-        from .stability import dlqr
         self.K, self.S, self.closed_loop_eigenvalues = dlqr(self.A, self.B, self.Q, self.R)
 
     @property

@@ -1,0 +1,105 @@
+"""Demonstration 1 of docs/tuning.md (seed 003, Scout II): the numbers of its text and the
+README's tuning section, each asserted with its tolerance and reason.
+
+- the floor at radius 1 of (32)-(36) over (c, K, K_vel);
+- the tuned stride LQR on gamma_a_td over (32)-(36): the gains (K, K_vel) = (0.320, -0.451),
+  the per-gait radii 0.653, 0.663, 0.663, 0.639 and the untuned 0.910;
+- the convergence of the perturbed gaits at the linearised rate.
+
+Cost (measured under load 6 on 2 cores): the searches for the floor 6 s (marked long: they
+run without STRIDEMAP_QUICK=1), the rest about 1 s.
+"""
+import os
+
+import numpy as np
+import pytest
+
+import stridemap as sm
+from stridemap import closed_loop as cl
+
+QUICK = os.environ.get("STRIDEMAP_QUICK") == "1"
+long = pytest.mark.skipif(QUICK, reason="long (about 6 s): runs without STRIDEMAP_QUICK=1")
+
+
+@pytest.fixture(scope="module")
+def gaits():
+    return cl.gamma_a_020_gaits()
+
+
+def worst_lqr_radius(gaits, x):
+    try:
+        return max(cl.StrideLqrDesign(g).controller(x).spectral_radius for g in gaits)
+    except (sm.ConvergenceError, sm.StrideError):
+        return 10.0
+
+
+@pytest.fixture(scope="module")
+def tuned(gaits):
+    # notebook 07, section 2: BOBYQA over (K, K_vel) from the untuned (0.05, -0.05)
+    return sm.tune(lambda x: worst_lqr_radius(gaits, x), [0.05, -0.05], [(0.0, 0.5), (-0.5, 0.0)],
+                   max_evaluations=200)
+
+
+def test_the_stride_lqr_gains_and_radii(gaits, tuned):
+    # docs/tuning.md and the README: worst radius 0.663 at K = 0.320, K_vel = -0.451; the
+    # per-gait radii 0.653, 0.663, 0.663, 0.639; untuned (0.05, -0.05) 0.910. Tolerances: half
+    # a unit of the third decimal the docs print (5e-4). The tuner stops at xtol (code 4) or
+    # ftol; the minimax of two active radii is a kink, and BOBYQA's point on it is reproducible
+    # to far better than 5e-4 (measured to 1e-6 between runs).
+    assert tuned.code in (1, 3, 4)
+    np.testing.assert_allclose(tuned.x, [0.320, -0.451], atol=5e-4)
+    assert tuned.fun == pytest.approx(0.663, abs=5e-4)
+    radii = [cl.StrideLqrDesign(g).controller(tuned.x).spectral_radius for g in gaits]
+    np.testing.assert_allclose(radii, [0.653, 0.663, 0.663, 0.639], atol=5e-4)
+    assert worst_lqr_radius(gaits, [0.05, -0.05]) == pytest.approx(0.910, abs=5e-4)
+    # the two middle gaits are the active ones of the minimax (equal to 1e-4, the kink)
+    assert abs(radii[1] - radii[2]) < 1e-4 and max(radii) == pytest.approx(tuned.fun, abs=1e-12)
+
+
+def test_the_perturbed_gaits_converge_at_the_linearised_rate(gaits, tuned):
+    # docs/tuning.md: each gait perturbed by (xd, yd, thetad) += (1e-3, 1e-3, 1e-2) converges
+    # on the nonlinear map from 1e-2 to below 1e-8 in 40 strides, at the linearised rate
+    # within 0.05 over strides 10-20 (the quadratic terms are ~1e-4 relative there; the floor
+    # is the map's rtol 1e-10 amplified by the gait's conditioning, measured 1e-9 to 8e-9).
+    for g in gaits:
+        L = cl.StrideLqrDesign(g).controller(tuned.x)
+        z0 = g.z.copy()
+        z0[2:] += [1e-3, 1e-3, 1e-2]
+        d = np.max(np.abs(L.run(z0, 40) - g.z), axis=1)
+        assert d[0] == pytest.approx(1e-2) and d[40] < 1e-8, (g.forward_speed, d[40])
+        assert (d[20] / d[10]) ** 0.1 == pytest.approx(L.spectral_radius, abs=0.05)
+
+
+def test_the_floor_of_the_seed_controller_is_radius_one_at_c_one(gaits):
+    # docs/tuning.md: the best point of (32)-(36) is |c| = 1 with K = K_vel = 0, where the
+    # worst radius is 1: with K = K_vel = 0 the energy eigenvalue is exactly 1 (no eigenvalue
+    # is dropped), and eq. 34's |det DP| = |c| = 1 puts the others on the unit circle too.
+    # Measured 1 + 1.2e-9 and 1 + 1.4e-8: the eigenvalues' error at rtol 1e-10, amplified by
+    # the near-defective pair (below 1e-7). Either side of c = 1 the radius grows (0.99:
+    # +8.3e-3, 1.01: +2.7e-2), so the floor is a kink, not a plateau.
+    objs = [sm.tuning.SpectralRadius(sm.ReturnMap(g.model, sm.policies.BoundingController(g, 0.5, 0.0, 0.0)), g.z,
+                                     ["c", "K", "K_vel"]) for g in gaits]
+    worst = sm.tuning.worst_case(*objs)
+    for c in (1.0, -1.0):
+        assert worst([c, 0.0, 0.0]) == pytest.approx(1.0, abs=1e-7)
+    assert worst([0.99, 0.0, 0.0]) > 1.005 and worst([1.01, 0.0, 0.0]) > 1.02
+
+
+@long
+def test_no_search_gets_below_the_floor(gaits):
+    # docs/tuning.md: no (c, K, K_vel) in the box brings the worst of the four gaits below
+    # radius 1. BOBYQA from three starts stalls above it (measured best 1.0042: the kink of
+    # the max); SLSQP on the minimax form with exact gradients ends on it, at |c| = 1 with
+    # K = K_vel = 0 (to 1e-4). Neither goes below 1 - 1e-6 (the eigenvalues' error, above).
+    objs = [sm.tuning.SpectralRadius(sm.ReturnMap(g.model, sm.policies.BoundingController(g, 0.5, 0.0, 0.0)), g.z,
+                                     ["c", "K", "K_vel"]) for g in gaits]
+    worst = sm.tuning.worst_case(*objs)
+    bounds = [(-1.5, 1.5), (0.0, 0.2), (-0.5, 0.5)]
+    starts = ([0.5, 0.0, -0.05], [0.0, 0.0, 0.0], [-0.5, 0.01, -0.1])
+    best = min(sm.tune(worst, x0, bounds, max_evaluations=300).fun for x0 in starts)
+    mm = [sm.tuning.minimax(objs, x0, bounds, algorithm="LD_SLSQP", max_evaluations=200) for x0 in starts]
+    best_mm = min(r.fun for r in mm)
+    assert best > 1.0 - 1e-6, best
+    assert 1.0 - 1e-6 < best_mm < 1.0 + 1e-5 and best_mm <= best, (best_mm, best)
+    x = min(mm, key=lambda r: r.fun).x
+    assert abs(abs(x[0]) - 1.0) < 1e-4 and abs(x[1]) < 1e-4 and abs(x[2]) < 1e-4, x
