@@ -28,11 +28,12 @@ from .gait import Gait, find_gait
 from .policies import BoundingController
 from .return_map import ReturnMap
 from .stride_lqr import StrideLqr
-from .tuning import BasinFraction, Scenarios
+from .tuning import BasinFraction, Scenarios, tune
 
 __all__ = ["RootLocus", "root_locus", "closed_loop_map", "closed_loop_jacobian",
            "perturb_at_energy", "iterate", "GAMMA_A_020_REQUESTS", "gamma_a_020_gaits", "StrideLqrDesign",
-           "basin_objective"]
+           "basin_objective", "ROBUST_NAMES", "ROBUST_INPUTS", "ROBUST_START", "ROBUST_X", "ROBUST_BOUNDS",
+           "robust_designs", "tune_basin"]
 
 
 @dataclass
@@ -250,3 +251,43 @@ def basin_objective(designs, scale=1e-3, *, samples=200, distribution="box", rad
         return (1.0 - frac) + radius_weight * max(0.0, rho - radius_bound), dict(fraction=frac, radius=rho)
     return Scenarios(f, [("training", i) for i in range(len(designs))],
                      held_out=[("held_out", i) for i in range(len(designs))])
+
+
+#: The robust stride LQR of the Scout II demonstration (docs/tuning.md): the names of x ...
+ROBUST_NAMES = ("c", "K", "K_vel", "log10_q_y", "log10_q_theta", "log10_q_xd", "log10_q_yd", "log10_q_thetad",
+                "log10_r")
+#: ... its inputs: the nominal anterior touchdown angle, and the nominal speed of (36) and the
+#: nominal energy of (35), which act within the stride (the posterior touchdown angle and the
+#: stance torques) ...
+ROBUST_INPUTS = ("gamma_a_td_bar", "xd_bar", "energy_bar")
+#: ... where :func:`tune_basin` starts: (c, K, K_vel) = (0.5, 0.45, -0.588) and the weights of
+#: a first BOBYQA stage on the inputs (gamma_a_td_bar, xd_bar) (the worst peak transient gain
+#: max_k |A^k|, then the basin at 1e-3) ...
+ROBUST_START = (0.5, 0.45, -0.5875893338457017, 0.40276044660526783, 2.142900990662247, 0.47227716194940034,
+                0.015752648159268152, 0.5984736239173455, -1.5194607304735654)
+#: ... and the tuned x: ``tune_basin()`` (BOBYQA, code 4 after 101 evaluations): the worst
+#: of the four gaits' sampled fractions of box perturbations of 2e-3 that converge, 0.775.
+ROBUST_X = (0.4689084277813714, 0.454548363273693, -0.577084253287502, 0.3896408680591182, 1.946728105889575,
+            0.4710764863162067, 1.0456692792005204, 0.6442705685108879, -1.3057135572390097)
+
+
+def robust_designs(gaits=None):
+    """The :class:`StrideLqrDesign` of the robust demonstration at each gait (default
+    :func:`gamma_a_020_gaits`)."""
+    gaits = gamma_a_020_gaits() if gaits is None else list(gaits)
+    return [StrideLqrDesign(g, ROBUST_NAMES, inputs=ROBUST_INPUTS) for g in gaits]
+
+
+#: The box of :func:`tune_basin`: c, K (in [0, 0.5]), K_vel, and the log10 weights.
+ROBUST_BOUNDS = ((-1.5, 1.5), (0.0, 0.5), (-1.0, 0.0)) + ((-3.0, 3.0),) * 6
+
+
+def tune_basin(designs=None, *, x0=ROBUST_START, scale=2e-3, samples=200, max_evaluations=150, **kwargs):
+    """Tunes the robust stride LQR for the basin: BOBYQA on :func:`basin_objective` (box
+    perturbations of ``scale``, larger than the claim's 1e-3 so that the sampled fraction
+    still varies) from ``x0`` within :data:`ROBUST_BOUNDS`. Returns the TuneResult (its
+    ``held_out``: 1000 other draws per gait)."""
+    designs = robust_designs() if designs is None else designs
+    obj = basin_objective(designs, scale, samples=samples, held_out_samples=1000, **kwargs)
+    return tune(obj, x0, ROBUST_BOUNDS, max_evaluations=max_evaluations,
+                initial_step=[0.1, 0.05, 0.1] + [0.5] * 6)

@@ -31,11 +31,13 @@ import numpy as np
 
 from . import _core
 from . import _validate as check
+from .tuning import Scenarios
 from .minitaur import (ALPHA_SETS, DLQR_Q_4_4, DLQR_R_4_4, MOTOR_LIMITS, Minitaur, MotorLimits, VirtualPivot, VppDlqr,
                        _controller, stepped_map, stride_diagnostics, thesis_tables)
 
 __all__ = ["StepDownTrial", "step_down_trial", "max_step_down_within_limits", "StepDownDesign",
-           "StepDownObjective", "UNTUNED_X", "TUNED_X", "TUNED_STEP_DOWN"]
+           "StepDownObjective", "UNTUNED_X", "TUNED_X", "TUNED_STEP_DOWN", "MARGIN_LIMITS", "TRAINING_STEP_AT",
+           "HELD_OUT_STEP_AT", "robust_step_down_objective", "ROBUST_X", "ROBUST_STEP_DOWN"]
 
 
 @dataclass(frozen=True)
@@ -287,3 +289,42 @@ TUNED_X = (1961.5596468579115, 0.20654981593151192, 1.2508992296939576, 1.346803
 #: (:func:`max_step_down_within_limits` with dense_dt = 5e-4 gives 0.06406): at 6.4 cm the
 #: peak torque is 3.4975 N m (stride 3, posterior stance), at 6.5 cm 3.518 N m (stride 2).
 TUNED_STEP_DOWN = 0.064
+
+
+# --- robust tuning: a 5 % torque margin, over the step's position --------------------------------
+
+#: The motor limits with a 5 % margin on the torque: 0.95 x 3.5 = 3.325 N m (mu = 0.9 kept).
+MARGIN_LIMITS = MotorLimits(torque=0.95 * MOTOR_LIMITS.torque)
+
+#: Where the step is (x, m) in the training scenarios of :func:`robust_step_down_objective`
+#: (a stride covers about 0.43 m: the step meets the gait at different phases) ...
+TRAINING_STEP_AT = (0.1, 0.2, 0.3, 0.4)
+#: ... and in its held-out scenarios.
+HELD_OUT_STEP_AT = (0.05, 0.15, 0.25, 0.35, 0.45)
+
+
+def robust_step_down_objective(design=None, *, limits=MARGIN_LIMITS, training=TRAINING_STEP_AT,
+                               held_out=HELD_OUT_STEP_AT, **kwargs):
+    """``x -> -(the smallest over the step positions of the largest step down recovered
+    within limits)``: a :class:`stridemap.tuning.Scenarios` of :class:`StepDownObjective`
+    (one per position ``at`` in m; ``kwargs`` go to each) over ``training``, worst case,
+    with the positions ``held_out`` reported apart."""
+    design = StepDownDesign() if design is None else design
+    training = tuple(check.vector("training", training))
+    held_out = tuple(check.vector("held_out", held_out))
+    objectives = {at: StepDownObjective(design, limits=_limits(limits), at=at, **kwargs)
+                  for at in training + held_out}
+    return Scenarios(lambda x, at: objectives[at](x), list(training), held_out=list(held_out))
+
+
+#: The robust tuned parameters of :class:`StepDownDesign`: ``sm.tune(robust_step_down_objective(),
+#: TUNED_X, StepDownDesign.bounds)`` (LN_BOBYQA, code 4 after 86 evaluations, 440 s on 2
+#: shared cores): the largest step down within :data:`MARGIN_LIMITS` is 5.31 cm at every
+#: training position and 5.31-5.34 cm at the held-out ones (bisection to 0.5 mm).
+ROBUST_X = (1963.4419094091907, 0.20652886304224094, 1.7951865004187053, 1.3135880405273723, 1.914699192963686,
+            1.7243540313588104, -0.48069065736865246)
+
+#: The largest step down (m) :data:`ROBUST_X` recovers from within :data:`MARGIN_LIMITS` at the
+#: step position of Table 4.1 (x = 0.2 m), to 1 mm: at 5.3 cm the peak torque is 3.207 N m
+#: (8 % under 3.5 N m); 1 mm deeper the loop ends in double stance (the torque does not bind).
+ROBUST_STEP_DOWN = 0.053
