@@ -18,7 +18,7 @@ import stridemap as sm
 from stridemap import closed_loop as cl
 
 QUICK = os.environ.get("STRIDEMAP_QUICK") == "1"
-long = pytest.mark.skipif(QUICK, reason="long (about 6 s): runs without STRIDEMAP_QUICK=1")
+long = pytest.mark.skipif(QUICK, reason="long (6-20 s): runs without STRIDEMAP_QUICK=1")
 
 
 @pytest.fixture(scope="module")
@@ -103,3 +103,61 @@ def test_no_search_gets_below_the_floor(gaits):
     assert 1.0 - 1e-6 < best_mm < 1.0 + 1e-5 and best_mm <= best, (best_mm, best)
     x = min(mm, key=lambda r: r.fun).x
     assert abs(abs(x[0]) - 1.0) < 1e-4 and abs(x[1]) < 1e-4 and abs(x[2]) < 1e-4, x
+
+
+# --- the robust stride LQR: the basin-size objective (docs/tuning.md, demonstration 1) -----------
+#
+# BasinFraction draws its starts from a fixed seed, so each fraction below is a deterministic
+# count of 1000 simulations; the tolerance of a measured fraction is 3/1000 (a start within
+# rounding of the basin's edge may converge on one machine and not on another).
+
+
+@pytest.fixture(scope="module")
+def robust_designs(gaits):
+    return cl.robust_designs(gaits)
+
+
+def test_robust_lqr_radii_and_transient_gain(gaits, robust_designs):
+    # Its spectral radii (<= 0.8, the goal; measured 0.487, 0.461, 0.415, 0.341, three
+    # decimals: 5e-4) and the largest singular value of the closed-loop Jacobian (59, 69, 80,
+    # 94 against 371, 417, 467, 528 for the gamma_a-only LQR: the one-stride amplification
+    # that made 1e-3 perturbations fall; to 1 %).
+    radii, sigma = [], []
+    for d in robust_designs:
+        C = d.controller(cl.ROBUST_X)
+        radii.append(C.spectral_radius)
+        _, J = sm.basin.ClosedLoop(C).jacobian(d.gait.z)
+        sigma.append(np.linalg.svd(J, compute_uv=False)[0])
+    np.testing.assert_allclose(radii, [0.487, 0.461, 0.415, 0.341], atol=5e-4)
+    np.testing.assert_allclose(sigma, [59.3, 68.6, 80.3, 94.2], rtol=0.01)
+    base = [sm.basin.ClosedLoop(cl.StrideLqrDesign(g).controller([0.3199, -0.4510])) for g in gaits]
+    np.testing.assert_allclose([np.linalg.svd(F.jacobian(F.z_star)[1], compute_uv=False)[0] for F in base],
+                               [371.3, 417.2, 467.0, 527.9], rtol=0.01)
+
+
+def test_robust_lqr_basin_of_1e_3_perturbations(robust_designs):
+    # The goal: >= 99 % of 1e-3 perturbations of all five coordinates converge. Held-out
+    # starts (seed 1: not the tuner's seed 0), each coordinate uniform in +-1e-3: all 1000
+    # converge at every gait (measured 1000/1000; another 1000, seed 8: 1000, 1000, 1000, 998).
+    for d in robust_designs:
+        f = sm.tuning.BasinFraction(d.controller, 1e-3, samples=1000, distribution="box", seed=1, max_strides=200)
+        assert f.fraction(cl.ROBUST_X) >= 0.99, d.gait.forward_speed
+
+
+@long
+def test_basins_against_the_gamma_a_lqr_and_gaussian_perturbations(gaits, robust_designs):
+    # The evidence of docs/tuning.md's table (1000 starts per entry, seed 1): the gamma_a-only
+    # LQR at (0.320, -0.451) converges from 66, 67, 53 and 38 % of the box perturbations of 1e-3
+    # (the others fall); the robust one from 100 %. Gaussian perturbations of standard
+    # deviation 1e-3 (up to ~3e-3 per coordinate) and box perturbations of 2e-3 are beyond
+    # its basin in part: 94.5, 92.0, 86.2, 84.6 % and 92.8, 86.9, 77.3, 74.4 %.
+    def fractions(designs, x, dist, s):
+        return [sm.tuning.BasinFraction(d.controller, s, samples=1000, distribution=dist, seed=1,
+                                        max_strides=200).fraction(x) for d in designs]
+    base = [cl.StrideLqrDesign(g) for g in gaits]
+    np.testing.assert_allclose(fractions(base, [0.3199, -0.4510], "box", 1e-3), [0.663, 0.665, 0.529, 0.383],
+                               atol=3e-3)
+    np.testing.assert_allclose(fractions(robust_designs, cl.ROBUST_X, "normal", 1e-3), [0.945, 0.920, 0.862, 0.846],
+                               atol=3e-3)
+    np.testing.assert_allclose(fractions(robust_designs, cl.ROBUST_X, "box", 2e-3), [0.928, 0.869, 0.773, 0.744],
+                               atol=3e-3)
