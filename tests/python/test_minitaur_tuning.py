@@ -166,6 +166,9 @@ def test_table_radii_and_speeds(design, untuned, tuned, robust):
     assert design.forward_speed(tuned) == pytest.approx(1.125, abs=5e-4)
     assert design.forward_speed(robust) == pytest.approx(1.124, abs=5e-4)
     assert round(mt.TUNED_X[0]) == 1962 and round(mt.TUNED_X[1], 4) == 0.2065
+    # ROBUST_X: k = 1963 N/m, l = 0.2065 m, the rate weights of Q 62 x those of (4.4)
+    assert round(mt.ROBUST_X[0]) == 1963 and round(mt.ROBUST_X[1], 4) == 0.2065
+    assert round(10.0 ** mt.ROBUST_X[2]) == 62
 
 
 def test_largest_steps_without_limits(untuned, tuned, robust):
@@ -194,9 +197,14 @@ def test_five_percent_torque_margin(untuned, tuned, robust):
     # recovery (double stance, robust). TUNED_X's 6.4 cm needs 3.4975 N m, 0.07 % under the
     # limit; ROBUST_X's 5.3 cm needs 3.201 N m, 8.5 % under it.
     assert mt.MARGIN_LIMITS.torque == pytest.approx(3.325)
-    for C, ok in ((untuned, 0.019), (tuned, 0.049), (robust, mt.ROBUST_STEP_DOWN)):
-        assert mt.step_down_trial(C, ok, dense_dt=5e-4).within(mt.MARGIN_LIMITS), ok
-        assert not mt.step_down_trial(C, ok + 1e-3, dense_dt=5e-4).within(mt.MARGIN_LIMITS), ok
+    for C, ok, torque in ((untuned, 0.019, 3.322), (tuned, 0.049, 3.317), (robust, mt.ROBUST_STEP_DOWN, 3.201)):
+        t = mt.step_down_trial(C, ok, dense_dt=5e-4)
+        assert t.within(mt.MARGIN_LIMITS) and t.peak_torque == pytest.approx(torque, abs=5e-4), (ok, t)
+        deeper = mt.step_down_trial(C, ok + 1e-3, dense_dt=5e-4)
+        assert not deeper.within(mt.MARGIN_LIMITS), ok
+        if C is not robust:
+            assert deeper.recovered and deeper.peak_torque > mt.MARGIN_LIMITS.torque      # the torque breaks
+    assert mt.step_down_trial(tuned, 0.050, dense_dt=5e-4).peak_torque == pytest.approx(3.339, abs=5e-4)
     t = mt.step_down_trial(robust, mt.ROBUST_STEP_DOWN, dense_dt=5e-4)
     assert t.peak_torque < 0.92 * 3.5
     assert not mt.step_down_trial(robust, mt.ROBUST_STEP_DOWN + 1e-3).recovered
