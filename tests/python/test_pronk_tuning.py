@@ -2,6 +2,7 @@
 simulation of the speed staircase, the exact parameter Jacobian of its new gains, and a quick
 re-run of the tuner (docs/pronking.md, "Tuned leg-positioning pitch control")."""
 import math
+import os
 
 import numpy as np
 import pytest
@@ -151,3 +152,119 @@ def test_a_quick_rerun_of_the_tuner_reaches_the_bound():
 def test_a_non_finite_gain_is_named(name):
     with pytest.raises(ValueError, match=name):
         sm.policies.PronkPitchControl(**{name: float("nan")})
+
+
+# --- the numbers of the tables of docs/tuning.md (demonstration 2) and docs/pronking.md ------------
+# Deterministic runs (the default map, rtol 1e-10, reproduces them to ~1e-9 deg); a number
+# printed to d decimals is asserted to half a unit of its last decimal.
+
+SEED_STAIRCASE = ps.speed_profile(0.35, 1.3, hold=12, ramp_strides=40, steps=5)
+
+
+@pytest.mark.parametrize("name, fell_at, pitch, gdif", [
+    ("k14_full_range", None, 10.37, 10.0), ("k7_full_range", 54, 3.29, 10.0),
+    ("k7_full_range_10pct_model_error", 5, 3.76, 10.0)])
+def test_the_seed_law_row_of_the_table(name, fell_at, pitch, gdif):
+    # docs/tuning.md: the seed's law (18) on the seed's staircase: max |apex pitch| 10.37 deg
+    # (no fall), 3.29 deg (falls at stride 54), 3.76 deg (falls at stride 5); |gamma_dif| at
+    # its 10 deg limit.
+    model, speeds, kw = pt.tuning_scenarios("seed")[name]
+    r = ps.run_scenario(model, speeds, pt.start_state(model, speeds[0]), speed_integral_gain=0.3, **kw)
+    s = r.summary()
+    assert r.fell == (fell_at is not None) and (fell_at is None or r.strides == fell_at), (r.strides, r.failure)
+    assert s["max_abs_apex_pitch_deg"] == pytest.approx(pitch, abs=5e-3)
+    assert s["max_abs_gamma_dif_deg"] == pytest.approx(gdif, abs=1e-9)
+
+
+def test_the_tuned_law_row_of_the_table(tuned_runs):
+    # docs/tuning.md and docs/pronking.md: TUNED_X on the seed's staircase: max |apex pitch|
+    # 1.02, 1.43, 1.74 deg and max |gamma_dif| 5.61, 4.03, 6.25 deg (docs/pronking.md: 5.6,
+    # 4.0, 6.3); speeds reached 0.31-1.35, 0.24-1.35, 0.25-1.38 m/s; worst steady speed
+    # errors 0.035, 0.050, 0.045 m/s; on the quick staircase 1.02, 1.64, 2.004 deg.
+    table = {"k14_full_range": (1.02, 5.61, (0.31, 1.35), 0.035), "k7_full_range": (1.43, 4.03, (0.24, 1.35), 0.050),
+             "k7_full_range_10pct_model_error": (1.74, 6.25, (0.25, 1.38), 0.045)}
+    for name, (pitch, gdif, (lo, hi), err) in table.items():
+        s = tuned_runs[name].summary()
+        assert s["max_abs_apex_pitch_deg"] == pytest.approx(pitch, abs=5e-3), name
+        assert s["max_abs_gamma_dif_deg"] == pytest.approx(gdif, abs=5e-3), name
+        assert s["speed_range_m_s"] == pytest.approx([lo, hi], abs=5e-3), name
+        assert s["max_steady_speed_error_m_s"] == pytest.approx(err, abs=5e-4), name
+    quick = {"k14_full_range_fast_steps": 1.02, "k7_full_range_fast_steps": 1.64,
+             "k7_full_range_10pct_model_error_fast_steps": 2.004}
+    for name, pitch in quick.items():
+        digits = len(str(pitch).split(".")[1])
+        assert tuned_runs[name].summary()["max_abs_apex_pitch_deg"] == pytest.approx(pitch, abs=0.5 * 10.0 ** -digits)
+    # the gains as printed: (0.4995, 0.2019, 0.0199 s)
+    np.testing.assert_allclose(pt.TUNED_X, [0.4995, 0.2019, 0.0199], atol=5e-5)
+
+
+def test_the_worst_peak_from_tilted_starts():
+    # docs/tuning.md: from initial pitches of -0.5, 0 and +0.5 deg on both staircases nothing
+    # falls, and the worst peak is 2.26 deg (2.259 printed in TUNED_X's comment).
+    wide = pt.StaircasePitch(initial_pitch_deg=(-0.5, 0.0, 0.5))
+    assert wide(pt.TUNED_X) == pytest.approx(2.259, abs=5e-4)
+    assert not any(s["fell"] for s in wide.last.values())
+
+
+# --- robust tuning: starts x stiffness errors, the held-out set (docs/tuning.md, demonstration 2) ---
+
+QUICK = os.environ.get("STRIDEMAP_QUICK") == "1"
+long = pytest.mark.skipif(QUICK, reason="long (20-60 s): runs without STRIDEMAP_QUICK=1")
+
+
+def held_out_report(x, names, dense_dt=None):
+    return pt.robust_objective(names=names, dense_dt=dense_dt).report(x, "held_out")
+
+
+def test_the_held_out_set_is_the_claims_grid_and_apart_from_the_training_set():
+    obj = pt.robust_objective(names=pt.ROBUST_NAMES)
+    assert len(obj.held_out) == 3 * 21 * 3 and len(obj.training) == 3 * 22 * 3
+    pitches = sorted({s[1] for s in obj.held_out})
+    np.testing.assert_allclose(pitches, np.arange(-10, 11) / 10, atol=1e-12)       # every 0.1 deg in [-1, 1]
+    assert {s[2] for s in obj.held_out} == {0.9, 1.0, 1.1} and {s[0] for s in obj.held_out} == set(pt.CASES)
+    assert not set(obj.training) & set(obj.held_out)
+    # the plant's stiffness is scaled, the controller keeps its belief
+    r = pt.run_robust_scenario(pt.ROBUST_X, ("k7", 0.0, 0.9), names=pt.ROBUST_NAMES, speeds=SEED_STAIRCASE[:3])
+    assert r.strides == 3
+
+
+def test_the_robust_gains_meet_the_goal_on_the_held_out_set():
+    # The goal: every held-out case (initial pitch every 0.1 deg in [-1, 1] deg x plant
+    # stiffness x 0.9, 1, 1.1, for k = 14 kN/m, 7 kN/m and 7 kN/m with the 10 % model error;
+    # 189 staircases) within 2 deg at the apex, none falling. ROBUST_X: worst 1.844 deg
+    # (to 5e-4, half a unit of the printed decimal), the same as its worst training peak.
+    # The price: the steady speed error reaches 0.42 m/s (the pronk lags the staircase's top).
+    rep = held_out_report(pt.ROBUST_X, pt.ROBUST_NAMES)
+    assert rep.fell == 0 and not any(d["fell"] for d in rep.details)
+    assert rep.within(2.0) == 1.0
+    assert rep.worst == pytest.approx(1.844, abs=5e-4)
+    assert max(d["steady_speed_error_m_s"] for d in rep.details) == pytest.approx(0.42, abs=5e-3)
+
+
+@long
+def test_the_nominally_tuned_gains_are_brittle_on_the_held_out_set():
+    # TUNED_X (tuned from three starts on the nominal plants) on the same 189 staircases:
+    # 18 fall (9 at k = 7 kN/m, 9 with the model error; stiffness x 0.9 mostly) and only 120
+    # (63.5 %) stay within 2 deg; k = 14 kN/m is robust (worst 1.45 deg).
+    rep = held_out_report(pt.TUNED_X, pt.GAINS)
+    falls = [s for s, d in zip(rep.scenarios, rep.details) if d["fell"]]
+    assert len(falls) == 18 and {s[0] for s in falls} == {"k7", "k7_model_error"}
+    assert sum(s[2] == 0.9 for s in falls) == 15
+    assert round(189 * rep.within(2.0)) == 120
+    k14 = [d["apex_peak_deg"] for s, d in zip(rep.scenarios, rep.details) if s[0] == "k14"]
+    assert max(k14) == pytest.approx(1.453, abs=5e-4)
+
+
+@long
+def test_the_dense_pitch_of_the_robust_gains():
+    # Between the apexes: sampled every 0.1 ms (and at every event), the held-out staircases
+    # pitch up to 3.841 deg (k = 7 kN/m with the model error, stiffness x 0.9, from -0.1 deg),
+    # twice the apex peak of 1.844 deg (measured 3.8412 at 0.02 ms sampling: the 0.1 ms
+    # samples are within 1e-5 deg of the continuous peak). The dense peak is at least the
+    # apex peak in every scenario (the apexes are samples of the trajectory).
+    rep = held_out_report(pt.ROBUST_X, pt.ROBUST_NAMES, dense_dt=1e-4)
+    dense = np.array([d["dense_peak_deg"] for d in rep.details])
+    apex = np.array([d["apex_peak_deg"] for d in rep.details])
+    assert np.all(dense >= apex - 1e-9)
+    assert dense.max() == pytest.approx(3.841, abs=5e-4)
+    assert rep.scenarios[int(np.argmax(dense))] == ("k7_model_error", -0.1, 0.9)
