@@ -11,8 +11,10 @@ Scenarios: k = 14 kN/m (Fig 4), k = 7 kN/m (Fig 5), k = 7 kN/m with the controll
 body mass, stiffness and damping overestimated by 10 % (Fig 7), k = 14 kN/m without pitch
 control (gamma_dif = 0), and k = 14 kN/m over the reduced range 0.6 to 1.0 m/s, all with
 the seed's controller; then the first three again (``tuned_...``) with the leg-positioning
-pitch feedback tuned by ``sm.tune`` (TUNED_GAINS below, stridemap.pronk_tuning), always
-on the seed's staircase (also with ``--quick``).
+pitch feedback tuned by ``sm.tune`` (TUNED_GAINS below, stridemap.pronk_tuning), and again
+(``robust_...``) with the gains of the robust tuning over starts and stiffness errors
+(ROBUST_GAINS below: its pitch gains, speed and energy gains and outer speed loop gain),
+always on the seed's staircase (also with ``--quick``).
 """
 import argparse
 import json
@@ -35,6 +37,11 @@ from stridemap import pronk_tuning as pt
 #: re-runs a quick version of that search.
 TUNED_GAINS = pt.TUNED_GAINS
 
+#: The robust gains (stridemap.pronk_tuning.ROBUST_X over ROBUST_NAMES, found by
+#: pronk_tuning.tune_robust(): the worst peak over 198 tilted starts x stiffness errors),
+#: including the outer speed loop's gain.
+ROBUST_GAINS = pt.robust_parameters(pt.ROBUST_X, pt.ROBUST_NAMES)
+
 
 def scenarios(quick):
     ramp = 20 if quick else 40
@@ -56,6 +63,9 @@ def scenarios(quick):
         "tuned_k14_full_range": (k14, seed, TUNED_GAINS),
         "tuned_k7_full_range": (k7, seed, TUNED_GAINS),
         "tuned_k7_full_range_10pct_model_error": (k7, seed, {"controller_model": wrong, **TUNED_GAINS}),
+        "robust_k14_full_range": (k14, seed, ROBUST_GAINS),
+        "robust_k7_full_range": (k7, seed, ROBUST_GAINS),
+        "robust_k7_full_range_10pct_model_error": (k7, seed, {"controller_model": wrong, **ROBUST_GAINS}),
     }
 
 
@@ -66,7 +76,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
     out = {}
     for name, (model, speeds, kw) in scenarios(args.quick).items():
-        r = ps.run_scenario(model, speeds, speed_integral_gain=0.3, **kw)
+        r = ps.run_scenario(model, speeds, **{"speed_integral_gain": 0.3, **kw})
         s = r.summary()
         s["failure"] = r.failure
         out[name] = s

@@ -29,7 +29,8 @@ def half_unit(printed):
 def runs():
     out = {}
     for name, (model, speeds, kw) in example.scenarios(False).items():
-        out[name] = ps.run_scenario(model, speeds, speed_integral_gain=0.3, **kw).summary()
+        if name in SCENARIOS:
+            out[name] = ps.run_scenario(model, speeds, **{"speed_integral_gain": 0.3, **kw}).summary()
     return out
 
 
