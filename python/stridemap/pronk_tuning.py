@@ -37,7 +37,7 @@ __all__ = ["GAINS", "TUNED_X", "TUNED_GAINS", "tuning_scenarios", "StaircasePitc
            "tune_pitch_feedback", "start_state", "CASES", "HELD_OUT_PITCH_DEG", "HELD_OUT_STIFFNESS_FACTORS",
            "TRAINING_PITCH_DEG", "TRAINING_STIFFNESS_FACTORS", "scenario_set", "ROBUST_NAMES", "ROBUST_DEFAULTS",
            "robust_parameters", "run_robust_scenario", "scenario_peak", "robust_objective", "ROBUST_BOUNDS",
-           "ROBUST_STEP", "ROBUST_START", "ROBUST_X", "tune_robust"]
+           "ROBUST_STEP", "ROBUST_START", "ROBUST_X", "TRADEOFF", "tune_robust"]
 
 #: The tuned parameters, in the order of x.
 GAINS = ("seed_law_gain", "pitch_gain", "pitch_rate_gain")
@@ -334,6 +334,20 @@ ROBUST_START = (0.3042051691091205, 0.31227015237309946, 0.03680613574290924, 0.
 #: lagging the staircase (a steady speed error up to 0.42 m/s).
 ROBUST_X = (0.30524880535316123, 0.3022262816400018, 0.03609153469230409, 0.08789759403815407,
             0.33728399619952615, 0.002743817131338567)
+
+
+#: The trade-off between pitch and speed tracking (docs/tuning.md): ``(speed_error_bound, x)``
+#: over :data:`ROBUST_NAMES`, each ``tune_robust(x_previous, speed_error_bound=bound)`` (100
+#: evaluations; the first, without a bound, is ROBUST_X). Worst held-out steady speed error /
+#: apex pitch: 0.425 m/s / 1.844 deg, 0.270 / 2.877, 0.236 / 3.973, and for the bound 0.1 the
+#: search stays at the 0.2 point (code 1): no point tracking better was found from there.
+TRADEOFF = ((None, ROBUST_X),
+            (0.3, (0.35410372212435914, 0.3015771298877687, 0.03592976906461779, 0.08803157458648407,
+                   0.33616007553790545, 0.04523831243708247)),
+            (0.2, (0.3539537962299375, 0.3010356381961584, 0.03599762561798346, 0.1079354750852681,
+                   0.3357714472328452, 0.05034159767810387)),
+            (0.1, (0.3539535343686738, 0.30103530120835686, 0.03599764297739566, 0.1079353416179941,
+                   0.3357715018154653, 0.05034197769904042)))
 
 
 def tune_robust(x0=ROBUST_START, *, speed_error_bound=None, max_evaluations=100, objective=None):

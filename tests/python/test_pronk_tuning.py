@@ -268,3 +268,55 @@ def test_the_dense_pitch_of_the_robust_gains():
     assert np.all(dense >= apex - 1e-9)
     assert dense.max() == pytest.approx(3.841, abs=5e-4)
     assert rep.scenarios[int(np.argmax(dense))] == ("k7_model_error", -0.1, 0.9)
+
+
+@long
+def test_the_held_out_table_per_case():
+    # docs/tuning.md, demonstration 2: per case (63 held-out staircases each): falls, runs
+    # within 2 deg, and over the runs that stay up the worst apex peak, dense peak (every
+    # 0.1 ms and at every event) and steady speed error; three decimals (5e-4).
+    table = {
+        ("TUNED_X", "k14"): (0, 63, 1.453, 3.312, 0.092), ("ROBUST_X", "k14"): (0, 63, 1.490, 3.553, 0.280),
+        ("TUNED_X", "k7"): (9, 40, 4.871, 11.645, 0.631), ("ROBUST_X", "k7"): (0, 63, 1.844, 3.808, 0.425),
+        ("TUNED_X", "k7_model_error"): (9, 17, 5.539, 9.339, 0.571),
+        ("ROBUST_X", "k7_model_error"): (0, 63, 1.821, 3.841, 0.366),
+    }
+    reps = {"TUNED_X": held_out_report(pt.TUNED_X, pt.GAINS, dense_dt=1e-4),
+            "ROBUST_X": held_out_report(pt.ROBUST_X, pt.ROBUST_NAMES, dense_dt=1e-4)}
+    for (label, case), (falls, within, apex, dense, speed) in table.items():
+        ds = [d for s, d in zip(reps[label].scenarios, reps[label].details) if s[0] == case]
+        ran = [d for d in ds if not d["fell"]]
+        assert len(ds) - len(ran) == falls and sum(d["apex_peak_deg"] <= 2.0 for d in ran) == within, (label, case)
+        got = [max(d[k] for d in ran) for k in ("apex_peak_deg", "dense_peak_deg", "steady_speed_error_m_s")]
+        np.testing.assert_allclose(got, [apex, dense, speed], atol=5e-4, err_msg=f"{label} {case}")
+
+
+def test_the_robust_gains_on_the_level_start():
+    # docs/tuning.md: on the level start of the nominal plants ROBUST_X pitches 0.97, 1.06 and
+    # 1.30 deg (two decimals: 5e-3) and lags the staircase by 0.205, 0.320 and 0.287 m/s (5e-4).
+    for case, pitch, err in (("k14", 0.97, 0.205), ("k7", 1.06, 0.320), ("k7_model_error", 1.30, 0.287)):
+        s = pt.run_robust_scenario(pt.ROBUST_X, (case, 0.0, 1.0), names=pt.ROBUST_NAMES).summary()
+        assert not s["fell"] and s["max_abs_apex_pitch_deg"] == pytest.approx(pitch, abs=5e-3), (case, s)
+        assert s["max_steady_speed_error_m_s"] == pytest.approx(err, abs=5e-4), (case, s)
+    # its outer speed loop gain 0.0027 and speed gain 0.088, as printed; docs/pronking.md prints
+    # ROBUST_X as (0.305, 0.302, 0.0361 s, 0.088, 0.337, 0.0027)
+    g = pt.robust_parameters(pt.ROBUST_X, pt.ROBUST_NAMES)
+    assert round(g["speed_integral_gain"], 4) == 0.0027 and round(g["speed_gain"], 3) == 0.088
+    for v, printed in zip(pt.ROBUST_X, ("0.305", "0.302", "0.0361", "0.088", "0.337", "0.0027")):
+        assert v == pytest.approx(float(printed), abs=0.5 * 10.0 ** -len(printed.split(".")[1])), (v, printed)
+
+
+@long
+def test_the_trade_off_between_pitch_and_tracking():
+    # docs/tuning.md: the points of TRADEOFF on the 189 held-out staircases: worst steady
+    # speed error, worst apex pitch (three decimals: 5e-4), within 2 deg (a count of 189),
+    # falls. Tighter tracking costs pitch; no point tracks within 0.2 m/s.
+    table = [(0.425, 1.844, 189, 0), (0.270, 2.877, 128, 0), (0.236, 3.973, 104, 0), (0.236, 3.974, 104, 0)]
+    for (bound, x), (speed, apex, within, falls) in zip(pt.TRADEOFF, table):
+        rep = held_out_report(x, pt.ROBUST_NAMES)
+        ran = [d for d in rep.details if not d["fell"]]
+        assert rep.fell == falls == sum(d["fell"] for d in rep.details), bound
+        assert max(d["steady_speed_error_m_s"] for d in ran) == pytest.approx(speed, abs=5e-4), bound
+        assert max(d["apex_peak_deg"] for d in ran) == pytest.approx(apex, abs=5e-4), bound
+        assert sum(d["apex_peak_deg"] <= 2.0 for d in ran) == within, bound
+    assert pt.TRADEOFF[0] == (None, pt.ROBUST_X)
