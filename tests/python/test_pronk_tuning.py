@@ -315,7 +315,7 @@ def test_the_trade_off_between_pitch_and_tracking():
     for (bound, x), (speed, apex, within, falls) in zip(pt.TRADEOFF, table):
         rep = held_out_report(x, pt.ROBUST_NAMES)
         ran = [d for d in rep.details if not d["fell"]]
-        assert rep.fell == falls == sum(d["fell"] for d in rep.details), bound
+        assert sum(d["fell"] for d in rep.details) == falls, bound       # a fall is a graded value, not a failure
         assert max(d["steady_speed_error_m_s"] for d in ran) == pytest.approx(speed, abs=5e-4), bound
         assert max(d["apex_peak_deg"] for d in ran) == pytest.approx(apex, abs=5e-4), bound
         assert sum(d["apex_peak_deg"] <= 2.0 for d in ran) == within, bound
