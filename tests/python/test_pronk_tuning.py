@@ -1,6 +1,11 @@
 """The tuned leg-positioning pitch controller of the pronk (seed 000): its claims checked by
 simulation of the speed staircase, the exact parameter Jacobian of its new gains, and a quick
-re-run of the tuner (docs/pronking.md, "Tuned leg-positioning pitch control")."""
+re-run of the tuner (docs/pronking.md, "Tuned leg-positioning pitch control"); the robust
+tuning's held-out set, dense pitch and trade-off (docs/tuning.md, demonstration 2).
+
+Cost (measured at load 2.6 on 2 cores): about 15 s with STRIDEMAP_QUICK=1; the tests marked
+long (the held-out sweeps of TUNED_X, the dense pitch, the per-case table, the trade-off:
+3-26 s each, 55 s in all) run without it."""
 import math
 import os
 

@@ -11,8 +11,9 @@ named its argument (each invalid draw must be refused: a returned result, a cras
 fails it); test_invalid_draws_are_refused_by_name asserts that >= 95 % of them, per target,
 named the argument.
 
-Cost in CI (the derandomised "ci" profile): about 4 s for tune, 3 s for minimax and 3 s for
-SpectralRadius on an idle core, plus the sandbox's start-up when it is the first to use it.
+Cost in CI (the derandomised "ci" profile, measured at load 2.6 on 2 cores): about 2 s for
+tune, 1 s for minimax and 1.5 s for SpectralRadius, plus the sandbox's start-up when it is
+the first to use it.
 """
 import math
 
