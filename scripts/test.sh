@@ -6,12 +6,17 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+# Each stage's time is printed at the end, also when a stage fails.
 SECONDS=0
+stages=""
+stage() { stages="$stages $1 $((SECONDS - ${stage_start:-0})) s;"; stage_start=$SECONDS; }
+trap 'echo "stage times:${stages} (then $((SECONDS - ${stage_start:-0})) s in the stage that was running)"' EXIT
+stage_start=0
 cmake -S . -B build-ci -DSTRIDEMAP_BUILD_PYTHON=OFF -DSTRIDEMAP_BUILD_TESTS=ON \
   -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build build-ci -j"$(nproc)"
 ctest --test-dir build-ci --output-on-failure
-t_release=$SECONDS
+stage "gtest (build and run)"
 
 # The same gtest suite under AddressSanitizer and UBSan (a second build directory;
 # any report fails the run: -fno-sanitize-recover, halt_on_error). -O1 without debug
@@ -22,10 +27,11 @@ cmake -S . -B build-asan -DSTRIDEMAP_SANITIZE=ON -DSTRIDEMAP_BUILD_PYTHON=OFF -D
 cmake --build build-asan -j"$(nproc)"
 ASAN_OPTIONS=detect_leaks=1:halt_on_error=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build-asan --output-on-failure
-t_asan=$((SECONDS - t_release))
+stage "gtest under ASan + UBSan (build and run)"
 
 export STRIDEMAP_QUICK=1 MPLBACKEND=Agg
 .venv/bin/python -m pytest tests/python tests/reference tests/notebooks tests/stubs \
-  --nbmake notebooks -q -p no:cacheprovider
-echo "build and run times: gtest ${t_release} s, gtest under ASan + UBSan ${t_asan} s," \
-  "pytest $((SECONDS - t_release - t_asan)) s"
+  --nbmake notebooks -q -p no:cacheprovider --durations=15
+stage "pytest (with the notebooks)"
+trap - EXIT
+echo "stage times:${stages} total ${SECONDS} s"
