@@ -35,6 +35,7 @@ import math
 import os
 import queue
 import threading
+import time
 import uuid
 
 import numpy as np
@@ -477,6 +478,13 @@ def _threads(kernel, grid, todo, bounds, finished, workers):
         raise
 
 
+#: How long (s) a Dask sweep waits for a worker when its cluster has none (the only one died
+#: and its nanny did not bring one back) before it fails the chunks left: without it the
+#: scheduler would hold them forever.
+NO_WORKER_TIMEOUT = 60.0
+#: How often (s) a Dask sweep checks that its cluster still has workers.
+_DASK_POLL = 1.0
+
 #: Kernels unpickled on a Dask worker, by their digest (a few sweeps at a time).
 _KERNELS = {}
 
@@ -495,7 +503,7 @@ def _dask_chunk(payload, key, pts, k, n):
 
 def _dask(client, kernel, grid, todo, bounds, finished, failed, what):
     import cloudpickle
-    from dask.distributed import as_completed
+    from dask.distributed import wait
     from distributed.scheduler import KilledWorker
     try:
         payload = cloudpickle.dumps(kernel)
@@ -526,22 +534,45 @@ def _dask(client, kernel, grid, todo, bounds, finished, failed, what):
             if f is None:
                 break
             futures.add(f)
-        ac = as_completed(list(futures))
-        for f in ac:
-            futures.discard(f)
-            k = of.pop(f.key)
+        idle_since = None
+        while futures:
             try:
-                result = f.result()
-            except KilledWorker as err:
-                failed(k, f"KilledWorker: the workers running this chunk died ({err}); not stored, a later run "
-                          "retries it")
-            else:
-                finished(*result)
-            f.release()
-            nxt = submit()
-            if nxt is not None:
-                futures.add(nxt)
-                ac.add(nxt)
+                done = wait(list(futures), timeout=_DASK_POLL, return_when="FIRST_COMPLETED").done
+            except TimeoutError:
+                done = ()
+            if not done:
+                # No chunk finished within the poll: a cluster that has had no worker for
+                # NO_WORKER_TIMEOUT (the only one died and none came back) fails what is left.
+                if client.nthreads():
+                    idle_since = None
+                    continue
+                idle_since = idle_since or time.monotonic()
+                if time.monotonic() - idle_since < NO_WORKER_TIMEOUT:
+                    continue
+                client.cancel(list(futures))
+                text = (f"no Dask worker for {NO_WORKER_TIMEOUT:g} s (the cluster lost its workers and none "
+                        "came back); not stored, a later run retries it")
+                for f in futures:
+                    failed(of.pop(f.key), text)
+                futures.clear()
+                for k in pending:
+                    failed(k, text)
+                break
+            idle_since = None
+            for f in done:
+                futures.discard(f)
+                k = of.pop(f.key)
+                try:
+                    result = f.result()
+                except KilledWorker as err:
+                    failed(k, f"KilledWorker: the workers running this chunk died ({err}); not stored, a later "
+                              "run retries it")
+                else:
+                    finished(*result)
+                f.release()
+                nxt = submit()
+                if nxt is not None:
+                    futures.add(nxt)
     except BaseException:
         client.cancel(list(futures))
         raise

@@ -141,3 +141,53 @@ def test_a_point_that_always_ends_its_worker_fails_its_chunk_and_the_sweep_goes_
     # not stored: a later run retries the chunk
     stored = sm.sweep.open_store(store)
     assert (stored.status.values[bad] == -1).all() and (stored.status.values[~bad] == 0).all()
+
+
+def test_a_cluster_left_without_workers_fails_the_chunks_left_and_does_not_hang(cluster, tmp_path, monkeypatch):
+    # The nanny brings a dead worker back; a worker that does not come back leaves the
+    # scheduler holding the chunks forever. The sweep fails the
+    # chunks left once the cluster has had no worker for NO_WORKER_TIMEOUT, and a later run
+    # on a live cluster completes the store.
+    from stridemap import _sweep_engine
+    monkeypatch.setattr(_sweep_engine, "NO_WORKER_TIMEOUT", 3.0)
+    client = cluster(STRIDEMAP_SWEEP_SLEEP="0.1")
+    counter = cluster.counter
+    counter.write_text("")
+
+    from distributed.core import Status
+    for nanny in client.cluster.workers.values():
+        # a nanny that will not bring its worker back (one closing gracefully closes itself
+        # when its worker exits, distributed.nanny.Nanny._on_worker_exit)
+        nanny.status = Status.closing_gracefully
+
+    def kill_the_worker():
+        deadline = time.monotonic() + 90
+        while time.monotonic() < deadline:
+            ev = sweep_points.evaluations(counter, pids=True)
+            if len(ev) >= 4:
+                os.kill(ev[-1][0], signal.SIGKILL)
+                return
+            time.sleep(0.005)
+
+    t = threading.Thread(target=kill_the_worker, daemon=True)
+    t.start()
+    store = tmp_path / "none.zarr"
+    start = time.monotonic()
+    ds = sm.sweep.run(sweep_points.closed_form, GRID, chunks=2, client=client, progress=False, store=store)
+    elapsed = time.monotonic() - start
+    t.join(90)
+    st = ds.status.values.ravel()
+    lost = st == 4
+    # the chunks that ran before the worker died are kept (status 0), every other point
+    # failed with the message, and the wait ended: 3 s without a worker plus the poll, far
+    # from the alarm's 200 s
+    # (killed at the 4th point evaluated, the second of chunk 1: chunk 0 came back, chunk 1
+    # may or may not have)
+    assert lost.any() and (st[~lost] == 0).all() and 2 <= (~lost).sum() <= 4
+    assert all(m.startswith("no Dask worker for 3 s") for m in ds.message.values.ravel()[lost])
+    assert elapsed < 60
+    with without("STRIDEMAP_SWEEP_SLEEP"):
+        expected = sm.sweep.run(sweep_points.closed_form, GRID, chunks=2, progress=False)
+        # the lost chunks were not stored: a run in this process completes the store
+        resumed = sm.sweep.run(sweep_points.closed_form, GRID, chunks=2, progress=False, store=store)
+    xr.testing.assert_identical(resumed, expected)
