@@ -77,8 +77,17 @@ def test_the_sensitivity_table(inertia_factor, leg_com, row):
     m = model.with_parameters(leg_inertia=inertia_factor * model.parameters["leg_inertia"], leg_com=leg_com)
     policy = sm.policies.PronkPitchControl(0.8, 0.29)
     if row is None:
-        with pytest.raises(sm.StrideError):
-            ps.steady_gait(m, policy, [0.29, 0, 0.8, 0, 0.15, 0.15], strides=150)
+        # No steady pronk: the iteration falls, or it wanders unsettled, where the map's
+        # Jacobian has spectral radius >= 1. Which it does turns on rounding (an unstable
+        # orbit amplifies it): at (0, 0.1875) DOP853 at 1e-11 wanders 150 strides (radius
+        # 1.05 at the last), DOP853 at 1e-13, CVODES and ARKODE at 1e-12 fall at strides
+        # 61, 55 and 111 (docs/pronking.md).
+        try:
+            z, eig, P = ps.steady_gait(m, policy, [0.29, 0, 0.8, 0, 0.15, 0.15], strides=150)
+            unsettled = np.max(np.abs(P(z) - z))
+        except sm.StrideError:
+            return
+        assert unsettled > 1e-9 and np.max(np.abs(eig)) >= 1.0
         return
     z, eig, _ = ps.steady_gait(m, policy, [0.29, 0, 0.8, 0, 0.15, 0.15], strides=150)
     gdif, rate, rho = row
