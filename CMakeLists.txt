@@ -8,6 +8,9 @@ project(stridemap VERSION 0.1.0 LANGUAGES CXX)
 option(STRIDEMAP_BUILD_PYTHON "Build the pybind11 extension module" ON)
 option(STRIDEMAP_BUILD_TESTS "Build the gtest suite (run through ctest)" OFF)
 option(STRIDEMAP_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+# Wheels (scripts/build_wheel.sh): libstdc++ and libgcc linked into the extension module,
+# their symbols kept local, so that the wheel needs no C++ runtime on the installing machine.
+option(STRIDEMAP_STATIC_CXX_RUNTIME "Link the C++ runtime statically into the extension module" OFF)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

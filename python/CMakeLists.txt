@@ -6,6 +6,12 @@ pybind11_add_module(_core MODULE
   src/module.cpp src/errors.cpp src/hybrid.cpp src/analysis.cpp src/models.cpp src/control.cpp
   src/minitaur.cpp src/pronking.cpp src/constrained.cpp src/interrupt.cpp)
 target_link_libraries(_core PRIVATE stridemap_core)
+if(STRIDEMAP_STATIC_CXX_RUNTIME)
+  # --exclude-libs: the copies of libstdc++ and libgcc are not exported, so that _core's calls
+  # bind to them even where another module has put a libstdc++ in the global scope.
+  target_link_options(_core PRIVATE -static-libstdc++ -static-libgcc
+                      "LINKER:--exclude-libs,libstdc++.a:libgcc.a:libgcc_eh.a")
+endif()
 install(TARGETS _core LIBRARY DESTINATION stridemap)
 
 # The public extension point (docs/adding_a_model.md): the headers, the core library

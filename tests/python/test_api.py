@@ -14,6 +14,9 @@ import stridemap as sm
 from conftest import BOUNDING_TD, BOUNDING_Z
 from sandbox import describe
 
+# Runs against an installed wheel too (tests/packaging/test_wheel.py).
+pytestmark = pytest.mark.wheel_safe
+
 FT = sm.policies.FixedTouchdown
 L, L0 = 0.276, 0.323   # Table I: hip_to_com, leg_length
 

@@ -26,8 +26,12 @@ from stridemap.traits import ModelTraits, Seed, register
 
 ROOT = Path(__file__).resolve().parents[2]
 SOURCE = ROOT / "tests" / "models" / "hopper"
-BUILD = ROOT / "build" / "test-hopper"
+# STRIDEMAP_HOPPER_BUILD: another build folder (tests/packaging builds it against a wheel).
+BUILD = Path(os.environ.get("STRIDEMAP_HOPPER_BUILD", ROOT / "build" / "test-hopper"))
 ACCURATE = dict(rtol=1e-12, atol=1e-12)
+
+# Runs against an installed wheel too (tests/packaging/test_wheel.py).
+pytestmark = pytest.mark.wheel_safe
 
 
 def _build():

@@ -8,6 +8,9 @@ from conftest import TIGHT
 from fd import five_point_jacobian, relative_steps
 from tests.reference import scipy_models as ref
 
+# Runs against an installed wheel too (tests/packaging/test_wheel.py).
+pytestmark = pytest.mark.wheel_safe
+
 GAMMA = 0.3
 SPEEDS = (2.9, 3.0, 3.2)
 #: Apex states (y, xd) with a complete flight-stance-flight stride at gamma = 0.3.

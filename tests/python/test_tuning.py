@@ -4,6 +4,9 @@ import pytest
 
 import stridemap as sm
 
+# Runs against an installed wheel too (tests/packaging/test_wheel.py).
+pytestmark = pytest.mark.wheel_safe
+
 
 def rosenbrock(x):
     return (1 - x[0]) ** 2 + 100 * (x[1] - x[0] ** 2) ** 2

@@ -1,0 +1,245 @@
+"""The binary wheel (scripts/build_wheel.sh) installed into a fresh venv, with the machine's
+own SUNDIALS and NLopt out of reach.
+
+- `auditwheel show` of the wheel is written to the test log, and the wheel carries the tag
+  auditwheel found its symbols allow (none forced).
+- The wheel holds its copies of SUNDIALS (CVODES, ARKODE; NVECTOR serial and the fixed-point
+  solver are built into both) and NLopt, no C++ runtime (linked statically), and the
+  extension point: headers, core library, CMake package config.
+- `ldd` on the installed extension module: no SUNDIALS or NLopt resolves outside the wheel,
+  and no libstdc++ or libgcc_s is needed, although the Debian packages are installed.
+- In a private mount namespace (`unshare --mount`, as root) where every libsundials* and
+  libnlopt* file of the system is covered by /dev/null, the README's quick start runs as a
+  user would (a script in an empty folder), then its printed claims are asserted
+  (tests/notebooks/test_readme_snippets.py, block 0), and the tests marked `wheel_safe` run
+  against the installed wheel, the test hopper (tests/python/test_extension_model.py) among
+  them: built against the wheel's CMake package config while the system's copies are
+  hidden, it can link only the wheel's.
+
+Selection: the module is marked `wheel` (`pytest tests/packaging -m wheel`; `-m "not wheel"`
+deselects it) and lies outside the default test paths. Set STRIDEMAP_WHEEL to a wheel to
+test it instead of building one.
+
+Cost: building the wheel is a full compile (about 3-4 minutes on two idle cores, with the
+sdist it is built from); the venv takes the wheel and its `test` extra from pip's cache
+(about a minute); then the quick start and the wheel-safe tests. Measured on the project's
+machine under load, the whole module took 2.5 to 3 times what test_api.py, test_slip.py,
+the scipy reference and the hopper take in the source tree's venv plus the compile.
+
+CI: not run by scripts/test.sh. Its full compile and fresh venv (about 5-6 minutes idle)
+would take `.ci/run` (about 24 minutes idle, set-up included) past its budget of 30 minutes
+on two cores, while every test it runs in the wheel's venv also runs in CI against the
+source build. Run it by hand when the build, the packaging or the bundled libraries change,
+and before publishing a wheel.
+"""
+import os
+import re
+import shlex
+import shutil
+import subprocess
+import sys
+import time
+import zipfile
+from pathlib import Path
+
+import pytest
+
+pytestmark = pytest.mark.wheel
+
+ROOT = Path(__file__).resolve().parents[2]
+TOOLS = ROOT / "build" / "wheel-tools"
+LOGS = ROOT / "build" / "wheel-logs"
+#: The libraries the wheel must carry: those stridemap._core links (the linker keeps only
+#: these; NVECTOR serial and the fixed-point solver are built into CVODES and ARKODE).
+BUNDLED = ("libsundials_cvodes", "libsundials_arkode", "libnlopt")
+#: The test paths whose `wheel_safe` tests run in the wheel's venv.
+WHEEL_SAFE_PATHS = ("tests/python", "tests/reference", "tests/notebooks", "tests/stubs")
+
+
+def _log(config, text):
+    """Writes to the test log (the terminal), past pytest's capture."""
+    with config.pluginmanager.getplugin("capturemanager").global_and_fixture_disabled():
+        sys.stdout.write("\n" + text.rstrip() + "\n")
+        sys.stdout.flush()
+
+
+def _run(args, timeout, **kw):
+    return subprocess.run(args, capture_output=True, text=True, timeout=timeout, **kw)
+
+
+@pytest.fixture(scope="module")
+def wheel(pytestconfig):
+    given = os.environ.get("STRIDEMAP_WHEEL")
+    if given:
+        path = Path(given).resolve()
+        assert path.is_file(), f"STRIDEMAP_WHEEL={given} is not a file"
+        return path
+    start = time.monotonic()
+    run = _run(["bash", "scripts/build_wheel.sh"], timeout=3600, cwd=ROOT)
+    assert run.returncode == 0, run.stdout[-8000:] + run.stderr[-8000:]
+    wheels = sorted((ROOT / "dist").glob("stridemap-*.whl"))
+    assert len(wheels) == 1, wheels
+    _log(pytestconfig, f"scripts/build_wheel.sh: {time.monotonic() - start:.0f} s")
+    return wheels[0]
+
+
+@pytest.fixture(scope="module")
+def auditwheel():
+    """auditwheel from the build's tools venv (made here when the wheel was given)."""
+    exe = TOOLS / "bin" / "auditwheel"
+    if not exe.exists():
+        subprocess.run([sys.executable, "-m", "venv", str(TOOLS)], check=True)
+        subprocess.run([str(TOOLS / "bin" / "python"), "-m", "pip", "install", "-q", "auditwheel>=6",
+                        "patchelf>=0.17"], check=True)
+    return exe
+
+
+def _pybind11_version():
+    """The pybind11 that built the wheel's module: a model built against the wheel must use
+    the same one, to share pybind11's type registry with stridemap._core."""
+    recorded = LOGS / "pybind11-version"
+    if recorded.is_file():
+        return recorded.read_text().strip()
+    run = _run([str(TOOLS / "bin" / "python"), "-c", "import pybind11; print(pybind11.__version__)"],
+               timeout=60)
+    assert run.returncode == 0, "no record of the pybind11 that built the wheel: " + run.stderr
+    return run.stdout.strip()
+
+
+@pytest.fixture(scope="module")
+def venv(wheel, tmp_path_factory, pytestconfig):
+    """A fresh venv holding the wheel and its `test` extra, nothing of the source tree."""
+    where = tmp_path_factory.mktemp("wheel-venv") / "venv"
+    start = time.monotonic()
+    subprocess.run([sys.executable, "-m", "venv", str(where)], check=True)
+    py = where / "bin" / "python"
+    run = _run([str(py), "-m", "pip", "install", "-q", "--only-binary", "stridemap",
+                f"{wheel}[test]", f"pybind11=={_pybind11_version()}"], timeout=1800)
+    assert run.returncode == 0, run.stdout[-4000:] + run.stderr[-4000:]
+    _log(pytestconfig, f"fresh venv with the wheel and its test extra: {time.monotonic() - start:.0f} s")
+    site = Path(_run([str(py), "-c", "import sysconfig; print(sysconfig.get_path('platlib'))"],
+                     timeout=60).stdout.strip())
+    assert (site / "stridemap" / "__init__.py").is_file()
+    return py, site
+
+
+def system_copies():
+    """The system's SUNDIALS and NLopt files: every libsundials* and libnlopt* of the library
+    directories and of the loader's cache, symlinks resolved to the files they name."""
+    dirs = [Path(d) for d in ("/lib", "/lib64", "/usr/lib", "/usr/lib64", "/usr/local/lib")]
+    dirs += [sub for d in list(dirs) if d.is_dir() for sub in d.glob("*-linux-gnu")]
+    names = [f for d in dirs if d.is_dir() for pattern in ("libsundials*", "libnlopt*")
+             for f in d.glob(pattern)]
+    cache = _run(["ldconfig", "-p"], timeout=60).stdout if shutil.which("ldconfig") else ""
+    names += [Path(m) for m in re.findall(r"=> (\S*/lib(?:sundials|nlopt)\S*)", cache)]
+    return sorted({f.resolve() for f in names if f.resolve().is_file()})
+
+
+@pytest.fixture(scope="module")
+def hidden():
+    """Runs a command in a private mount namespace where /dev/null covers every system copy
+    of SUNDIALS and NLopt: opening one reads an empty file, and the loader refuses it."""
+    if os.geteuid() != 0 or shutil.which("unshare") is None:
+        pytest.skip("hiding the system's SUNDIALS and NLopt needs root and unshare (a mount namespace)")
+    files = system_copies()
+    # The Debian packages (scripts/setup.sh) are installed: hiding them must mean something.
+    assert any(f.name.startswith("libsundials_cvodes.so") for f in files), files
+    assert any(f.name.startswith("libnlopt") for f in files), files
+    mounts = "".join(f"mount --bind /dev/null {shlex.quote(str(f))}\n" for f in files)
+    script = "set -e\n" + mounts + 'exec "$@"\n'
+
+    def run(args, timeout, **kw):
+        return _run(["unshare", "--mount", "--propagation", "private", "sh", "-c", script, "sh",
+                     *map(str, args)], timeout=timeout, **kw)
+
+    # The hiding works: outside, the system's CVODES loads; inside, it cannot be loaded.
+    probe = "import ctypes; ctypes.CDLL('libsundials_cvodes.so.6'); ctypes.CDLL('libnlopt.so.0')"
+    assert _run([sys.executable, "-c", probe], timeout=60).returncode == 0
+    inside = run([sys.executable, "-c", probe], timeout=60)
+    assert inside.returncode != 0 and "file too short" in inside.stderr, inside.stderr
+    return run
+
+
+def _env(**extra):
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
+    env.update(STRIDEMAP_QUICK="1", MPLBACKEND="Agg", **extra)
+    return env
+
+
+def test_auditwheel_show_and_the_tag(wheel, auditwheel, pytestconfig):
+    run = _run([str(auditwheel), "show", str(wheel)], timeout=300)
+    _log(pytestconfig, f"auditwheel show {wheel.name}:\n{run.stdout}{run.stderr}")
+    assert run.returncode == 0
+    text = " ".join(run.stdout.split())
+    policy = re.search(r'consistent with the following platform tag: "(\S+)"', text)
+    assert policy, text
+    # The wheel is tagged with the policy its symbols allow, no other.
+    platform_tags = wheel.name[:-len(".whl")].split("-")[-1].split(".")
+    assert policy.group(1) in platform_tags, (policy.group(1), wheel.name)
+    assert policy.group(1).startswith("manylinux_") and "linux_x86_64" not in platform_tags
+    raw = LOGS / "auditwheel-show-raw.txt"
+    if raw.is_file():   # the same policy auditwheel read off the wheel before the repair
+        assert policy.group(1) in raw.read_text(), raw.read_text()
+
+
+def test_wheel_contents(wheel):
+    names = zipfile.ZipFile(wheel).namelist()
+    grafted = sorted(n.split("/")[-1] for n in names if n.startswith("stridemap.libs/"))
+    # exactly the libraries _core links, each copied once; no C++ runtime (linked statically)
+    assert [re.sub(r"-[0-9a-f]{8}\.so.*$", "", n) for n in grafted] == sorted(BUNDLED), grafted
+    for required in ("stridemap/__init__.py", "stridemap/include/stridemap/hybrid/hybrid_system.hpp",
+                     "stridemap/lib/libstridemap_core.a", "stridemap/lib/cmake/stridemap/stridemapConfig.cmake",
+                     "stridemap/lib/cmake/stridemap/stridemapTargets.cmake"):
+        assert required in names, required
+    assert any(re.fullmatch(r"stridemap/_core\.cpython-[^/]*\.so", n) for n in names)
+    licences = {n.split("/")[-1] for n in names if "dist-info/licenses/bundled/" in n}
+    assert licences == {"SUNDIALS-copyright", "NLopt-copyright"}, licences
+
+
+def test_ldd_resolves_nothing_to_the_system_copies(venv):
+    py, site = venv
+    module = next((site / "stridemap").glob("_core.cpython-*.so"))
+    out = _run(["ldd", str(module)], timeout=60).stdout
+    resolved = dict(re.findall(r"^\s*(\S+) => (\S+)", out, flags=re.M))
+    assert "not found" not in out, out
+    numerics = {name: path for name, path in resolved.items() if name.startswith(("libsundials", "libnlopt"))}
+    assert sorted(re.sub(r"-[0-9a-f]{8}\.so.*$", "", n) for n in numerics) == sorted(BUNDLED), out
+    for name, path in numerics.items():
+        assert Path(path).resolve().parent == (site / "stridemap.libs").resolve(), (name, path)
+    assert not any(n.startswith(("libstdc++", "libgcc_s")) for n in resolved), out
+
+
+def test_quick_start_with_the_system_libraries_hidden(venv, hidden, tmp_path, pytestconfig):
+    py, site = venv
+    readme = (ROOT / "README.md").read_text()
+    quick_start = re.findall(r"```python\n(.*?)```", readme, flags=re.S)[0]
+    assert "sm.find_gait(m, forward_speed=1.2" in quick_start
+    script = tmp_path / "quick_start.py"
+    script.write_text(quick_start)
+    # As a user would: the venv's python, an empty folder, nothing of the source tree.
+    run = hidden([py, script], timeout=900, cwd=tmp_path, env=_env())
+    assert run.returncode == 0, run.stdout + run.stderr
+    _log(pytestconfig, f"README quick start in the wheel's venv, system SUNDIALS/NLopt hidden:\n{run.stdout}")
+    # Its printed claims, asserted by the README test (block 0), against the wheel.
+    node = "tests/notebooks/test_readme_snippets.py::test_readme_snippet_runs_and_its_claims_hold[0]"
+    run = hidden([py, "-m", "pytest", node, "-q", "-p", "no:cacheprovider", "-p", "venv_origin"],
+                 timeout=900, cwd=ROOT, env=_env(PYTHONPATH=str(Path(__file__).parent)))
+    assert run.returncode == 0 and "1 passed" in run.stdout, run.stdout[-4000:] + run.stderr[-4000:]
+
+
+def test_wheel_safe_tests_with_the_system_libraries_hidden(venv, hidden, tmp_path, pytestconfig):
+    py, site = venv
+    # The hopper builds in a folder of its own, against the wheel's CMake package config.
+    env = _env(PYTHONPATH=str(Path(__file__).parent), STRIDEMAP_HOPPER_BUILD=str(tmp_path / "hopper"))
+    start = time.monotonic()
+    run = hidden([py, "-m", "pytest", "-m", "wheel_safe", *WHEEL_SAFE_PATHS, "-q", "-p", "no:cacheprovider",
+                  "-p", "venv_origin"], timeout=3600, cwd=ROOT, env=env)
+    summary = run.stdout.strip().splitlines()[-1] if run.stdout.strip() else ""
+    _log(pytestconfig, f"wheel-safe tests in the wheel's venv ({time.monotonic() - start:.0f} s): {summary}")
+    assert run.returncode == 0, run.stdout[-8000:] + run.stderr[-4000:]
+    passed = re.search(r"(\d+) passed", summary)
+    assert passed and int(passed.group(1)) >= 20, summary
+    # the hopper was built here, against the wheel
+    assert (tmp_path / "hopper" / "CMakeCache.txt").is_file()
+    cache = (tmp_path / "hopper" / "CMakeCache.txt").read_text()
+    assert str(site / "stridemap" / "lib" / "cmake" / "stridemap") in cache
