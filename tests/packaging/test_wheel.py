@@ -54,6 +54,8 @@ LOGS = ROOT / "build" / "wheel-logs"
 BUNDLED = ("libsundials_cvodes", "libsundials_arkode", "libnlopt")
 #: The test paths whose `wheel_safe` tests run in the wheel's venv.
 WHEEL_SAFE_PATHS = ("tests/python", "tests/reference", "tests/notebooks", "tests/stubs")
+#: What the wheel-safe tests import beyond the wheel and its dependencies (of its `test` extra).
+TEST_TOOLS = ("pytest>=7", "hypothesis>=6")
 
 
 def _log(config, text):
@@ -108,15 +110,16 @@ def _pybind11_version():
 
 @pytest.fixture(scope="module")
 def venv(wheel, tmp_path_factory, pytestconfig):
-    """A fresh venv holding the wheel and its `test` extra, nothing of the source tree."""
+    """A fresh venv holding the wheel (its dependencies from PyPI), the test tools and the
+    pybind11 that built the wheel (for the hopper); nothing of the source tree."""
     where = tmp_path_factory.mktemp("wheel-venv") / "venv"
     start = time.monotonic()
     subprocess.run([sys.executable, "-m", "venv", str(where)], check=True)
     py = where / "bin" / "python"
     run = _run([str(py), "-m", "pip", "install", "-q", "--only-binary", "stridemap",
-                f"{wheel}[test]", f"pybind11=={_pybind11_version()}"], timeout=1800)
+                str(wheel), *TEST_TOOLS, f"pybind11=={_pybind11_version()}"], timeout=1800)
     assert run.returncode == 0, run.stdout[-4000:] + run.stderr[-4000:]
-    _log(pytestconfig, f"fresh venv with the wheel and its test extra: {time.monotonic() - start:.0f} s")
+    _log(pytestconfig, f"fresh venv with the wheel: {time.monotonic() - start:.0f} s")
     site = Path(_run([str(py), "-c", "import sysconfig; print(sysconfig.get_path('platlib'))"],
                      timeout=60).stdout.strip())
     assert (site / "stridemap" / "__init__.py").is_file()
@@ -124,27 +127,35 @@ def venv(wheel, tmp_path_factory, pytestconfig):
 
 
 def system_copies():
-    """The system's SUNDIALS and NLopt files: every libsundials* and libnlopt* of the library
-    directories and of the loader's cache, symlinks resolved to the files they name."""
+    """The system's SUNDIALS and NLopt: every file of the installed Debian packages libsundials*
+    and libnlopt* (libraries, headers, CMake package configs), and every libsundials* and
+    libnlopt* of the library directories and of the loader's cache, symlinks resolved."""
     dirs = [Path(d) for d in ("/lib", "/lib64", "/usr/lib", "/usr/lib64", "/usr/local/lib")]
     dirs += [sub for d in list(dirs) if d.is_dir() for sub in d.glob("*-linux-gnu")]
     names = [f for d in dirs if d.is_dir() for pattern in ("libsundials*", "libnlopt*")
              for f in d.glob(pattern)]
     cache = _run(["ldconfig", "-p"], timeout=60).stdout if shutil.which("ldconfig") else ""
     names += [Path(m) for m in re.findall(r"=> (\S*/lib(?:sundials|nlopt)\S*)", cache)]
+    if shutil.which("dpkg-query"):
+        packages = [p for p in _run(["dpkg-query", "-W", "-f", "${Package}\n"], timeout=60).stdout.split()
+                    if p.startswith(("libsundials", "libnlopt"))]
+        if packages:
+            names += [Path(f) for f in _run(["dpkg", "-L", *packages], timeout=60).stdout.splitlines()]
     return sorted({f.resolve() for f in names if f.resolve().is_file()})
 
 
 @pytest.fixture(scope="module")
 def hidden():
-    """Runs a command in a private mount namespace where /dev/null covers every system copy
-    of SUNDIALS and NLopt: opening one reads an empty file, and the loader refuses it."""
+    """Runs a command in a private mount namespace where /dev/null covers every file of the
+    system's SUNDIALS and NLopt: a library reads as an empty file, which the loader refuses,
+    and CMake finds no usable package config of either."""
     if os.geteuid() != 0 or shutil.which("unshare") is None:
         pytest.skip("hiding the system's SUNDIALS and NLopt needs root and unshare (a mount namespace)")
     files = system_copies()
     # The Debian packages (scripts/setup.sh) are installed: hiding them must mean something.
     assert any(f.name.startswith("libsundials_cvodes.so") for f in files), files
     assert any(f.name.startswith("libnlopt") for f in files), files
+    assert any(f.name == "SUNDIALSConfig.cmake" for f in files), files
     mounts = "".join(f"mount --bind /dev/null {shlex.quote(str(f))}\n" for f in files)
     script = "set -e\n" + mounts + 'exec "$@"\n'
 
@@ -158,6 +169,13 @@ def hidden():
     inside = run([sys.executable, "-c", probe], timeout=60)
     assert inside.returncode != 0 and "file too short" in inside.stderr, inside.stderr
     return run
+
+
+def wheel_safe_files():
+    """The test files that mark tests `wheel_safe` (only these are collected in the wheel's
+    venv, which holds none of the other test files' optional imports)."""
+    return sorted(str(f.relative_to(ROOT)) for d in WHEEL_SAFE_PATHS for f in (ROOT / d).rglob("test_*.py")
+                  if "mark.wheel_safe" in f.read_text())
 
 
 def _env(**extra):
@@ -184,7 +202,7 @@ def test_auditwheel_show_and_the_tag(wheel, auditwheel, pytestconfig):
 
 def test_wheel_contents(wheel):
     names = zipfile.ZipFile(wheel).namelist()
-    grafted = sorted(n.split("/")[-1] for n in names if n.startswith("stridemap.libs/"))
+    grafted = sorted(n.split("/")[-1] for n in names if n.startswith("stridemap.libs/") and not n.endswith("/"))
     # exactly the libraries _core links, each copied once; no C++ runtime (linked statically)
     assert [re.sub(r"-[0-9a-f]{8}\.so.*$", "", n) for n in grafted] == sorted(BUNDLED), grafted
     for required in ("stridemap/__init__.py", "stridemap/include/stridemap/hybrid/hybrid_system.hpp",
@@ -192,7 +210,7 @@ def test_wheel_contents(wheel):
                      "stridemap/lib/cmake/stridemap/stridemapTargets.cmake"):
         assert required in names, required
     assert any(re.fullmatch(r"stridemap/_core\.cpython-[^/]*\.so", n) for n in names)
-    licences = {n.split("/")[-1] for n in names if "dist-info/licenses/bundled/" in n}
+    licences = {n.split("/")[-1] for n in names if "dist-info/licenses/bundled/" in n and not n.endswith("/")}
     assert licences == {"SUNDIALS-copyright", "NLopt-copyright"}, licences
 
 
@@ -209,22 +227,36 @@ def test_ldd_resolves_nothing_to_the_system_copies(venv):
     assert not any(n.startswith(("libstdc++", "libgcc_s")) for n in resolved), out
 
 
+QUICK_START_RUNNER = """
+import importlib.util, runpy, sys
+ns = runpy.run_path("quick_start.py", run_name="__main__")   # the README's block, as a script
+sys.path.insert(0, {here!r})
+import venv_origin
+venv_origin.check_origin()      # stridemap, SUNDIALS and NLopt from the venv
+# the claims the block prints, asserted by the README test (block 0)
+spec = importlib.util.spec_from_file_location("readme_checks", {checks!r})
+checks = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(checks)
+checks.quick_start(ns)
+print("the quick start's claims hold")
+"""
+
+
 def test_quick_start_with_the_system_libraries_hidden(venv, hidden, tmp_path, pytestconfig):
     py, site = venv
     readme = (ROOT / "README.md").read_text()
     quick_start = re.findall(r"```python\n(.*?)```", readme, flags=re.S)[0]
     assert "sm.find_gait(m, forward_speed=1.2" in quick_start
-    script = tmp_path / "quick_start.py"
-    script.write_text(quick_start)
-    # As a user would: the venv's python, an empty folder, nothing of the source tree.
-    run = hidden([py, script], timeout=900, cwd=tmp_path, env=_env())
-    assert run.returncode == 0, run.stdout + run.stderr
-    _log(pytestconfig, f"README quick start in the wheel's venv, system SUNDIALS/NLopt hidden:\n{run.stdout}")
-    # Its printed claims, asserted by the README test (block 0), against the wheel.
-    node = "tests/notebooks/test_readme_snippets.py::test_readme_snippet_runs_and_its_claims_hold[0]"
-    run = hidden([py, "-m", "pytest", node, "-q", "-p", "no:cacheprovider", "-p", "venv_origin"],
-                 timeout=900, cwd=ROOT, env=_env(PYTHONPATH=str(Path(__file__).parent)))
-    assert run.returncode == 0 and "1 passed" in run.stdout, run.stdout[-4000:] + run.stderr[-4000:]
+    (tmp_path / "quick_start.py").write_text(quick_start)
+    (tmp_path / "run.py").write_text(QUICK_START_RUNNER.format(
+        here=str(Path(__file__).parent), checks=str(ROOT / "tests" / "notebooks" / "test_readme_snippets.py")))
+    # As a user would: the venv's python in an empty folder, nothing of the source tree imported
+    # before stridemap.
+    run = hidden([py, "run.py"], timeout=900, cwd=tmp_path, env=_env())
+    _log(pytestconfig, "README quick start in the wheel's venv, the system's SUNDIALS/NLopt hidden:\n"
+                       + run.stdout + run.stderr[-3000:])
+    assert run.returncode == 0
+    assert run.stdout.rstrip().endswith("the quick start's claims hold")
 
 
 def test_wheel_safe_tests_with_the_system_libraries_hidden(venv, hidden, tmp_path, pytestconfig):
@@ -232,10 +264,13 @@ def test_wheel_safe_tests_with_the_system_libraries_hidden(venv, hidden, tmp_pat
     # The hopper builds in a folder of its own, against the wheel's CMake package config.
     env = _env(PYTHONPATH=str(Path(__file__).parent), STRIDEMAP_HOPPER_BUILD=str(tmp_path / "hopper"))
     start = time.monotonic()
-    run = hidden([py, "-m", "pytest", "-m", "wheel_safe", *WHEEL_SAFE_PATHS, "-q", "-p", "no:cacheprovider",
+    files = wheel_safe_files()
+    assert "tests/python/test_extension_model.py" in files, files
+    run = hidden([py, "-m", "pytest", "-m", "wheel_safe", *files, "-q", "-p", "no:cacheprovider",
                   "-p", "venv_origin"], timeout=3600, cwd=ROOT, env=env)
     summary = run.stdout.strip().splitlines()[-1] if run.stdout.strip() else ""
-    _log(pytestconfig, f"wheel-safe tests in the wheel's venv ({time.monotonic() - start:.0f} s): {summary}")
+    _log(pytestconfig, f"wheel-safe tests of {', '.join(files)} in the wheel's venv "
+                       f"({time.monotonic() - start:.0f} s): {summary}")
     assert run.returncode == 0, run.stdout[-8000:] + run.stderr[-4000:]
     passed = re.search(r"(\d+) passed", summary)
     assert passed and int(passed.group(1)) >= 20, summary

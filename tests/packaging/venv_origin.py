@@ -1,5 +1,5 @@
 """A pytest plugin for the runs of tests/packaging/test_wheel.py inside the wheel's venv
-(``-p venv_origin``): before any test, it checks that the stridemap under test is the installed
+(``-p venv_origin``; ``check_origin`` for a plain script): before any test, it checks that the stridemap under test is the installed
 wheel (not the source tree) and that the SUNDIALS and NLopt this process loaded are the
 wheel's own copies, and stops the run otherwise."""
 import sys
@@ -18,7 +18,9 @@ def loaded_libraries():
     return paths
 
 
-def pytest_configure(config):
+def check_origin():
+    """Raises pytest.UsageError unless stridemap and the SUNDIALS and NLopt it loaded are the
+    venv's (the wheel's own copies)."""
     import stridemap
 
     prefix = Path(sys.prefix).resolve()
@@ -30,3 +32,7 @@ def pytest_configure(config):
     outside = [p for p in numerics if Path(p).resolve().parent != bundled]
     if not numerics or outside:
         raise pytest.UsageError(f"SUNDIALS/NLopt loaded from outside {bundled}: {sorted(numerics)}")
+
+
+def pytest_configure(config):
+    check_origin()

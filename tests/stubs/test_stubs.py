@@ -7,12 +7,7 @@ import ast
 import pathlib
 import types
 
-import pytest
-
 import stridemap._core as core
-
-# Runs against an installed wheel too (tests/packaging/test_wheel.py).
-pytestmark = pytest.mark.wheel_safe
 
 PKG = pathlib.Path(__file__).resolve().parents[2] / "python" / "stridemap"
 #: A single stub file, or a stub package when _core has submodules (e.g. _core.constrained).
