@@ -46,7 +46,7 @@ rm -f "$DIST"/stridemap-*.whl "$DIST"/stridemap-*.tar.gz
 
 # 1. sdist, then the wheel from it. No isolation: the tools venv holds the build
 # requirements, so that the pybind11 that built the module is known (a model built against
-# the wheel must use the same one; build/wheel-logs/pybind11-version).
+# the wheel must use the same one: step 2 records it in the wheel).
 python -m build --no-isolation --outdir "$RAW" \
   -Ccmake.define.STRIDEMAP_STATIC_CXX_RUNTIME=ON \
   -Ccmake.define.NLopt_DIR="$nlopt_c_dir" \
@@ -55,10 +55,12 @@ python -c "import pybind11; print(pybind11.__version__)" > "$LOGS/pybind11-versi
 raw_wheel=$(ls "$RAW"/stridemap-*.whl)
 sdist=$(ls "$RAW"/stridemap-*.tar.gz)
 
-# 2. The licences of the libraries the wheel will carry (Debian's copyright files).
+# 2. The licences of the libraries the wheel will carry (Debian's copyright files), and the
+# version of pybind11 that built the module beside the CMake package config.
 unpacked=$RAW/unpacked
 python -m wheel unpack -d "$unpacked" "$raw_wheel" >/dev/null
 dist_info=$(ls -d "$unpacked"/stridemap-*/stridemap-*.dist-info)
+cp "$LOGS/pybind11-version" "$(dirname "$dist_info")/stridemap/lib/cmake/stridemap/pybind11-version"
 mkdir -p "$dist_info/licenses/bundled"
 cp /usr/share/doc/libsundials-cvodes6/copyright "$dist_info/licenses/bundled/SUNDIALS-copyright"
 cp /usr/share/doc/libnlopt0/copyright "$dist_info/licenses/bundled/NLopt-copyright"

@@ -8,29 +8,29 @@ own SUNDIALS and NLopt out of reach.
   extension point: headers, core library, CMake package config.
 - `ldd` on the installed extension module: no SUNDIALS or NLopt resolves outside the wheel,
   and no libstdc++ or libgcc_s is needed, although the Debian packages are installed.
-- In a private mount namespace (`unshare --mount`, as root) where every libsundials* and
-  libnlopt* file of the system is covered by /dev/null, the README's quick start runs as a
-  user would (a script in an empty folder), then its printed claims are asserted
-  (tests/notebooks/test_readme_snippets.py, block 0), and the tests marked `wheel_safe` run
-  against the installed wheel, the test hopper (tests/python/test_extension_model.py) among
-  them: built against the wheel's CMake package config while the system's copies are
-  hidden, it can link only the wheel's.
+- In a private mount namespace (`unshare --mount`, as root) where /dev/null covers every file
+  of the Debian packages libsundials* and libnlopt* (libraries, headers, CMake package
+  configs), the README's quick start runs as a user would (a script in an empty folder) and
+  its printed claims are asserted (tests/notebooks/test_readme_snippets.py, block 0); then the
+  tests marked `wheel_safe` run against the installed wheel, the test hopper
+  (tests/python/test_extension_model.py) among them: with the system's package configs
+  hidden, it configures and links only through the wheel's copies of SUNDIALS and NLopt.
 
 Selection: the module is marked `wheel` (`pytest tests/packaging -m wheel`; `-m "not wheel"`
 deselects it) and lies outside the default test paths. Set STRIDEMAP_WHEEL to a wheel to
 test it instead of building one.
 
-Cost: building the wheel is a full compile (about 3-4 minutes on two idle cores, with the
-sdist it is built from); the venv takes the wheel and its `test` extra from pip's cache
-(about a minute); then the quick start and the wheel-safe tests. Measured on the project's
-machine under load, the whole module took 2.5 to 3 times what test_api.py, test_slip.py,
-the scipy reference and the hopper take in the source tree's venv plus the compile.
+Cost: the wheel's build is a full compile of the core and the module, from the sdist (about
+7 to 8.5 CPU-minutes, so some 4 minutes on two idle cores, in a fresh build tools venv); the
+venv (the wheel, its dependencies, pytest, hypothesis and pybind11, from PyPI or pip's cache)
+and the checks, the hopper's compile among them, add about 2 minutes more. STRIDEMAP_WHEEL
+skips the compile.
 
-CI: not run by scripts/test.sh. Its full compile and fresh venv (about 5-6 minutes idle)
-would take `.ci/run` (about 24 minutes idle, set-up included) past its budget of 30 minutes
-on two cores, while every test it runs in the wheel's venv also runs in CI against the
-source build. Run it by hand when the build, the packaging or the bundled libraries change,
-and before publishing a wheel.
+CI: scripts/test.sh does not run it. `.ci/run` takes about 24 minutes on two idle cores, set-up
+included; the compile and the venv would take it to the edge of its 30-minute budget or past
+it, and every test run here in the wheel's venv also runs in CI against the source build. Run
+it when the build, the packaging or the bundled libraries change, and before handing out a
+wheel.
 """
 import os
 import re
@@ -96,16 +96,13 @@ def auditwheel():
     return exe
 
 
-def _pybind11_version():
-    """The pybind11 that built the wheel's module: a model built against the wheel must use
-    the same one, to share pybind11's type registry with stridemap._core."""
-    recorded = LOGS / "pybind11-version"
-    if recorded.is_file():
-        return recorded.read_text().strip()
-    run = _run([str(TOOLS / "bin" / "python"), "-c", "import pybind11; print(pybind11.__version__)"],
-               timeout=60)
-    assert run.returncode == 0, "no record of the pybind11 that built the wheel: " + run.stderr
-    return run.stdout.strip()
+PYBIND11_VERSION = "stridemap/lib/cmake/stridemap/pybind11-version"
+
+
+def _pybind11_version(wheel):
+    """The pybind11 that built the wheel's module, recorded in the wheel: a model built against
+    the wheel must use the same one, to share pybind11's type registry with stridemap._core."""
+    return zipfile.ZipFile(wheel).read(PYBIND11_VERSION).decode().strip()
 
 
 @pytest.fixture(scope="module")
@@ -117,7 +114,7 @@ def venv(wheel, tmp_path_factory, pytestconfig):
     subprocess.run([sys.executable, "-m", "venv", str(where)], check=True)
     py = where / "bin" / "python"
     run = _run([str(py), "-m", "pip", "install", "-q", "--only-binary", "stridemap",
-                str(wheel), *TEST_TOOLS, f"pybind11=={_pybind11_version()}"], timeout=1800)
+                str(wheel), *TEST_TOOLS, f"pybind11=={_pybind11_version(wheel)}"], timeout=1800)
     assert run.returncode == 0, run.stdout[-4000:] + run.stderr[-4000:]
     _log(pytestconfig, f"fresh venv with the wheel: {time.monotonic() - start:.0f} s")
     site = Path(_run([str(py), "-c", "import sysconfig; print(sysconfig.get_path('platlib'))"],
@@ -207,8 +204,9 @@ def test_wheel_contents(wheel):
     assert [re.sub(r"-[0-9a-f]{8}\.so.*$", "", n) for n in grafted] == sorted(BUNDLED), grafted
     for required in ("stridemap/__init__.py", "stridemap/include/stridemap/hybrid/hybrid_system.hpp",
                      "stridemap/lib/libstridemap_core.a", "stridemap/lib/cmake/stridemap/stridemapConfig.cmake",
-                     "stridemap/lib/cmake/stridemap/stridemapTargets.cmake"):
+                     "stridemap/lib/cmake/stridemap/stridemapTargets.cmake", PYBIND11_VERSION):
         assert required in names, required
+    assert re.fullmatch(r"\d+\.\d+\.\d+\S*", _pybind11_version(wheel))
     assert any(re.fullmatch(r"stridemap/_core\.cpython-[^/]*\.so", n) for n in names)
     licences = {n.split("/")[-1] for n in names if "dist-info/licenses/bundled/" in n and not n.endswith("/")}
     assert licences == {"SUNDIALS-copyright", "NLopt-copyright"}, licences
