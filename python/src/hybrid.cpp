@@ -1,4 +1,6 @@
 // Bindings of the hybrid layer: systems, sections, options, simulation.
+#include <optional>
+
 #include "bindings.hpp"
 #include "interrupt.hpp"
 #include "stridemap/hybrid/hybrid_system.hpp"
@@ -33,9 +35,25 @@ void init_hybrid(py::module_& m) {
       .def_readwrite("confirm_failures", &SimulationOptions::confirm_failures)
       .def("validate", &SimulationOptions::validate);
 
+  // Before HybridSystem, whose section() returns one (the signature names the class).
+  py::class_<Section, std::shared_ptr<Section>>(m, "Section", "A Poincare section.")
+      .def_property_readonly("name", &Section::name)
+      .def_property_readonly("coordinates", &Section::coordinates)
+      .def_property_readonly("dim", &Section::dim);
+
   py::class_<HybridSystem, std::shared_ptr<HybridSystem>>(m, "HybridSystem",
                                                           "Base class of all models.")
       .def_property_readonly("name", &HybridSystem::name)
+      .def(
+          "section",
+          [](const HybridSystem& s, const std::optional<std::string>& name) {
+            const auto names = s.section_names();
+            if (!name && names.empty()) throw InvalidArgument("section", s.name() + " declares no section");
+            return s.section(name ? *name : names.front());
+          },
+          py::arg("name") = py::none(),
+          "The section the model declares under this name (default: the first declared).")
+      .def("section_names", &HybridSystem::section_names, "The names of the sections the model declares.")
       .def_property_readonly("state_names", &HybridSystem::state_names)
       .def_property_readonly("parameter_names", &HybridSystem::parameter_names)
       .def_property_readonly("internal_names", &HybridSystem::internal_names)
@@ -61,7 +79,7 @@ void init_hybrid(py::module_& m) {
              require_index("phase", phase, s.num_phases());
              require_vector("x", x, s.num_states());
              require_vector("p", p, s.num_p());
-             return s.energy(phase, x, p);
+             return finite_result(s.energy(phase, x, p), "x, p", "the energy");
            },
            py::arg("phase"), py::arg("x"), py::arg("p"), "Total mechanical energy, J.")
       .def("vector_field",
@@ -71,7 +89,7 @@ void init_hybrid(py::module_& m) {
              require_vector("p", p, s.num_p());
              Vec f(s.num_states());
              s.phase(phase).vector_field(x, p, f);
-             return f;
+             return finite_result(f, "x, p", "the vector field");
            },
            py::arg("phase"), py::arg("x"), py::arg("p"))
       .def("guard_value",
@@ -79,14 +97,9 @@ void init_hybrid(py::module_& m) {
              require_index("guard", guard, s.num_guards());
              require_vector("x", x, s.num_states());
              require_vector("p", p, s.num_p());
-             return s.guard(guard).value(x, p);
+             return finite_result(s.guard(guard).value(x, p), "x, p", "the guard value");
            },
            py::arg("guard"), py::arg("x"), py::arg("p"));
-
-  py::class_<Section, std::shared_ptr<Section>>(m, "Section", "A Poincare section.")
-      .def_property_readonly("name", &Section::name)
-      .def_property_readonly("coordinates", &Section::coordinates)
-      .def_property_readonly("dim", &Section::dim);
 
   py::class_<EventRecord>(m, "EventRecord", "One event of a simulation.")
       .def_readonly("guard", &EventRecord::guard)
@@ -132,7 +145,7 @@ void init_hybrid(py::module_& m) {
         require_index("phase", phase, s.num_phases());
         require_vector("x", x, s.num_states());
         require_vector("p", p, s.num_p());
-        return saltation_matrix(s, guard, phase, x, p);
+        return finite_result(saltation_matrix(s, guard, phase, x, p), "x, p", "the saltation matrix");
       },
       py::arg("system"), py::arg("guard"), py::arg("phase"), py::arg("x"), py::arg("p"),
         "Saltation matrix of a guard for the combined variation of [x; p].");

@@ -43,12 +43,6 @@ void init_pronking(py::module_& m) {
            }),
            py::arg("parameters"), py::arg("seed_mass_form") = true)
       .def_property_readonly("seed_mass_form", &Pronking::seed_mass_form)
-      .def("section",
-           [](const Pronking& s, const std::string& name) -> std::shared_ptr<const Section> {
-             if (name == "apex") return s.apex_section();
-             throw InvalidArgument("section", "unknown section '" + name + "' (known: apex)");
-           },
-           py::arg("name") = "apex")
       .def_static("design_inertia", &Pronking::design_inertia, py::arg("stiffness"),
                   py::arg("mass"), py::arg("damping"), py::arg("half_hip_spacing"),
                   "Body inertia of the design rule (seed eqs 25-28), kg m^2.")
@@ -56,7 +50,7 @@ void init_pronking(py::module_& m) {
           "angular_momentum",
           [](const Vec& x, const Vec& p) {
             check_sizes(x, p);
-            return Pronking::angular_momentum(x, p);
+            return finite_result(Pronking::angular_momentum(x, p), "x, p", "the angular momentum");
           },
           py::arg("x"), py::arg("p"),
           "Angular momentum of body and legs about the system CoM (seed eq. 4), kg m^2/s.")
@@ -66,6 +60,7 @@ void init_pronking(py::module_& m) {
             require_vector("p", p, 23);
             double D1, D2, D3;
             Pronking::angular_momentum_coefficients(theta, gb, gf, p, D1, D2, D3);
+            finite_result(Eigen::Vector3d(D1, D2, D3), "theta, gamma_b, gamma_f, p", "(D1, D2, D3)");
             return py::make_tuple(D1, D2, D3);
           },
           py::arg("theta"), py::arg("gamma_b"), py::arg("gamma_f"), py::arg("p"),
@@ -76,6 +71,7 @@ void init_pronking(py::module_& m) {
             check_sizes(x, p);
             double g, gd;
             Pronking::air_leg_angle(parse_leg(leg), x, p, g, gd);
+            finite_result(Eigen::Vector2d(g, gd), "x, p", "the air leg angle and rate");
             return py::make_tuple(g, gd);
           },
           py::arg("leg"), py::arg("x"), py::arg("p"),
@@ -86,28 +82,20 @@ void init_pronking(py::module_& m) {
             check_sizes(x, p);
             double g, gd;
             Pronking::stance_leg_angle(parse_leg(leg), x, p, g, gd);
+            finite_result(Eigen::Vector2d(g, gd), "x, p", "the stance leg angle and rate");
             return py::make_tuple(g, gd);
           },
           py::arg("leg"), py::arg("x"), py::arg("p"),
           "(gamma, gammad) of a leg whose toe is at its toe slot.")
-      // Pickling: the parameter struct (parameter_names order) and the mass form.
+      // Pickling: the parameter struct as floats (parameter_names order) and the mass form.
       .def(py::pickle(
-          [](const Pronking& s) { return py::make_tuple(s.parameters(), s.seed_mass_form()); },
+          [](const Pronking& s) { return py::make_tuple(parameters_state(s.parameters()), s.seed_mass_form()); },
           [](const py::tuple& t) {
             const Vec v = pickle_parameters(t, 2, 11, "Pronking");
-            PronkingParameters q;
-            q.body_mass = v[0];
-            q.body_inertia = v[1];
-            q.half_hip_spacing = v[2];
-            q.leg_length = v[3];
-            q.stiffness = v[4];
-            q.damping = v[5];
-            q.leg_mass = v[6];
-            q.leg_inertia = v[7];
-            q.leg_com = v[8];
-            q.gravity = v[9];
-            q.positioning_time = v[10];
-            return std::make_shared<Pronking>(q, t[1].cast<bool>());
+            const bool seed_mass_form = pickle_item<py::bool_>(t, 1, "a bool (seed_mass_form)", "Pronking");
+            return rebuild_from_state("Pronking", [&] {
+              return std::make_shared<Pronking>(PronkingParameters::from_vector(v), seed_mass_form);
+            });
           }));
 
   py::class_<PronkControlGains>(m, "PronkControlGains",
@@ -149,6 +137,8 @@ void init_pronking(py::module_& m) {
             double a0, a1;
             PronkPitchControl::pitch_coefficients(theta_td, thetad_td, tau_sum, xd, gamma_sum, Tst,
                                                   I, d, k, b, L, a0, a1);
+            finite_result(Eigen::Vector2d(a0, a1), "theta_td, thetad_td, tau_sum, forward_speed, gamma_sum",
+                          "(a0, a1)");
             return py::make_tuple(a0, a1);
           },
           py::arg("theta_td"), py::arg("thetad_td"), py::arg("tau_sum"), py::arg("forward_speed"),

@@ -161,16 +161,13 @@ class ReturnMap:
         ev = self._map.evaluate(_as_vector("z", z, self.dim), self._alpha(alpha), derivatives)
         return self._stride(ev)
 
-    def __call__(self, z, alpha=None):
-        """P(z, alpha) as an array of shape (dim,)."""
-        if alpha is None and type(z) is np.ndarray and z.dtype == np.float64 and z.shape == (self.dim,):
-            return self._map.image(z, None)  # already validated by its type and shape
+    # __call__(z, alpha=None) -> P(z, alpha) and jacobian(z, alpha=None) -> (P(z), dP/dz)
+    # are bound in C++ (after the class): a float64 array z of shape (dim,) without
+    # alpha goes straight to the core; any other argument comes here to be checked.
+    def _call_checked(self, z, alpha=None):
         return self._map.image(_as_vector("z", z, self.dim), self._alpha(alpha))
 
-    def jacobian(self, z, alpha=None):
-        """(P(z), dP/dz) with the exact Jacobian (variational equations + saltation)."""
-        if alpha is None and type(z) is np.ndarray and z.dtype == np.float64 and z.shape == (self.dim,):
-            return self._map.image_and_jacobian(z, None)
+    def _jacobian_checked(self, z, alpha=None):
         return self._map.image_and_jacobian(_as_vector("z", z, self.dim), self._alpha(alpha))
 
     def parameter_jacobian(self, z, alpha=None):
@@ -245,7 +242,15 @@ class ReturnMap:
             if samples >= max_samples:
                 raise ValueError(f"max_samples: {strides} strides from z0 need more than "
                                  f"max_samples = {max_samples} samples at dense_dt = {dense_dt:g} s")
-            ev, (t, x, ph) = self._map.trajectory(z, alpha, dense_dt, max_samples - samples)
+            try:
+                ev, (t, x, ph) = self._map.trajectory(z, alpha, dense_dt, max_samples - samples)
+            except ValueError as err:
+                if "max_samples" not in str(err):
+                    raise
+                # the core was given what is left of the budget: report the call's limit
+                raise ValueError(f"max_samples: {strides} strides from z0 need more than max_samples = "
+                                 f"{max_samples} samples at dense_dt = {dense_dt:g} s (stride {len(zs)} "
+                                 f"ran out after {samples} samples); use a larger dense_dt or max_samples") from None
             samples += len(t)
             t = np.asarray(t) + t_off
             x = np.array(x)
@@ -268,3 +273,7 @@ class ReturnMap:
         return Trajectory(t=np.concatenate(ts), x=np.vstack(xs), phase=np.concatenate(phs),
                           phase_names=list(self._phase_names), state_names=list(self.model.state_names),
                           events=events, z=zs)
+
+
+# The direct bindings of ReturnMap.__call__ and ReturnMap.jacobian (python/src/analysis.cpp).
+_core._bind_return_map_calls(ReturnMap)

@@ -180,7 +180,7 @@ def test_bad_gait_grids_raise_value_error_naming_them():
         sm.sweep.gaits(sm.models.Bounding, {**base, "stiffness": [np.nan]}, progress=False)
     with pytest.raises(ValueError, match="chunks"):
         sm.sweep.run(sweep_points.closed_form, GRID, chunks=0, progress=False)
-    with pytest.raises(ValueError, match="'x', which is a grid name"):
+    with pytest.raises(ValueError, match="'x' is a grid name"):
         sm.sweep.run(lambda x: {"x": x}, {"x": [1.0]}, progress=False)
     with pytest.raises(TypeError, match="model"):
         sm.sweep.gaits(object, base, progress=False)
@@ -217,11 +217,22 @@ def test_store_resumes_without_recomputing_and_refuses_another_grid(tmp_path, co
     np.testing.assert_array_equal(stored.status.values, first.status.values)
     np.testing.assert_array_equal(stored.total.values, first.total.values)
     other = {"x": GRID["x"] + 1.0, "y": GRID["y"]}
-    with pytest.raises(ValueError, match="another grid or other options"):
+    with pytest.raises(ValueError, match="holds another sweep"):
         sm.sweep.run(sweep_points.closed_form, other, store=store, chunks=3, progress=False)
-    with pytest.raises(ValueError, match="another grid or other options"):
+    with pytest.raises(ValueError, match="holds another sweep"):
         sm.sweep.run(sweep_points.closed_form, GRID, store=store, chunks=4, progress=False)
     assert sweep_points.evaluations(counter) == []
+
+
+def test_a_gait_store_reads_back_as_its_run_labelled_it(tmp_path):
+    # the SLIP's 'touchdown' (renamed from its gait parameter), the section's coordinates
+    # and the attributes come back from the store, in a directory made for it
+    store = tmp_path / "new" / "dir" / "slip.zarr"
+    grid = {"forward_speed": [2.9907541507601008, 3.0], "touchdown": [0.30]}
+    ds = sm.sweep.gaits(sm.models.SLIP, grid, chunks=1, progress=False, store=store)
+    assert int((ds.status == 0).sum()) >= 1
+    xr.testing.assert_identical(sm.sweep.open_store(store), ds)
+    assert list(ds.coordinate.values) == list(sm.sweep.open_store(store).coordinate.values)
 
 
 def test_killed_driver_resumes_from_its_store(tmp_path, counter):

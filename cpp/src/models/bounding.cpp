@@ -1,5 +1,6 @@
 #include "stridemap/models/bounding.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -99,9 +100,8 @@ __attribute__((always_inline)) inline void leg_terms(B::Leg leg, const CRef& x, 
 }
 
 /// The stance vector field (legs on_[0] anterior, on_[1] posterior): one sincos of the pitch serves both legs.
-STRIDEMAP_MULTIVERSION void stance_vector_field(const bool on_[2], const CRef& x, const CRef& p, VRef f) {
-  const double* X = x.data();
-  const double* P = p.data();
+STRIDEMAP_MULTIVERSION void stance_vector_field(const bool on_[2], const double* X, const double* P,
+                                                double* out) {
   double sn, c;
   sincos(X[2], sn, c);
   double Fx = 0.0, Fy = 0.0, M = 0.0;
@@ -112,7 +112,6 @@ STRIDEMAP_MULTIVERSION void stance_vector_field(const bool on_[2], const CRef& x
     Fy += lf.Fy;
     M += lf.M;
   }
-  double* out = f.data();
   out[0] = X[3];
   out[1] = X[4];
   out[2] = X[5];
@@ -121,15 +120,29 @@ STRIDEMAP_MULTIVERSION void stance_vector_field(const bool on_[2], const CRef& x
   out[5] = M / P[B::kInertia];
 }
 
-/// Jacobians of the stance vector field (legs on_[0] anterior, on_[1] posterior).
-STRIDEMAP_MULTIVERSION void stance_jacobians(const bool on_[2], const CRef& x, const CRef& p, MRef fx, MRef fp) {
+constexpr int kNp = 14;  // physical parameters and internal slots
+
+/// Jacobians of the stance vector field (legs on_[0] anterior, on_[1] posterior):
+/// df/dx into fx and the columns @p columns (all, when null) of df/dp into fp (the
+/// other columns are not written).
+STRIDEMAP_MULTIVERSION void stance_jacobians(const bool on_[2], const CRef& x, const CRef& p,
+                                             const std::vector<int>* columns, MRef fx, MRef fp) {
   const double m = p[B::kMass], J = p[B::kInertia], im = 1.0 / m, iJ = 1.0 / J;
+  bool want[kNp];
+  std::fill_n(want, kNp, columns == nullptr);
   set_zero(fx);
-  set_zero(fp);
   // Raw column-major access: fx(r, c) = X[r + c * ldx].
   double* X = fx.data();
   double* P = fp.data();
   const Eigen::Index ldx = fx.outerStride(), ldp = fp.outerStride();
+  if (columns == nullptr) {
+    set_zero(fp);
+  } else {
+    for (int j : *columns) {
+      want[j] = true;
+      std::fill_n(P + j * ldp, kNx, 0.0);
+    }
+  }
   X[0 + 3 * ldx] = X[1 + 4 * ldx] = X[2 + 5 * ldx] = 1.0;
   V2 F = V2::Zero();
   double M = 0.0;
@@ -148,16 +161,19 @@ STRIDEMAP_MULTIVERSION void stance_jacobians(const bool on_[2], const CRef& x, c
     }
     const int pcols[5] = {B::kHipToCom, B::kLegLength, B::kStiffness, sl.tau, sl.toe};
     for (int j = 0; j < 5; ++j) {
+      if (!want[pcols[j]]) continue;
       double* c = P + pcols[j] * ldp;
       c[3] += t.Fp(0, j) * im;
       c[4] += t.Fp(1, j) * im;
       c[5] += t.Mp[j] * iJ;
     }
   }
-  P[3 + B::kMass * ldp] = -F.x() * im * im;
-  P[4 + B::kMass * ldp] = -F.y() * im * im;
-  P[5 + B::kInertia * ldp] = -M * iJ * iJ;
-  P[4 + B::kGravity * ldp] = -1.0;
+  if (want[B::kMass]) {
+    P[3 + B::kMass * ldp] = -F.x() * im * im;
+    P[4 + B::kMass * ldp] = -F.y() * im * im;
+  }
+  if (want[B::kInertia]) P[5 + B::kInertia * ldp] = -M * iJ * iJ;
+  if (want[B::kGravity]) P[4 + B::kGravity * ldp] = -1.0;
 }
 
 /// Stance with one or both legs on the ground (seed eq. 1 with the forces above).
@@ -165,18 +181,27 @@ class Stance final : public Phase {
  public:
   Stance(std::string name, std::vector<int> guards, bool anterior, bool posterior)
       : Phase(std::move(name), std::move(guards), StrideStatus::kNoLiftoff),
-        on_{anterior, posterior} {}
+        on_{anterior, posterior} {
+    set_field_kernel(&field);
+  }
 
   void vector_field(const CRef& x, const CRef& p, VRef f) const override {
-    stance_vector_field(on_, x, p, f);
+    stance_vector_field(on_, x.data(), p.data(), f.data());
   }
 
   void jacobians(const CRef& x, const CRef& p, MRef fx, MRef fp) const override {
-    stance_jacobians(on_, x, p, fx, fp);
+    stance_jacobians(on_, x, p, nullptr, fx, fp);
+  }
+  void jacobians_for_columns(const CRef& x, const CRef& p, const std::vector<int>& columns, MRef fx,
+                             MRef fp) const override {
+    stance_jacobians(on_, x, p, &columns, fx, fp);
   }
   int kinematic_rows() const override { return 3; }  // (xd, yd, thetad)
 
  private:
+  static void field(const Phase& phase, const double* x, const double* p, double* f) {
+    stance_vector_field(static_cast<const Stance&>(phase).on_, x, p, f);
+  }
   bool on_[2];
 };
 
@@ -198,7 +223,7 @@ class Touchdown final : public Guard {
   double value(const CRef& x, const CRef& p) const override {
     double sn, c;
     sincos(x[2], sn, c);
-    return x[1] + sl_.s * p[B::kHipToCom] * sn - p[B::kLegLength] * std::cos(p[sl_.gamma]);
+    return x[1] + sl_.s * p[B::kHipToCom] * sn - p[B::kLegLength] * cos_gamma(p);
   }
   void gradient(const CRef& x, const CRef& p, VRef hx, VRef hp) const override {
     hx.setZero();
@@ -211,10 +236,15 @@ class Touchdown final : public Guard {
   }
   void value_and_rate(const CRef& x, const CRef& p, const CRef& f, double& h, double& hdot, VRef,
                       VRef) const override {
-    const double sL = sl_.s * p[B::kHipToCom];
     double sn, c;
     sincos(x[2], sn, c);
-    h = x[1] + sL * sn - p[B::kLegLength] * std::cos(p[sl_.gamma]);
+    value_and_rate_trig(x, p, f, sn, c, h, hdot);
+  }
+  int trig_state() const override { return 2; }
+  void value_and_rate_trig(const CRef& x, const CRef& p, const CRef& f, double sn, double c,
+                           double& h, double& hdot) const override {
+    const double sL = sl_.s * p[B::kHipToCom];
+    h = x[1] + sL * sn - p[B::kLegLength] * cos_gamma(p);
     hdot = f[1] + sL * c * f[2];
   }
   int target_phase(int from) const override {
@@ -243,6 +273,12 @@ class Touchdown final : public Guard {
   }
 
  private:
+  /// cos(gamma_i) by the inline sincos (the guard is evaluated at every step).
+  double cos_gamma(const CRef& p) const {
+    double sg, cg;
+    sincos(p[sl_.gamma], sg, cg);
+    return cg;
+  }
   B::Leg leg_;
   LegSlots sl_;
 };
@@ -277,9 +313,14 @@ class Liftoff final : public Guard {
   }
   void value_and_rate(const CRef& x, const CRef& p, const CRef& f, double& h, double& hdot, VRef,
                       VRef) const override {
-    const double sL = sl_.s * p[B::kHipToCom];
     double sn, c;
     sincos(x[2], sn, c);
+    value_and_rate_trig(x, p, f, sn, c, h, hdot);
+  }
+  int trig_state() const override { return 2; }
+  void value_and_rate_trig(const CRef& x, const CRef& p, const CRef& f, double sn, double c,
+                           double& h, double& hdot) const override {
+    const double sL = sl_.s * p[B::kHipToCom];
     const double dx = x[0] + sL * c - p[sl_.toe], dy = x[1] + sL * sn;
     const double l = std::sqrt(dx * dx + dy * dy);
     h = p[B::kLegLength] - l;
@@ -408,9 +449,7 @@ class ApexSection final : public Section {
 
 Bounding::Bounding(const Parameters& q) {
   set_states({"x", "y", "theta", "xd", "yd", "thetad"});
-  Vec v(6);
-  v << q.mass, q.inertia, q.hip_to_com, q.leg_length, q.stiffness, q.gravity;
-  set_parameters({"mass", "inertia", "hip_to_com", "leg_length", "stiffness", "gravity"}, v);
+  set_parameters(Parameters::names(), q.to_vector());
   Vec d = Vec::Zero(8);
   set_internal({"touchdown_anterior", "touchdown_posterior", "torque_anterior", "torque_posterior",
                 "toe_anterior", "toe_posterior", "had_anterior", "had_posterior"},
@@ -426,10 +465,11 @@ Bounding::Bounding(const Parameters& q) {
   fall_a_ = add_guard(std::make_unique<BodyPointGroundGuard>("hip_anterior_ground", 1, 2, kHipToCom, +1));
   fall_p_ = add_guard(std::make_unique<BodyPointGroundGuard>("hip_posterior_ground", 1, 2, kHipToCom, -1));
   fall_c_ = add_guard(std::make_unique<BodyPointGroundGuard>("com_ground", 1, 2, kHipToCom, 0));
-  auto bound = [](const Guard& g, const CRef& x0, const CRef& p, double) {
+  const Guard* apex = &guard(apex_);  // compared by address: the bound runs in every flight
+  auto bound = [apex](const Guard& g, const CRef& x0, const CRef& p, double) {
     // Along the ballistic flow y'' = -g and theta'' = 0, so for h = y + s L sin(theta)
     // |h''| = |-g - s L thetad^2 sin(theta)| <= g + L thetad^2; the apex guard is linear.
-    if (g.name() == "apex") return 0.0;
+    if (&g == apex) return 0.0;
     return p[kGravity] + p[kHipToCom] * x0[5] * x0[5];
   };
   const std::vector<int> falls{fall_a_, fall_p_, fall_c_};
@@ -442,13 +482,18 @@ Bounding::Bounding(const Parameters& q) {
   add_phase(std::make_unique<Stance>("stance_anterior", with_falls({lo_a_, td_p_}), true, false));
   add_phase(std::make_unique<Stance>("stance_posterior", with_falls({lo_p_, td_a_}), false, true));
   add_phase(std::make_unique<Stance>("double_stance", with_falls({lo_a_, lo_p_}), true, true));
+  add_section(std::make_shared<AnteriorTouchdownSection>("anterior_touchdown", td_a_, std::vector<int>{kFlight}));
+  add_section(std::make_shared<ApexSection>(apex_));
+  add_section(std::make_shared<AnteriorTouchdownSection>("anterior_touchdown_to_posterior_liftoff", lo_p_,
+                                                         std::vector<int>{kStanceP}));
+  add_section(std::make_shared<PosteriorLiftoffSection>(td_a_));
 }
 
 void Bounding::check_parameters(const CRef& v) const {
   const char* names[] = {"mass", "inertia", "hip_to_com", "leg_length", "stiffness", "gravity"};
   for (int i = 0; i < 6; ++i)
     if (!(v[i] > 0.0) || !std::isfinite(v[i]))
-      throw InvalidArgument(names[i], "must be finite and > 0, got " + std::to_string(v[i]));
+      throw InvalidArgument(names[i], "must be finite and > 0, got " + format_value(v[i]));
 }
 
 double Bounding::leg_angle(Leg leg, const CRef& x, const CRef& p, VRef gx, VRef gp) {
@@ -515,22 +560,16 @@ void Bounding::energy_gradient(int phase, const CRef& x, const CRef& p, VRef ex,
   }
 }
 
-std::shared_ptr<const Section> Bounding::anterior_touchdown_section() const {
-  return std::make_shared<AnteriorTouchdownSection>("anterior_touchdown", td_a_,
-                                                    std::vector<int>{kFlight});
-}
+std::shared_ptr<const Section> Bounding::anterior_touchdown_section() const { return section("anterior_touchdown"); }
 
 std::shared_ptr<const Section> Bounding::anterior_touchdown_to_posterior_liftoff_section() const {
-  return std::make_shared<AnteriorTouchdownSection>("anterior_touchdown_to_posterior_liftoff", lo_p_,
-                                                    std::vector<int>{kStanceP});
+  return section("anterior_touchdown_to_posterior_liftoff");
 }
 
 std::shared_ptr<const Section> Bounding::posterior_liftoff_to_anterior_touchdown_section() const {
-  return std::make_shared<PosteriorLiftoffSection>(td_a_);
+  return section("posterior_liftoff_to_anterior_touchdown");
 }
 
-std::shared_ptr<const Section> Bounding::apex_section() const {
-  return std::make_shared<ApexSection>(apex_);
-}
+std::shared_ptr<const Section> Bounding::apex_section() const { return section("apex"); }
 
 }  // namespace stridemap

@@ -1,8 +1,10 @@
 #include "stridemap/models/minitaur.hpp"
 
 #include <cmath>
+#include <type_traits>
 
 #include "stridemap/core/autodiff.hpp"
+#include "stridemap/hybrid/ad_guard.hpp"
 #include "stridemap/hybrid/ballistic_flight.hpp"
 #include "stridemap/hybrid/common_guards.hpp"
 #include "stridemap/models/leg_length.hpp"
@@ -318,6 +320,22 @@ class Stance final : public Phase {
     ad::jacobian_into(f, 0, fx);
     ad::jacobian_into(f, x.size(), fp);
   }
+  void jacobians_for_columns(const CRef& x, const CRef& p, const std::vector<int>& columns, MRef fx,
+                             MRef fp) const override {
+    auto f = [this](const auto& xs, const auto& ps, auto& out) {
+      using T = typename std::decay_t<decltype(xs)>::Scalar;
+      stance_rhs_t<T>(sl_, thrust_, xs, ps, out);
+    };
+    ad::column_jacobians(f, x, p, columns, fx, fp);
+  }
+  bool variational_product(const CRef& x, const CRef& p, int nc, const double* Sx, const Mat& Sp,
+                           const std::vector<int>& active, double* dSx) const override {
+    auto f = [this](const auto& xs, const auto& ps, auto& out) {
+      using T = typename std::decay_t<decltype(xs)>::Scalar;
+      stance_rhs_t<T>(sl_, thrust_, xs, ps, out);
+    };
+    return ad::directional_derivatives(f, x, p, nc, Sx, Sp, active, dSx);
+  }
 
  private:
   LegSlots sl_;
@@ -380,9 +398,7 @@ Minitaur::Minitaur(const Parameters& q, const FiveBarLeg& leg, const Terrain& te
     : leg_(leg), terrain_(terrain) {
   leg_.validate();
   set_states({"x", "y", "theta", "xd", "yd", "thetad"});
-  Vec v(5);
-  v << q.mass, q.inertia, q.hip_spacing, q.gravity, q.start_x;
-  set_parameters({"mass", "inertia", "hip_spacing", "gravity", "start_x"}, v);
+  set_parameters(Parameters::names(), q.to_vector());
   // Internal slots default to the passive gait (4.1).
   Vec d(14);
   d << 2300.0, 2300.0, 0.2, 0.2, 1.8294, 1.5632, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0;
@@ -442,14 +458,15 @@ Minitaur::Minitaur(const Parameters& q, const FiveBarLeg& leg, const Terrain& te
                                      true));
   add_phase(std::make_unique<Stance>("stance_posterior_thrust", with_falls({lo_p_, ds_a_}),
                                      kPosterior, true));
+  add_section(std::make_shared<PosteriorLiftoffSection>(lo_p_, leg_, terrain_));
 }
 
 void Minitaur::check_parameters(const CRef& v) const {
   const char* names[] = {"mass", "inertia", "hip_spacing", "gravity"};
   for (int i = 0; i < 4; ++i)
     if (!(v[i] > 0.0) || !std::isfinite(v[i]))
-      throw InvalidArgument(names[i], "must be finite and > 0, got " + std::to_string(v[i]));
-  if (!std::isfinite(v[kStartX])) throw InvalidArgument("start_x", "must be finite");
+      throw InvalidArgument(names[i], "must be finite and > 0, got " + format_value(v[i]));
+  if (!std::isfinite(v[kStartX])) throw InvalidArgument("start_x", "must be finite, got " + format_value(v[kStartX]));
 }
 
 double Minitaur::energy(int phase, const CRef& x, const CRef& p) const {
@@ -530,8 +547,6 @@ LegLoad Minitaur::leg_load(Leg leg, const CRef& x, const CRef& p, bool thrust) c
   return r;
 }
 
-std::shared_ptr<const Section> Minitaur::posterior_liftoff_section() const {
-  return std::make_shared<PosteriorLiftoffSection>(lo_p_, leg_, terrain_);
-}
+std::shared_ptr<const Section> Minitaur::posterior_liftoff_section() const { return section("posterior_liftoff"); }
 
 }  // namespace stridemap

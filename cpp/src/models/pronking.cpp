@@ -1,7 +1,10 @@
 #include "stridemap/models/pronking.hpp"
 
 #include <cmath>
+#include <limits>
+#include <type_traits>
 
+#include "stridemap/hybrid/ad_guard.hpp"
 #include "stridemap/hybrid/common_guards.hpp"
 #include "stridemap/models/leg_length.hpp"
 #include "stridemap/models/pronking_terms.hpp"
@@ -49,6 +52,24 @@ class PronkPhase final : public Phase {
     rhs<AD>(s.x, s.p, f);
     ad::jacobian_into(f, 0, fx);
     ad::jacobian_into(f, x.size(), fp);
+  }
+
+  void jacobians_for_columns(const CRef& x, const CRef& p, const std::vector<int>& columns, MRef fx,
+                             MRef fp) const override {
+    auto f = [this](const auto& xs, const auto& ps, auto& out) {
+      using T = typename std::decay_t<decltype(xs)>::Scalar;
+      rhs<T>(xs, ps, out);
+    };
+    ad::column_jacobians(f, x, p, columns, fx, fp);
+  }
+
+  bool variational_product(const CRef& x, const CRef& p, int nc, const double* Sx, const Mat& Sp,
+                           const std::vector<int>& active, double* dSx) const override {
+    auto f = [this](const auto& xs, const auto& ps, auto& out) {
+      using T = typename std::decay_t<decltype(xs)>::Scalar;
+      rhs<T>(xs, ps, out);
+    };
+    return ad::directional_derivatives(f, x, p, nc, Sx, Sp, active, dSx);
   }
 
  private:
@@ -230,12 +251,8 @@ T energy_t(int phase, const CRefT<T>& x, const CRefT<T>& p, bool seed_mass_form)
 
 Pronking::Pronking(const Parameters& q, bool seed_mass_form) : seed_mass_form_(seed_mass_form) {
   set_states({"x", "y", "theta", "xd", "yd", "thetad", "clock_back", "clock_front"});
-  Vec v(kNumPhysical);
-  v << q.body_mass, q.body_inertia, q.half_hip_spacing, q.leg_length, q.stiffness, q.damping,
-      q.leg_mass, q.leg_inertia, q.leg_com, q.gravity, q.positioning_time;
-  set_parameters({"body_mass", "body_inertia", "half_hip_spacing", "leg_length", "stiffness",
-                  "damping", "leg_mass", "leg_inertia", "leg_com", "gravity", "positioning_time"},
-                 v);
+  static_assert(Parameters::kFields.size() == kNumPhysical, "one field per physical parameter");
+  set_parameters(Parameters::names(), q.to_vector());
   set_internal({"touchdown_back", "touchdown_front", "torque_back", "torque_front", "toe_back",
                 "toe_front", "had_back", "had_front", "swing_angle_back", "swing_angle_front",
                 "swing_rate_back", "swing_rate_front"},
@@ -265,6 +282,7 @@ Pronking::Pronking(const Parameters& q, bool seed_mass_form) : seed_mass_form_(s
                                          seed_mass_form));
   add_phase(std::make_unique<PronkPhase>("double_stance", with_falls({lo_b_, lo_f_}), kDouble,
                                          seed_mass_form));
+  add_section(std::make_shared<ApexSection>(apex_));
 }
 
 void Pronking::check_parameters(const CRef& v) const {
@@ -275,7 +293,7 @@ void Pronking::check_parameters(const CRef& v) const {
     if (!ok)
       throw InvalidArgument(names[static_cast<std::size_t>(i)],
                             std::string("must be finite and ") + (may_be_zero ? ">= 0" : "> 0") +
-                                ", got " + std::to_string(v[i]));
+                                ", got " + format_value(v[i]));
   }
 }
 
@@ -310,25 +328,32 @@ void Pronking::stance_leg_angle(Leg leg, const CRef& x, const CRef& p, double& g
 }
 
 double Pronking::design_inertia(double k, double m, double b, double d) {
-  if (!(k > 0.0) || !std::isfinite(k)) throw InvalidArgument("stiffness", "must be finite and > 0");
-  if (!(m > 0.0) || !std::isfinite(m)) throw InvalidArgument("mass", "must be finite and > 0");
-  if (!(b >= 0.0) || !std::isfinite(b)) throw InvalidArgument("damping", "must be finite and >= 0");
+  if (!(k > 0.0) || !std::isfinite(k)) throw InvalidArgument("stiffness", "must be finite and > 0, got " + format_value(k));
+  if (!(m > 0.0) || !std::isfinite(m)) throw InvalidArgument("mass", "must be finite and > 0, got " + format_value(m));
+  if (!(b >= 0.0) || !std::isfinite(b)) throw InvalidArgument("damping", "must be finite and >= 0, got " + format_value(b));
   if (!(d > 0.0) || !std::isfinite(d))
-    throw InvalidArgument("half_hip_spacing", "must be finite and > 0");
-  // (27), corrected: the double-stance duration is half the period of the
-  // vertical oscillation on two legs, T = pi sqrt(m / 2k).
-  const double T = M_PI * std::sqrt(m / (2.0 * k));
-  // (25) with n = 1, omega T = pi, omega from (16): pi^2 I^2 - 2 d^2 k T^2 I + b^2 d^4 T^2 = 0,
-  // whose larger root is taken (the seed's "(26)" is the same equation for n = 2, with
-  // 4 pi^2 in place of pi^2, and its smaller root; only the n = 1 larger root gives (28)).
-  const double disc = std::pow(d, 4) * k * k * std::pow(T, 4) - M_PI * M_PI * b * b * std::pow(d, 4) * T * T;
-  if (!(disc >= 0.0))
-    throw InvalidArgument("damping", "too large: 2 b^2 > m k, no real inertia satisfies (25)");
-  return (d * d * k * T * T + std::sqrt(disc)) / (M_PI * M_PI);
+    throw InvalidArgument("half_hip_spacing", "must be finite and > 0, got " + format_value(d));
+  // (27), corrected: the double-stance duration is half the period of the vertical
+  // oscillation on two legs, T = pi sqrt(m / 2k). (25) with n = 1, omega T = pi, omega
+  // from (16): pi^2 I^2 - 2 d^2 k T^2 I + b^2 d^4 T^2 = 0, whose larger root is taken
+  // (the seed's "(26)" is the same equation for n = 2, with 4 pi^2 in place of pi^2, and
+  // its smaller root; only the n = 1 larger root gives (28)). With T^2 = pi^2 m / 2k the
+  // root is (28), I = (1 + sqrt(1 - r)) m d^2 / 2 with r = 2 b^2 / (m k), evaluated in
+  // that form: its factors stay in range wherever the result does (d^4 k^2 T^4 of the
+  // quadratic's discriminant overflows for d ~ 1e77 already).
+  const double q = b / std::sqrt(m) / std::sqrt(k);  // b / sqrt(m k), without overflow
+  const double r = 2.0 * q * q;
+  if (!(r <= 1.0))
+    throw InvalidArgument("damping", "too large: 2 b^2 / (m k) = " + format_value(r) +
+                                         " > 1, no real inertia satisfies (25), got damping " + format_value(b));
+  const double I = 0.5 * (1.0 + std::sqrt(1.0 - r)) * m * d * d;
+  if (!std::isfinite(I) || !(I >= std::numeric_limits<double>::min()))
+    throw InvalidArgument("mass, half_hip_spacing",
+                          "the design inertia (1 + sqrt(1 - 2 b^2 / (m k))) m d^2 / 2 is outside the range of "
+                          "normal doubles for mass " + format_value(m) + " kg and half_hip_spacing " + format_value(d) + " m");
+  return I;
 }
 
-std::shared_ptr<const Section> Pronking::apex_section() const {
-  return std::make_shared<ApexSection>(apex_);
-}
+std::shared_ptr<const Section> Pronking::apex_section() const { return section("apex"); }
 
 }  // namespace stridemap

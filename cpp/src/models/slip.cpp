@@ -150,21 +150,23 @@ Slip::Slip(double mass, double stiffness, double leg_length, double gravity) {
   liftoff_ = add_guard(std::make_unique<Liftoff>());
   apex_ = add_guard(std::make_unique<ApexGuard>("apex", 3));
   fall_ = add_guard(std::make_unique<GroundGuard>("fall", 1));
-  auto bound = [](const Guard& g, const CRef&, const CRef& p, double) {
+  const Guard* apex = &guard(apex_);  // compared by address: the bound runs in every flight
+  auto bound = [apex](const Guard& g, const CRef&, const CRef& p, double) {
     // |h''| along the ballistic flow: touchdown and fall guards are y(t) (|y''| = g);
     // the apex guard yd(t) is linear.
-    return g.name() == "apex" ? 0.0 : p[kGravity];
+    return &g == apex ? 0.0 : p[kGravity];
   };
   add_phase(std::make_unique<BallisticFlight>("flight", std::vector<int>{touchdown_, apex_, fall_},
                                               2, kGravity, bound));
   add_phase(std::make_unique<Stance>(std::vector<int>{liftoff_, fall_}));
+  add_section(std::make_shared<ApexSection>(apex_));
 }
 
 void Slip::check_parameters(const CRef& v) const {
   const char* names[] = {"mass", "stiffness", "leg_length", "gravity"};
   for (int i = 0; i < 4; ++i)
     if (!(v[i] > 0.0) || !std::isfinite(v[i]))
-      throw InvalidArgument(names[i], "must be finite and > 0, got " + std::to_string(v[i]));
+      throw InvalidArgument(names[i], "must be finite and > 0, got " + format_value(v[i]));
 }
 
 double Slip::energy(int phase, const CRef& x, const CRef& p) const {
@@ -197,8 +199,6 @@ void Slip::energy_gradient(int phase, const CRef& x, const CRef& p, VRef ex, VRe
   }
 }
 
-std::shared_ptr<const Section> Slip::apex_section() const {
-  return std::make_shared<ApexSection>(apex_);
-}
+std::shared_ptr<const Section> Slip::apex_section() const { return section("apex"); }
 
 }  // namespace stridemap

@@ -7,7 +7,7 @@ import numpy
 import numpy.typing
 import typing
 from . import constrained
-__all__: list[str] = ['Bounding', 'BoundingController', 'BoundingGaitReference', 'ConstraintViolationError', 'ConvergenceError', 'DlqrResult', 'EventRecord', 'FallError', 'FiveBarLeg', 'FixedControls', 'FixedPointOptions', 'FixedPointResult', 'HybridSystem', 'IntegratorError', 'IntegratorKind', 'InvalidStateError', 'MinimizeResult', 'Minitaur', 'NoLiftoffError', 'NoTouchdownError', 'PronkControlGains', 'PronkPitchControl', 'Pronking', 'PronkingParameters', 'ReturnMap', 'SLIP', 'STATUS_NAMES', 'Section', 'SectionNotReachedError', 'SimulationOptions', 'SimulationResult', 'StabilityReport', 'StrideEquation', 'StrideError', 'StrideEvaluation', 'StridePolicy', 'Terrain', 'VirtualPivot', 'analyze_stability', 'constrained', 'dlqr', 'fix_coordinate', 'fix_parameter', 'minimize', 'minimize_algorithm_uses_gradient', 'minimize_algorithms', 'nlopt_code_message', 'saltation_matrix', 'simulate', 'solve_fixed_point', 'solve_fixed_point_bounded']
+__all__: list[str] = ['Bounding', 'BoundingController', 'BoundingGaitReference', 'ConstraintViolationError', 'ConvergenceError', 'DlqrResult', 'EventRecord', 'FailureCheck', 'FallError', 'FiveBarLeg', 'FixedControls', 'FixedPointOptions', 'FixedPointResult', 'HybridSystem', 'IntegratorError', 'IntegratorKind', 'InvalidStateError', 'MinimizeResult', 'Minitaur', 'NoLiftoffError', 'NoTouchdownError', 'PronkControlGains', 'PronkPitchControl', 'Pronking', 'PronkingParameters', 'ReturnMap', 'SLIP', 'STATUS_NAMES', 'Section', 'SectionNotReachedError', 'SimulationOptions', 'SimulationResult', 'StabilityReport', 'StrideEquation', 'StrideError', 'StrideEvaluation', 'StridePolicy', 'Terrain', 'VirtualPivot', 'analyze_stability', 'constrained', 'dlqr', 'fix_coordinate', 'fix_parameter', 'minimize', 'minimize_algorithm_uses_gradient', 'minimize_algorithms', 'nlopt_code_message', 'saltation_matrix', 'simulate', 'solve_fixed_point', 'solve_fixed_point_bounded']
 class StrideError(RuntimeError):
     """
     A stride could not be completed. Attributes: status, phase, time, state.
@@ -92,10 +92,61 @@ class IntegratorKind:
     @property
     def value(self) -> int:
         ...
+class FailureCheck:
+    """
+    How a ReturnMap confirms a failed stride.
+    
+    Members:
+    
+      none
+    
+      tighter
+    
+      other_backend
+    """
+    __members__: typing.ClassVar[dict[str, FailureCheck]]
+    none: typing.ClassVar[FailureCheck]
+    other_backend: typing.ClassVar[FailureCheck]
+    tighter: typing.ClassVar[FailureCheck]
+    @typing.overload
+    def __eq__(self, other: FailureCheck) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: FailureCheck) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
 class SimulationOptions:
     """
     Options of a hybrid simulation.
     """
+    confirm_failures: FailureCheck
     integrator: IntegratorKind
     sensitivity_error_control: bool
     def __init__(self) -> None:
@@ -156,6 +207,19 @@ class SimulationOptions:
     @rtol.setter
     def rtol(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
+class Section:
+    """
+    A Poincare section.
+    """
+    @property
+    def coordinates(self) -> list[str]:
+        ...
+    @property
+    def dim(self) -> int:
+        ...
+    @property
+    def name(self) -> str:
+        ...
 class HybridSystem:
     """
     Base class of all models.
@@ -174,6 +238,14 @@ class HybridSystem:
         ...
     def phase_index(self, name: str) -> int:
         ...
+    def section(self, name: str | None = None) -> Section:
+        """
+        The section the model declares under this name (default: the first declared).
+        """
+    def section_names(self) -> list[str]:
+        """
+        The names of the sections the model declares.
+        """
     def vector_field(self, phase: typing.SupportsInt | typing.SupportsIndex, x: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], p: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
         ...
     @property
@@ -202,19 +274,6 @@ class HybridSystem:
         """
         The model's :class:`~stridemap.traits.ModelTraits` (``TypeError`` if it has none).
         """
-class Section:
-    """
-    A Poincare section.
-    """
-    @property
-    def coordinates(self) -> list[str]:
-        ...
-    @property
-    def dim(self) -> int:
-        ...
-    @property
-    def name(self) -> str:
-        ...
 class EventRecord:
     """
     One event of a simulation.
@@ -275,30 +334,32 @@ class SLIP(HybridSystem):
     """
     Spring-loaded inverted pendulum: state (x, y, xd, yd), touchdown angle from the vertical (toe ahead positive). Section 'apex': z = (y, xd).
     """
-    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]]:
+    @staticmethod
+    def __setstate__(*args, **kwargs):
+        """
+        setstate(self: object, state: object) -> None
+        """
+    def __getstate__(self) -> tuple[tuple]:
         ...
     def __init__(self, mass: typing.SupportsFloat | typing.SupportsIndex = 80.0, stiffness: typing.SupportsFloat | typing.SupportsIndex = 20000.0, leg_length: typing.SupportsFloat | typing.SupportsIndex = 1.0, gravity: typing.SupportsFloat | typing.SupportsIndex = 9.81) -> None:
-        ...
-    def __setstate__(self, arg0: tuple) -> None:
-        ...
-    def section(self, name: str = 'apex') -> Section:
         ...
 class Bounding(HybridSystem):
     """
     Sagittal bounding model with massless springy legs (seed 003, Table I). State (x, y, theta, xd, yd, thetad); theta > 0 nose up; leg angles from the vertical, toe ahead positive. Sections 'anterior_touchdown' (z = y, theta, xd, yd, thetad) and 'apex' (z = y, theta, xd, thetad).
     """
     @staticmethod
+    def __setstate__(*args, **kwargs):
+        """
+        setstate(self: object, state: object) -> None
+        """
+    @staticmethod
     def leg_angle(leg: str, x: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], p: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> float:
         """
         Angle of a stance leg from the vertical (toe ahead positive), rad.
         """
-    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]]:
+    def __getstate__(self) -> tuple[tuple]:
         ...
     def __init__(self, mass: typing.SupportsFloat | typing.SupportsIndex = 20.865, inertia: typing.SupportsFloat | typing.SupportsIndex = 1.39, hip_to_com: typing.SupportsFloat | typing.SupportsIndex = 0.276, leg_length: typing.SupportsFloat | typing.SupportsIndex = 0.323, stiffness: typing.SupportsFloat | typing.SupportsIndex = 7040.0, gravity: typing.SupportsFloat | typing.SupportsIndex = 9.81) -> None:
-        ...
-    def __setstate__(self, arg0: tuple) -> None:
-        ...
-    def section(self, name: str = 'anterior_touchdown') -> Section:
         ...
 class StridePolicy:
     """
@@ -377,11 +438,14 @@ class FiveBarLeg:
     """
     Minitaur's five-bar leg (seed 002, Appendix A re-derived): motor angles (q1, q2) <-> virtual leg (length l_v, angle phi = theta_v - q3).
     """
-    def __getstate__(self) -> tuple[float, float, float]:
+    @staticmethod
+    def __setstate__(*args, **kwargs):
+        """
+        setstate(self: object, state: object) -> None
+        """
+    def __getstate__(self) -> tuple[tuple[float, float, float]]:
         ...
     def __init__(self, upper: typing.SupportsFloat | typing.SupportsIndex = 0.1, lower: typing.SupportsFloat | typing.SupportsIndex = 0.2, foot: typing.SupportsFloat | typing.SupportsIndex = 0.025) -> None:
-        ...
-    def __setstate__(self, arg0: tuple) -> None:
         ...
     def forward(self, q1: typing.SupportsFloat | typing.SupportsIndex, q2: typing.SupportsFloat | typing.SupportsIndex) -> tuple[float, float]:
         """
@@ -419,6 +483,11 @@ class Terrain:
     Piecewise-flat ground height h(x).
     """
     @staticmethod
+    def __setstate__(*args, **kwargs):
+        """
+        setstate(self: object, state: object) -> None
+        """
+    @staticmethod
     def flat() -> Terrain:
         ...
     @staticmethod
@@ -434,8 +503,6 @@ class Terrain:
     @typing.overload
     def __init__(self, edges: collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], heights: collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex]) -> None:
         ...
-    def __setstate__(self, arg0: tuple) -> None:
-        ...
     def height(self, x: typing.SupportsFloat | typing.SupportsIndex) -> float:
         ...
     @property
@@ -449,22 +516,23 @@ class Minitaur(HybridSystem):
     Sagittal Minitaur bounding with massless virtual spring legs on five-bar linkages (seed 002). State (x, y, theta, xd, yd, thetad); leg angles of the toe-to-hip vector from +x (pi/2 vertical). Section 'posterior_liftoff': z = (q1p, q2p, q3, dq1p, dq2p, dq3).
     """
     @staticmethod
+    def __setstate__(*args, **kwargs):
+        """
+        setstate(self: object, state: object) -> None
+        """
+    @staticmethod
     def leg_angle(leg: str, x: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], p: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> float:
         """
         Angle of the toe-to-hip vector of a leg whose toe is at p's toe slots, rad.
         """
-    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], FiveBarLeg, Terrain]:
+    def __getstate__(self) -> tuple[tuple, FiveBarLeg, Terrain]:
         ...
     def __init__(self, mass: typing.SupportsFloat | typing.SupportsIndex = 2.3, inertia: typing.SupportsFloat | typing.SupportsIndex = 0.027232, hip_spacing: typing.SupportsFloat | typing.SupportsIndex = 0.4344, gravity: typing.SupportsFloat | typing.SupportsIndex = 9.8, start_x: typing.SupportsFloat | typing.SupportsIndex = 0.0, leg: FiveBarLeg = ..., terrain: Terrain = ...) -> None:
-        ...
-    def __setstate__(self, arg0: tuple) -> None:
         ...
     def leg_load(self, leg: str, x: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], p: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], thrust: bool = False) -> dict:
         """
         Motor angles/speeds/torques (tau = J^T F, (2.2)) and the ground reaction force of a stance leg at (x, p).
         """
-    def section(self, name: str = 'posterior_liftoff') -> Section:
-        ...
     def section_state(self, x: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], toe: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], hip_spacing: typing.SupportsFloat | typing.SupportsIndex) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
         """
         Thesis coordinates z of the torso state x with the posterior toe at toe.
@@ -568,6 +636,11 @@ class Pronking(HybridSystem):
     Planar pronking model with leg mass and damping (seed 000). State (x, y, theta, xd, yd, thetad, clock_back, clock_front); theta > 0 nose up; leg angles from the vertical, toe ahead positive. Section 'apex': z = (y, theta, xd, thetad, gamma_b_td, gamma_f_td).
     """
     @staticmethod
+    def __setstate__(*args, **kwargs):
+        """
+        setstate(self: object, state: object) -> None
+        """
+    @staticmethod
     def air_leg_angle(leg: str, x: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], p: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> tuple[float, float]:
         """
         (gamma, gammad) of a leg on its prescribed air trajectory.
@@ -592,13 +665,9 @@ class Pronking(HybridSystem):
         """
         (gamma, gammad) of a leg whose toe is at its toe slot.
         """
-    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], bool]:
+    def __getstate__(self) -> tuple[tuple, bool]:
         ...
     def __init__(self, parameters: PronkingParameters, seed_mass_form: bool = True) -> None:
-        ...
-    def __setstate__(self, arg0: tuple) -> None:
-        ...
-    def section(self, name: str = 'apex') -> Section:
         ...
     @property
     def seed_mass_form(self) -> bool:
@@ -710,6 +779,9 @@ class StrideEvaluation:
     """
     One evaluation of a return map.
     """
+    @property
+    def failure_refuted(self) -> bool:
+        ...
     @property
     def jacobian(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
         ...
@@ -844,6 +916,18 @@ class DlqrResult:
     @property
     def closed_loop_eigenvalues(self) -> typing.Annotated[numpy.typing.NDArray[numpy.complex128], "[m, 1]"]:
         ...
+def _bind_return_map_calls(cls: typing.Any) -> None:
+    """
+    Installs the direct __call__ and jacobian of stridemap.ReturnMap on @p cls.
+    """
+def _clear_thread_interrupt(ident: typing.SupportsInt | typing.SupportsIndex) -> None:
+    """
+    Withdraws _interrupt_thread(ident).
+    """
+def _interrupt_thread(ident: typing.SupportsInt | typing.SupportsIndex) -> None:
+    """
+    Asks the calls running on Python thread `ident` (threading.get_ident()) to raise KeyboardInterrupt at their next poll, until _clear_thread_interrupt(ident).
+    """
 def analyze_stability(A: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, n]"]) -> StabilityReport:
     ...
 def dlqr(A: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, n]"], B: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, n]"], Q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, n]"], R: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, n]"]) -> DlqrResult:

@@ -3,10 +3,10 @@
 ValueError naming the arguments."""
 import numpy as np
 
-from .._validate import array, choice, count, flag, nonnegative, number, positive
+from .._validate import array, choice, count, flag, nonnegative, number, positive, show
 
-__all__ = ["positive", "nonnegative", "number", "count", "flag", "choice", "positive_array",
-           "real_array", "arithmetic_errors_as_value_errors"]
+__all__ = ["positive", "nonnegative", "number", "count", "flag", "choice", "show", "positive_array",
+           "real_array", "roll_angle", "arithmetic_errors_as_value_errors"]
 
 
 def real_array(name, value):
@@ -20,6 +20,17 @@ def positive_array(name, value):
     if not np.all(a > 0.0):
         raise ValueError(f"{name}: every entry must be > 0, got {a.tolist()}")
     return a
+
+
+def roll_angle(name, value):
+    """A roll angle limit of the supporting legs (rad) in (0, pi/2): at pi/2 the legs lie
+    flat on the floor (the default fall angle of the support phase), so a larger limit is
+    no roll the legs can reach; it is most likely an angle in degrees."""
+    v = number(name, value, minimum=0.0, exclusive=True)
+    if not v < 0.5 * np.pi:
+        hint = f" (in degrees? {v:g} deg is np.radians({v:g}) = {np.radians(v):.4g} rad)" if v < 90.0 else ""
+        raise ValueError(f"{name}: a roll angle in rad, must be < pi/2 (the legs lie flat there), got {v:g}{hint}")
+    return v
 
 
 def _overflowed(value):
@@ -38,7 +49,15 @@ def arithmetic_errors_as_value_errors(fn):
     import functools
     import inspect
 
-    names = ", ".join(inspect.signature(fn).parameters)
+    signature = inspect.signature(fn)
+    names = ", ".join(signature.parameters)
+
+    def given(args, kwargs):
+        try:
+            bound = signature.bind(*args, **kwargs)
+        except TypeError:
+            return ""
+        return " (" + ", ".join(f"{k}={show(v, 40)}" for k, v in bound.arguments.items()) + ")"
 
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
@@ -46,9 +65,10 @@ def arithmetic_errors_as_value_errors(fn):
             with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
                 out = fn(*args, **kwargs)
         except (OverflowError, ZeroDivisionError, FloatingPointError) as e:
-            raise ValueError(f"{names}: out of the representable range in {fn.__name__} ({e})") from None
+            raise ValueError(f"{names}: out of the representable range in {fn.__name__} ({e})"
+                             f"{given(args, kwargs)}") from None
         if _overflowed(out):
-            raise ValueError(f"{names}: the result of {fn.__name__} is not finite for these arguments "
-                             "(out of the representable range)")
+            raise ValueError(f"{names}: the result of {fn.__name__} is not finite for these arguments"
+                             f"{given(args, kwargs)} (out of the representable range)")
         return out
     return wrapper

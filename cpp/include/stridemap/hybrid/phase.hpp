@@ -36,8 +36,38 @@ class Phase {
 
   /// Vector field f(x, p).
   virtual void vector_field(const CRef& x, const CRef& p, VRef f) const = 0;
+
+  /// A plain function giving the same values as vector_field() on contiguous
+  /// arrays x (nx), p (np) and f (nx), with the phase as its first argument.
+  using FieldKernel = void (*)(const Phase& phase, const double* x, const double* p, double* f);
+  /// The phase's field kernel, or null (the default): the simulator's
+  /// integration loop calls it instead of vector_field() when there is one (no
+  /// virtual call, no Eigen::Ref views per evaluation).
+  FieldKernel field_kernel() const { return field_kernel_; }
   /// Jacobians df/dx (nx x nx) and df/dp (nx x np).
   virtual void jacobians(const CRef& x, const CRef& p, MRef fx, MRef fp) const = 0;
+  /// df/dx and the columns @p columns of df/dp (the other columns of @p fp may be
+  /// left as they were): what the variational equations need, whose term f_p S_p
+  /// involves only the parameters that vary (the nonzero rows of S_p). The
+  /// default computes every column (jacobians()); a model whose Jacobians cost
+  /// per parameter (automatic differentiation) overrides it.
+  virtual void jacobians_for_columns(const CRef& x, const CRef& p, const std::vector<int>& columns,
+                                     MRef fx, MRef fp) const {
+    (void)columns;
+    jacobians(x, p, fx, fp);
+  }
+  /// The variational right-hand side dSx = f_x Sx + f_p Sp for the @p nc columns of
+  /// Sx (nx x nc, column-major) and the rows @p active of Sp (np x nc; its other
+  /// rows are zero), into dSx (nx x nc, column-major), computed directly as nc
+  /// directional derivatives of f (forward AD seeded with the columns of S instead
+  /// of the nx + active.size() Jacobian columns). Returns false, the default, when
+  /// the phase does not provide it; the simulator then forms f_x and the columns of
+  /// f_p (jacobians_for_columns()).
+  virtual bool variational_product(const CRef& x, const CRef& p, int nc, const double* Sx, const Mat& Sp,
+                                   const std::vector<int>& active, double* dSx) const {
+    (void)x, (void)p, (void)nc, (void)Sx, (void)Sp, (void)active, (void)dSx;
+    return false;
+  }
 
   /// The number nq of leading components of the vector field that are the
   /// state's own rates, f_i(x, p) = x_{nq + i} for i < nq (a mechanical state
@@ -56,7 +86,12 @@ class Phase {
   virtual double guard_curvature_bound(const Guard& g, const CRef& x0, const CRef& p,
                                        double t_max) const;
 
+ protected:
+  /// Declares the field kernel; it must give exactly what vector_field() gives.
+  void set_field_kernel(FieldKernel kernel) { field_kernel_ = kernel; }
+
  private:
+  FieldKernel field_kernel_ = nullptr;
   std::string name_;
   std::vector<int> guards_;
   StrideStatus timeout_status_;
