@@ -24,7 +24,8 @@ import numpy as np
 from . import _core
 from . import _validate as valid
 from .continuation import nontrivial_eigenvalues
-from .gait import Gait, find_gait
+from .gait import Gait
+from .gait_search import find_gait
 from .policies import BoundingController
 from .return_map import ReturnMap
 from .stride_lqr import StrideLqr

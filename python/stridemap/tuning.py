@@ -126,11 +126,11 @@ def _start_and_bounds(x0, bounds):
     if n == 0:
         raise ValueError("x0: expected at least one parameter")
     if isinstance(bounds, (str, bytes, dict)) or bounds is None:
-        raise TypeError(f"bounds: expected {n} (lower, upper) pairs of numbers, got {check._show(bounds)}")
+        raise TypeError(f"bounds: expected {n} (lower, upper) pairs of numbers, got {check.show(bounds)}")
     try:
         b = np.array(bounds, dtype=float)
     except (TypeError, ValueError):
-        raise TypeError(f"bounds: expected {n} (lower, upper) pairs of real numbers, got {check._show(bounds)}") from None
+        raise TypeError(f"bounds: expected {n} (lower, upper) pairs of real numbers, got {check.show(bounds)}") from None
     if b.shape != (n, 2):
         raise ValueError(f"bounds: expected one (lower, upper) pair per entry of x0 ({n}), got shape {b.shape}")
     if not np.all(np.isfinite(b)) or not np.all(b[:, 0] < b[:, 1]):
@@ -145,7 +145,7 @@ def _start_and_bounds(x0, bounds):
 
 def _algorithm(algorithm, name="algorithm"):
     if not isinstance(algorithm, str):
-        raise TypeError(f"{name}: expected an NLopt algorithm name, got {check._show(algorithm)}")
+        raise TypeError(f"{name}: expected an NLopt algorithm name, got {check.show(algorithm)}")
     check.choice(name, algorithm, algorithms())
 
 
@@ -154,7 +154,7 @@ def _real(name, value, x):
     v = check._scalar(value)
     if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
         kind = "an array" if isinstance(v, np.ndarray) else type(v).__name__
-        raise TypeError(f"{name}: expected a real number, got {check._show(value)} ({kind}) at x = {np.asarray(x).tolist()}")
+        raise TypeError(f"{name}: expected a real number, got {check.show(value)} ({kind}) at x = {np.asarray(x).tolist()}")
     v = float(v)
     if not np.isfinite(v):
         raise ValueError(f"{name}: returned {v} at x = {np.asarray(x).tolist()} (a non-finite value; a failed stride "
@@ -175,7 +175,7 @@ def _value_and_gradient(name, out, n, x):
     """(value, gradient) from an objective that returns the pair."""
     if not isinstance(out, (tuple, list)) or len(out) != 2:
         raise TypeError(f"{name}: with gradient=True it must return (value, gradient), got "
-                        f"{check._show(out)} at x = {np.asarray(x).tolist()}")
+                        f"{check.show(out)} at x = {np.asarray(x).tolist()}")
     return _real(name, out[0], x), _grad(f"{name} (its gradient)", out[1], n, x)
 
 
@@ -205,7 +205,7 @@ def tune(objective, x0, bounds, *, algorithm="LN_BOBYQA", gradient=None, max_eva
     :class:`Scenarios` objective the result carries its training and held-out reports at x.
     """
     if not callable(objective):
-        raise TypeError(f"objective: expected a callable f(x) -> float, got {check._show(objective)}")
+        raise TypeError(f"objective: expected a callable f(x) -> float, got {check.show(objective)}")
     x0, b = _start_and_bounds(x0, bounds)
     n = len(x0)
     _algorithm(algorithm)
@@ -224,18 +224,18 @@ def tune(objective, x0, bounds, *, algorithm="LN_BOBYQA", gradient=None, max_eva
                          "(a callable, or True when the objective returns (value, gradient)), "
                          "or choose a derivative-free algorithm (LN_..., GN_...)")
     if gradient is not None and gradient is not True and not callable(gradient):
-        raise TypeError(f"gradient: expected None, True or a callable g(x), got {check._show(gradient)}")
+        raise TypeError(f"gradient: expected None, True or a callable g(x), got {check.show(gradient)}")
     if isinstance(constraints, (str, bytes)) or callable(constraints):
         raise TypeError(f"constraints: expected a sequence of callables c(x) (<= 0 feasible), "
-                        f"got {check._show(constraints)}")
+                        f"got {check.show(constraints)}")
     try:
         constraints = tuple(constraints)
     except TypeError:
         raise TypeError(f"constraints: expected a sequence of callables c(x) (<= 0 feasible), "
-                        f"got {check._show(constraints)}") from None
+                        f"got {check.show(constraints)}") from None
     for c in constraints:
         if not callable(c):
-            raise TypeError(f"constraints: expected callables c(x) (<= 0 feasible), got {check._show(c)}")
+            raise TypeError(f"constraints: expected callables c(x) (<= 0 feasible), got {check.show(c)}")
     constraint_tol = check.positive("constraint_tol", constraint_tol)
     penalty = None if penalty is None else check.finite("penalty", penalty)
     progress = check.flag("progress", progress)
@@ -359,16 +359,16 @@ def minimax(objectives, x0, bounds, *, algorithm="LD_SLSQP", max_evaluations=200
     SpectralRadius objectives the eigenvalues of the worst one at x.
     """
     if callable(objectives) or isinstance(objectives, (str, bytes)) or objectives is None:
-        raise TypeError(f"objectives: expected a sequence of objectives, got {check._show(objectives)}")
+        raise TypeError(f"objectives: expected a sequence of objectives, got {check.show(objectives)}")
     try:
         objectives = tuple(objectives)
     except TypeError:
-        raise TypeError(f"objectives: expected a sequence of objectives, got {check._show(objectives)}") from None
+        raise TypeError(f"objectives: expected a sequence of objectives, got {check.show(objectives)}") from None
     if not objectives:
         raise ValueError("objectives: expected at least one")
     for f in objectives:
         if not callable(f):
-            raise TypeError(f"objectives: expected SpectralRadius objectives or callables, got {check._show(f)}")
+            raise TypeError(f"objectives: expected SpectralRadius objectives or callables, got {check.show(f)}")
     x0, b = _start_and_bounds(x0, bounds)
     n = len(x0)
     _algorithm(algorithm)
@@ -382,10 +382,10 @@ def minimax(objectives, x0, bounds, *, algorithm="LD_SLSQP", max_evaluations=200
     progress = check.flag("progress", progress)
     if t_bounds is not None:
         if isinstance(t_bounds, (str, bytes, dict)) or np.ndim(t_bounds) != 1 or len(t_bounds) != 2:
-            raise ValueError(f"t_bounds: expected (lower, upper), got {check._show(t_bounds)}")
+            raise ValueError(f"t_bounds: expected (lower, upper), got {check.show(t_bounds)}")
         t_lo, t_hi = (check.finite("t_bounds", t) for t in t_bounds)
         if not t_lo < t_hi:
-            raise ValueError(f"t_bounds: expected lower < upper, got {check._show(t_bounds)}")
+            raise ValueError(f"t_bounds: expected lower < upper, got {check.show(t_bounds)}")
     fns = [f.value_and_gradient if (uses_gradient and isinstance(f, SpectralRadius)) else f
            for f in objectives]
     cache = {"key": None, "out": None}
@@ -411,7 +411,7 @@ def minimax(objectives, x0, bounds, *, algorithm="LD_SLSQP", max_evaluations=200
                 if uses_gradient:
                     if not isinstance(r, (tuple, list)) or len(r) != 2:
                         raise TypeError(f"{name}: with the gradient-based algorithm {algorithm} each objective "
-                                        f"returns (value, gradient), got {check._show(r)} at x = {xk.tolist()} "
+                                        f"returns (value, gradient), got {check.show(r)} at x = {xk.tolist()} "
                                         "(use LN_COBYLA for objectives without gradients)")
                     out.append((_real(name, r[0], xk), _grad(f"{name} (its gradient)", r[1], n, xk)))
                 else:
@@ -431,7 +431,7 @@ def minimax(objectives, x0, bounds, *, algorithm="LD_SLSQP", max_evaluations=200
     if t_bounds is None:
         t_lo, t_hi = min(v0) - 10.0 * (1.0 + abs(F0)), top[0]
     elif not t_lo <= F0 <= t_hi:
-        raise ValueError(f"t_bounds: expected lower <= max_k f_k(x0) = {F0:g} <= upper, got {check._show(t_bounds)}")
+        raise ValueError(f"t_bounds: expected lower <= max_k f_k(x0) = {F0:g} <= upper, got {check.show(t_bounds)}")
 
     def epigraph(y):
         if uses_gradient:
@@ -489,7 +489,7 @@ class SpectralRadius:
         if isinstance(parameters, str):
             parameters = (parameters,)
         if not isinstance(parameters, (tuple, list)):
-            raise TypeError(f"parameters: expected policy parameter names, got {check._show(parameters)}")
+            raise TypeError(f"parameters: expected policy parameter names, got {check.show(parameters)}")
         parameters = tuple(parameters)
         if not parameters:
             raise ValueError("parameters: expected at least one policy parameter name")
@@ -500,7 +500,7 @@ class SpectralRadius:
         self.parameters = parameters
         self.index = [P.alpha_names.index(p) for p in parameters]
         if isinstance(trivial, (str, bytes, dict)) or np.ndim(trivial) != 1:
-            raise TypeError(f"trivial: expected a sequence of eigenvalues, got {check._show(trivial)}")
+            raise TypeError(f"trivial: expected a sequence of eigenvalues, got {check.show(trivial)}")
         self.trivial = tuple(check.finite("trivial", t) for t in trivial)
         if len(self.trivial) >= P.dim:
             raise ValueError(f"trivial: at most {P.dim - 1} structural eigenvalues, got {len(self.trivial)}")
@@ -593,7 +593,7 @@ def worst_case(*objectives):
         raise ValueError("objectives: expected at least one")
     for f in objectives:
         if not callable(f):
-            raise TypeError(f"objectives: expected callables, got {check._show(f)}")
+            raise TypeError(f"objectives: expected callables, got {check.show(f)}")
 
     def f(x):
         return max(_real(f"objectives[{k}]", o(x), x) for k, o in enumerate(objectives))
@@ -670,12 +670,12 @@ class Scenarios:
 
     def __init__(self, f, training, held_out=(), *, aggregate="max", q=0.9, failure_value=None, threads=1):
         if not callable(f):
-            raise TypeError(f"f: expected a callable f(x, scenario) -> float, got {check._show(f)}")
+            raise TypeError(f"f: expected a callable f(x, scenario) -> float, got {check.show(f)}")
         self.f = f
         self.training = self._scenarios("training", training, allow_empty=False)
         self.held_out = self._scenarios("held_out", held_out, allow_empty=True)
         if not isinstance(aggregate, str):
-            raise TypeError(f"aggregate: expected one of {', '.join(_AGGREGATES)}, got {check._show(aggregate)}")
+            raise TypeError(f"aggregate: expected one of {', '.join(_AGGREGATES)}, got {check.show(aggregate)}")
         self.aggregate = check.choice("aggregate", aggregate, _AGGREGATES)
         self.q = check.number("q", q, minimum=0.0, maximum=1.0)
         self.failure_value = check.optional(check.finite, "failure_value", failure_value)
@@ -685,11 +685,11 @@ class Scenarios:
     @staticmethod
     def _scenarios(name, value, allow_empty):
         if isinstance(value, (str, bytes, dict)) or value is None:
-            raise TypeError(f"{name}: expected a sequence of scenarios, got {check._show(value)}")
+            raise TypeError(f"{name}: expected a sequence of scenarios, got {check.show(value)}")
         try:
             out = list(value)
         except TypeError:
-            raise TypeError(f"{name}: expected a sequence of scenarios, got {check._show(value)}") from None
+            raise TypeError(f"{name}: expected a sequence of scenarios, got {check.show(value)}") from None
         if not out and not allow_empty:
             raise ValueError(f"{name}: expected at least one scenario")
         return out
@@ -704,7 +704,7 @@ class Scenarios:
         details = None
         if isinstance(out, tuple):
             if len(out) != 2 or not isinstance(out[1], dict):
-                raise TypeError(f"{name}: expected a number or (number, dict of details), got {check._show(out)}")
+                raise TypeError(f"{name}: expected a number or (number, dict of details), got {check.show(out)}")
             out, details = out
         return _real(name, out, x), "", details
 
@@ -769,7 +769,7 @@ def trajectory_peak(P, z0, strides=1, *, quantity, dense_dt=1e-4, alpha=None, ab
     elif callable(quantity):
         q = quantity
     else:
-        raise TypeError(f"quantity: expected a state name or a callable q(trajectory), got {check._show(quantity)}")
+        raise TypeError(f"quantity: expected a state name or a callable q(trajectory), got {check.show(quantity)}")
     dense_dt = check.positive("dense_dt", dense_dt)
     traj = P.simulate(z0, strides, dense_dt=dense_dt, alpha=alpha)
     v = check.array("quantity", q(traj), (len(traj.t),), finite=False)
@@ -810,18 +810,18 @@ class BasinFraction:
     def __init__(self, controller, scale, *, samples=200, distribution="normal", seed=0, tol=1e-4,
                  max_strides=300, metric="lyapunov", threads=None):
         if not callable(controller):
-            raise TypeError(f"controller: expected a callable x -> stride controller, got {check._show(controller)}")
+            raise TypeError(f"controller: expected a callable x -> stride controller, got {check.show(controller)}")
         self.controller = controller
         self.scale = scale
         self.samples = check.count("samples", samples)
         if not isinstance(distribution, str):
-            raise TypeError(f"distribution: expected 'normal' or 'box', got {check._show(distribution)}")
+            raise TypeError(f"distribution: expected 'normal' or 'box', got {check.show(distribution)}")
         self.distribution = check.choice("distribution", distribution, ("normal", "box"))
         self.seed = check.count("seed", seed, minimum=0)
         self.tol = check.positive("tol", tol)
         self.max_strides = check.count("max_strides", max_strides)
         if not isinstance(metric, str):
-            raise TypeError(f"metric: expected 'lyapunov' or 'euclidean', got {check._show(metric)}")
+            raise TypeError(f"metric: expected 'lyapunov' or 'euclidean', got {check.show(metric)}")
         self.metric = check.choice("metric", metric, ("lyapunov", "euclidean"))
         self.threads = check.optional(check.count, "threads", threads, minimum=0)
         self.last = None
