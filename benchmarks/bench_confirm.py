@@ -59,8 +59,8 @@ def main():
     load = os.getloadavg()
     print(f"CPU: {_cpu()}, {os.cpu_count()} cores; load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}"
           + ("  (machine busy: load >= 0.5, timings are indicative only)" if load[0] >= 0.5 else ""))
-    C = basin.table_controller(args.speed)
-    _, _, est = basin.minitaur_estimate(C)
+    C = sm.studies.minitaur.table_controller(args.speed)
+    _, _, est = sm.studies.minitaur.minitaur_estimate(C)
     opts = dict(rtol=1e-12, atol=1e-12)   # the map settings of table_controller
     controllers = {s: _Controller(C, sm.ReturnMap(C.P.model, C.P.policy, confirm_failures=s, **opts))
                    for s in SETTINGS}

@@ -48,7 +48,7 @@ from bench_strides import (  # noqa: E402  (also puts stridemap on the path)
     timed_for,
 )
 from stridemap import basin  # noqa: E402
-from stridemap import pronk_scenarios as ps  # noqa: E402
+from stridemap.studies.pronking import scenarios as ps  # noqa: E402
 
 INTEGRATORS = ("dop853", "cvodes")
 DEFAULT_INTEGRATOR = "dop853"     #: the integrator of sm.ReturnMap(model, policy)
@@ -183,9 +183,9 @@ def sampling_run(controller, est, samples, seed=0):
 def bench_basin(s):
     """``basin.sampling_estimate(C, est.S, 8 * est.rho, samples=N)`` on 2 threads, as in the README."""
     log("basin: controller and SOS estimate (not timed) ...")
-    C = basin.table_controller(BASIN_SPEED)
+    C = sm.studies.minitaur.table_controller(BASIN_SPEED)
     t0 = time.perf_counter()
-    _, _, est = basin.minitaur_estimate(C)
+    _, _, est = sm.studies.minitaur.minitaur_estimate(C)
     r = dict(speed=BASIN_SPEED, threads=BASIN_THREADS, setup_s=time.perf_counter() - t0, rho_sos=est.rho,
              integrator=C.P.integrator)
     # both backends on the same samples (map settings of table_controller: rtol = atol = 1e-12)
@@ -261,7 +261,7 @@ def render(results):
         + (f"the two families differ by {ct['max_z_difference']:.1e} in z and {ct['max_value_difference']:.1e} "
            "in the angle." if ct["same_points"] else "the two families have different points."),
         "",
-        f"Basin: `C = basin.table_controller({b['speed']})`, `est` from `basin.minitaur_estimate(C)` "
+        f"Basin: `C = sm.studies.minitaur.table_controller({b['speed']})`, `est` from `sm.studies.minitaur.minitaur_estimate(C)` "
         f"(rho = {b['rho_sos']:.4g}; {b['setup_s']:.0f} s, not timed), then "
         f"`basin.sampling_estimate(C, est.S, 8 * est.rho, samples=N, threads={b['threads']})` (tol 1e-4, at most "
         f"300 strides per sample; the map at rtol = atol = 1e-12). Time = the whole call; strides/s = the strides "

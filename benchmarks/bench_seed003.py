@@ -17,8 +17,8 @@ import numpy as np
 
 import stridemap as sm
 from stridemap import continuation as cont
-from stridemap.closed_loop import closed_loop_jacobian
-from stridemap.determinant import flight_map_determinant, symmetric_law
+from stridemap.studies.bounding.closed_loop import closed_loop_jacobian
+from stridemap.studies.bounding.determinant import flight_map_determinant, symmetric_law
 
 
 def best(fn, repeats):
@@ -75,7 +75,7 @@ def main(quick):
         cont._Problem.__init__ = orig
 
     c = np.linspace(-1.5, 1.5, 301)
-    t_rl = best(lambda: sm.root_locus(g, c, check=False), reps)
+    t_rl = best(lambda: sm.studies.bounding.root_locus(g, c, check=False), reps)
     nd = 30 if quick else 301
     t_direct = best(lambda: [closed_loop_jacobian(g, ci) for ci in c[:nd]], 1) * 301 / nd
 

@@ -11,7 +11,7 @@ Scenarios: k = 14 kN/m (Fig 4), k = 7 kN/m (Fig 5), k = 7 kN/m with the controll
 body mass, stiffness and damping overestimated by 10 % (Fig 7), k = 14 kN/m without pitch
 control (gamma_dif = 0), and k = 14 kN/m over the reduced range 0.6 to 1.0 m/s, all with
 the seed's controller; then the first three again (``tuned_...``) with the leg-positioning
-pitch feedback tuned by ``sm.tune`` (TUNED_GAINS below, stridemap.pronk_tuning), and again
+pitch feedback tuned by ``sm.tune`` (TUNED_GAINS below, stridemap.studies.pronking.tuning), and again
 (``robust_...``) with the gains of the robust tuning over starts and stiffness errors
 (ROBUST_GAINS below: its pitch gains, speed and energy gains and outer speed loop gain),
 always on the seed's staircase (also with ``--quick``).
@@ -25,19 +25,19 @@ import sys
 import numpy as np
 
 import stridemap as sm
-from stridemap import pronk_scenarios as ps
-from stridemap import pronk_tuning as pt
+from stridemap.studies.pronking import scenarios as ps
+from stridemap.studies.pronking import tuning as pt
 
 
 #: (seed_law_gain, pitch_gain, pitch_rate_gain) of the tuned controller, found by
-#: stridemap.pronk_tuning.tune_pitch_feedback(): a coarse grid of 48 points, then sm.tune
+#: stridemap.studies.pronking.tuning.tune_pitch_feedback(): a coarse grid of 48 points, then sm.tune
 #: (LN_BOBYQA) on the worst peak |apex pitch| of the three staircase scenarios below (a fall
 #: is infeasible), then sm.tune again with initial pitches of -0.5, 0 and 0.5 deg and the
 #: quick staircase too (return code 1 both times); tests/python/test_pronk_tuning.py
 #: re-runs a quick version of that search.
 TUNED_GAINS = pt.TUNED_GAINS
 
-#: The robust gains (stridemap.pronk_tuning.ROBUST_X over ROBUST_NAMES, found by
+#: The robust gains (stridemap.studies.pronking.tuning.ROBUST_X over ROBUST_NAMES, found by
 #: pronk_tuning.tune_robust(): the worst peak over 198 tilted starts x stiffness errors),
 #: including the outer speed loop's gain.
 ROBUST_GAINS = pt.robust_parameters(pt.ROBUST_X, pt.ROBUST_NAMES)

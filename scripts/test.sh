@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Runs every test: the gtest suite through ctest (optimised, then again under
 # AddressSanitizer and UBSan), the Python tests (pytest, hypothesis), the independent
-# scipy reference, the examples and the notebooks in quick mode (nbmake). Expects
+# scipy reference, the examples and the notebooks in quick mode (nbmake), after the
+# import-linter contracts of the Python package's rooms (lint-imports). Expects
 # scripts/setup.sh to have run.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -23,6 +24,10 @@ cmake --build build-asan -j"$(nproc)"
 ASAN_OPTIONS=detect_leaks=1:halt_on_error=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build-asan --output-on-failure
 t_asan=$((SECONDS - t_release))
+
+# The Python package's rooms import only downward and the studies never each other
+# (the import-linter contracts in pyproject.toml; docs/architecture.md).
+.venv/bin/lint-imports
 
 export STRIDEMAP_QUICK=1 MPLBACKEND=Agg
 .venv/bin/python -m pytest tests/python tests/reference tests/notebooks tests/stubs \

@@ -8,18 +8,20 @@ nothing until a figure is drawn.
   Fig. 3 of seed 003, Liu & Poulakakis).
 - :func:`plot_eigenvalues` -- eigenvalues in the complex plane with the unit circle
   (like the root locus of Fig. 6 of seed 003).
-- :func:`plot_root_locus` -- a :class:`~stridemap.closed_loop.RootLocus` (Fig. 6),
-  coloured by the gain.
-- :func:`plot_family` -- a :class:`~stridemap.continuation.Family`: spectral radius
+- :func:`plot_family` -- a :class:`~stridemap.Family`: spectral radius
   against the continuation parameter, with its folds and stability changes.
 
-Both return the matplotlib :class:`~matplotlib.figure.Figure` they drew on.
+The root locus of seed 003 is :func:`stridemap.studies.bounding.plot_root_locus`.
+Each returns the matplotlib :class:`~matplotlib.figure.Figure` they drew on.
 """
 import numpy as np
 
-from . import _validate as check
+from ._util import validate as check
+from ._util.deprecation import moved
+from .gaits.continuation import Family
+from .maps.return_map import Trajectory
 
-__all__ = ["plot_trajectory", "plot_eigenvalues", "plot_root_locus", "plot_family", "state_label",
+__all__ = ["plot_trajectory", "plot_eigenvalues", "plot_family", "state_label",
            "EVENT_STYLES"]
 
 #: Axis labels of the continuation parameters of :func:`stridemap.continuation.continue_family`.
@@ -99,7 +101,7 @@ def _axes_list(ax):
     return axes
 
 
-def _one_axes(ax):
+def one_axes(ax):
     """None, or one matplotlib Axes."""
     from matplotlib.axes import Axes
     if ax is not None and not isinstance(ax, Axes):
@@ -143,7 +145,6 @@ def plot_trajectory(traj, ax=None, states=None, *, events=True, event_tags=True,
     from matplotlib.lines import Line2D
     from matplotlib.transforms import blended_transform_factory
 
-    from .return_map import Trajectory
     if not isinstance(traj, Trajectory):
         raise TypeError(f"traj: expected a stridemap Trajectory (ReturnMap.simulate), got {type(traj).__name__}")
     events, event_tags, apex, legend = (check.flag(n, v) for n, v in (
@@ -295,7 +296,7 @@ def plot_eigenvalues(eigs, ax=None, *, label=None, values=None, values_label=Non
         values = check.array("values", values, ndim=1)
     circle = check.flag("circle", circle)
     _title(title)
-    if _one_axes(ax) is None:
+    if one_axes(ax) is None:
         fig, ax = plt.subplots(figsize=(5.0, 4.6), layout="constrained")
     fig = ax.figure
 
@@ -349,41 +350,17 @@ def plot_eigenvalues(eigs, ax=None, *, label=None, values=None, values_label=Non
     return fig
 
 
-def plot_root_locus(locus, ax=None, *, nontrivial=True, title=None):
-    """Root locus (seed 003, Fig. 6): the eigenvalues of the closed-loop linearisation
-    for every gain of a :class:`~stridemap.closed_loop.RootLocus`, coloured by c, with
-    the unit circle; c = -1, 0, 1 are ringed. ``nontrivial=False`` also draws the two
-    structural unit eigenvalues."""
-    from .closed_loop import RootLocus
-    if not isinstance(locus, RootLocus):
-        raise TypeError(f"locus: expected a RootLocus (sm.root_locus), got {type(locus).__name__}")
-    ev = locus.nontrivial if check.flag("nontrivial", nontrivial) else locus.eigenvalues
-    _one_axes(ax)
-    fig = plot_eigenvalues(ev, ax, values=locus.c, values_label="gain $c$ (dimensionless)",
-                           cmap="coolwarm", marker=".", title=title)
-    ax = fig.axes[0] if ax is None else ax
-    for cv, mk in ((-1.0, "s"), (0.0, "o"), (1.0, "D")):
-        i = int(np.argmin(np.abs(locus.c - cv)))
-        if abs(locus.c[i] - cv) < 1e-9:
-            w = ev[i]
-            ax.scatter(w.real, w.imag, s=70, facecolors="none", edgecolors="k", marker=mk,
-                       label=f"c = {cv:g}", zorder=4)
-    ax.legend(loc="best", fontsize="small")
-    return fig
-
-
 def plot_family(family, ax=None, *, quantity="spectral_radius", title=None):
     """A traced :class:`~stridemap.continuation.Family`: ``quantity`` (an array
     attribute, default the non-trivial spectral radius) against the continuation
     parameter; folds are marked by triangles and stability changes by circles."""
     import matplotlib.pyplot as plt
 
-    from .continuation import Family
     if not isinstance(family, Family):
         raise TypeError(f"family: expected a Family (sm.continue_family), got {type(family).__name__}")
     check.choice("quantity", quantity, FAMILY_QUANTITIES)
     _title(title)
-    if _one_axes(ax) is None:
+    if one_axes(ax) is None:
         fig, ax = plt.subplots(figsize=(6.0, 3.8), layout="constrained")
     fig = ax.figure
     y = np.asarray(getattr(family, quantity))
@@ -407,3 +384,7 @@ def plot_family(family, ax=None, *, quantity="spectral_radius", title=None):
     if title:
         ax.set_title(title)
     return fig
+
+
+#: seed 003's root locus plot moved to its study.
+__getattr__ = moved("stridemap.plotting", {"plot_root_locus": "stridemap.studies.bounding.plotting:plot_root_locus"})

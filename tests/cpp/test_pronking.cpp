@@ -158,7 +158,7 @@ TEST(PronkingReturnMap, SimultaneousTouchdownTakesTheDoubleStanceBranch) {
 }
 
 /// Stride 7 of the seed's staircase (0.35 -> 1.3 m/s) at k = 7 kN/m under the tuned
-/// leg-positioning law (python/stridemap/pronk_tuning.py TUNED_X), started from a
+/// leg-positioning law (python/stridemap/studies/pronking/tuning.py TUNED_X), started from a
 /// pitch of -0.7 deg with the outer speed loop gain 0.3: the apex state and the
 /// command of that stride, bit for bit (hex).
 Vec staircase_stride7_z() {

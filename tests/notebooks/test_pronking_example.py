@@ -22,7 +22,7 @@ def test_pronking_example_writes_its_json(tmp_path):
         assert s["max_abs_gamma_dif_deg"] <= 10.0 + 1e-9          # the limit of (18)
     assert data["k14_full_range_no_pitch_control"]["max_abs_gamma_dif_deg"] == 0.0
     assert "design_inertia(14000, 13, 20, 0.25) = 0.8116" in run.stdout
-    # The tuned leg-positioning controller (stridemap.pronk_tuning.TUNED_GAINS) beside the
+    # The tuned leg-positioning controller (stridemap.studies.pronking.tuning.TUNED_GAINS) beside the
     # seed's: the seed's staircase (run in full also with --quick) at k = 14 and 7 kN/m and
     # with the 10 % model error runs to its end within the seed's 2 deg (measured 1.02,
     # 1.43 and 1.74 deg) with |gamma_dif| <= 10 deg (measured at most 6.3 deg), where the

@@ -143,12 +143,12 @@ def seed003(ns):
         assert tuple(outside) == c["outside"] and outside[0] != outside[1]
     # Theorem 2 (P1 o P1 = id with (25)) to integration accuracy at rtol 1e-12: 1e-9.
     assert F.involution_residual(ns["g"].z) < 1e-9
-    r = sm.FactoredMap(ns["g"], posterior=0.27).involution_residual(ns["g"].z)
+    r = sm.studies.bounding.FactoredMap(ns["g"], posterior=0.27).involution_residual(ns["g"].z)
     assert round(r, 2) == 0.09                                   # "~0.09 when it does not"
     # (31) at c = 0.5: |det| = |c| (34), and equal to the exact det DP of the closed loop
     # (two independent computations; 1e-8 covers the Jacobian's integration error).
     assert abs(abs(det) - 0.5) < 1e-7
-    exact = np.linalg.det(sm.closed_loop.closed_loop_jacobian(ns["g"], 0.5, rtol=1e-12, atol=1e-12))
+    exact = np.linalg.det(sm.studies.bounding.closed_loop.closed_loop_jacobian(ns["g"], 0.5, rtol=1e-12, atol=1e-12))
     assert abs(abs(det) - abs(exact)) < 1e-8
     # "every |c| < 1" on the grid, and no other gain, stabilises.
     np.testing.assert_array_equal(rl.stabilising(), rl.c[np.abs(rl.c) < 1.0 - 1e-12])
@@ -183,9 +183,9 @@ def minitaur(ns):
     # The 4.1 cm step down with alpha_3 + DLQR: back to the gait after 60 strides, and
     # "at 4.1 cm the torque exceeds the 3.5 N m limit".
     assert np.linalg.norm(d.z[-1] - fp.z) < 1e-3
-    assert d.peak_torque > sm.minitaur.MOTOR_LIMITS.torque and not d.within()
+    assert d.peak_torque > sm.studies.minitaur.MOTOR_LIMITS.torque and not d.within()
     # Table 4.1, ours: "alpha_3: 4.2 cm" (bisection to 1 mm).
-    depth = sm.minitaur.max_step_down(C)
+    depth = sm.studies.minitaur.max_step_down(C)
     assert round(100 * depth, 1) == 4.2
 
 
@@ -197,11 +197,11 @@ def basins(ns):
     assert smp.rho / est.rho >= 1.0
     # "False: 4.5 N m > 3.5 N m in a direct switch".
     assert not r.succeeded
-    assert round(float(r.peak_torque.max()), 1) == 4.5 > sm.minitaur.MOTOR_LIMITS.torque
+    assert round(float(r.peak_torque.max()), 1) == 4.5 > sm.studies.minitaur.MOTOR_LIMITS.torque
 
 
 def walking(ns):
-    W = sm.walking
+    W = sm.studies.walking
     U, J, l, T = 1.15, 0.0153, 0.3, 0.8
     # (13)-(14) and (17) in closed form.
     assert W.max_stride(U, J, l, T) == pytest.approx(U * l * T * T / (48 * J), rel=1e-12)
@@ -246,7 +246,7 @@ def tuning(ns):
     r, rg, rho, gl = ns["r"], ns["rg"], ns["rho"], ns["gl"]
     # Independent expectation: the 301-gain root locus (closed_loop.root_locus) bounds the
     # minimum from above; the tuner reaches it to the map's rounding.
-    c_grid, rho_grid = sm.root_locus(gl).best()
+    c_grid, rho_grid = sm.studies.bounding.root_locus(gl).best()
     assert (round(c_grid, 2), round(rho_grid, 4)) == (0.25, 0.965)
     assert r.fun <= rho_grid + 1e-9 and abs(r.x[0] - c_grid) <= 0.01
     # Which of NLopt's success codes BOBYQA stops with (1 success, 4 xtol) turns on the
@@ -281,7 +281,7 @@ CHECKS = {
     "r = sm.tune(rho, x0=[0.5], bounds=[(-0.99, 0.99)])": tuning,
     "print(sm.models.Pronking.design_inertia(14000, 13, 20, 0.25))": seed000,
     "pol = sm.policies.VirtualPivot(": minitaur,
-    "T, g, est = basin.minitaur_estimate(C)": basins,
+    "T, g, est = sm.studies.minitaur.minitaur_estimate(C)": basins,
     "print(W.max_stride(1.15, 0.0153, 0.3, 0.8))": walking,
     "atlas = sm.sweep.gaits(sm.models.Bounding, grid, chunks=3, store=store, progress=False)": sweeps,
 }

@@ -634,8 +634,8 @@ BAD_ARGUMENTS = [
     ("Pronking(seed_mass_form='no')", lambda: sm.models.Pronking(seed_mass_form="no"), "seed_mass_form"),
     ("VirtualPivot(symmetric='False')", lambda: sm.policies.VirtualPivot(symmetric="False"), "symmetric"),
     ("PronkPitchControl(pitch_control=0)", lambda: sm.policies.PronkPitchControl(pitch_control=0), "pitch_control"),
-    ("walking T complex", lambda: sm.walking.max_stride(1.15, 0.0153, 0.3, np.complex128(0.8 + 1j)), "T"),
-    ("speed_profile(steps=0)", lambda: __import__("stridemap.pronk_scenarios").pronk_scenarios.speed_profile(steps=0),
+    ("walking T complex", lambda: sm.studies.walking.max_stride(1.15, 0.0153, 0.3, np.complex128(0.8 + 1j)), "T"),
+    ("speed_profile(steps=0)", lambda: __import__("stridemap.studies.pronking.scenarios").studies.pronking.scenarios.speed_profile(steps=0),
      "steps"),
     ("sample_ellipsoid(n=-1)", lambda: sm.basin.sample_ellipsoid(np.eye(2), 1.0, -1), "n"),
     ("sos_estimate(solver='MOSEKX')", lambda: sm.basin.sos_estimate(sm.basin.TaylorModel(

@@ -16,7 +16,7 @@ from stridemap import basin
 #: 200 samples per chunk; STRIDEMAP_FULL=1 runs 10 chunks (2000 samples) per speed, each
 #: chunk its own test (the suite's per-test time guard is 300 s)
 CHUNKS = 10 if os.environ.get("STRIDEMAP_FULL") == "1" else 1
-SPEEDS = basin.TABLE_4_2_SPEEDS
+SPEEDS = sm.studies.minitaur.TABLE_4_2_SPEEDS
 
 _CACHE = {}
 
@@ -25,8 +25,8 @@ def gait(speed):
     """(controller, Taylor model, SOS estimate with the touchdown-clearance domain
     constraint) at a Table 4.2 speed, built once."""
     if speed not in _CACHE:
-        C = basin.table_controller(speed)
-        T, _, est = basin.minitaur_estimate(C)
+        C = sm.studies.minitaur.table_controller(speed)
+        T, _, est = sm.studies.minitaur.minitaur_estimate(C)
         _CACHE[speed] = (C, T, est)
     return _CACHE[speed]
 
@@ -121,7 +121,7 @@ def test_sos_set_satisfies_the_decrease_on_the_taylor_model(speed):
 def test_rho_step_is_maximal():
     # The bisection stops within rho_rtol = 1e-3: 1% above rho the program is infeasible.
     _, T, est = gait(2.25)
-    prog = basin._SosProgram(T, est.scale, est.eps, "CLARABEL", est.constraints)
+    prog = basin.sos._SosProgram(T, est.scale, est.eps, "CLARABEL", est.constraints)
     St = est.S * est.scale[:, None] * est.scale[None, :]
     prob, rho, _, _, _ = prog.rho_problem(St)
     rho.value = 0.99 * est.rho
@@ -177,7 +177,7 @@ def test_without_the_domain_constraint_sos_sets_leave_the_basin():
     bad = ~smp.converged
     assert np.any(bad)
     assert np.all(smp.status[bad] == 1)               # STATUS 1: fell
-    g = basin.touchdown_clearance(C)
+    g = sm.studies.minitaur.touchdown_clearance(C)
     assert all(g(C.z_star + d) < 0 for d in smp.dx0[bad])
     assert np.all(raw.decrease(smp.dx0[bad]) <= 0.0)
 
@@ -226,8 +226,8 @@ def test_appendix_b_transcription():
     # Each V of Appendix B has the 21 monomials of a quadratic form in 6 variables;
     # evaluating S against the text (an independent reading by Python's eval) agrees.
     rng = np.random.default_rng(5)
-    for speed, (text, rho) in basin.APPENDIX_B.items():
-        S, r = basin.appendix_b_quadratic(speed)
+    for speed, (text, rho) in sm.studies.minitaur.APPENDIX_B.items():
+        S, r = sm.studies.minitaur.appendix_b_quadratic(speed)
         assert r == rho
         # B.1.3 (1.2 m/s) prints 20: its x4x5 term is missing (taken as 0)
         assert len(re.findall(r"x\d(?:\^2|x\d)", text)) == (20 if speed == 1.2 else 21)
@@ -236,7 +236,7 @@ def test_appendix_b_transcription():
         expr = re.sub(r"x(\d)x(\d)", r"*x[\1-1]*x[\2-1]", expr)
         assert eval(expr, {"x": x}) == pytest.approx(x @ S @ x, rel=1e-12)
     with pytest.raises(ValueError, match="speed"):
-        basin.appendix_b_quadratic(3.0)
+        sm.studies.minitaur.appendix_b_quadratic(3.0)
 
 
 # --- transition simulation (Figs 4.10-4.11) -------------------------------------------------
@@ -247,15 +247,15 @@ def test_transition_2_25_to_1_15():
     # (docs/basin.md), while the switch through 2.05, 1.75 and 1.4 m/s (a path of the
     # simulated transition matrix) converges to the 1.15 m/s gait (|z - z*| < 1e-3)
     # with every stride inside the torque, motor speed and friction limits
-    # (sm.minitaur.MOTOR_LIMITS).
+    # (sm.studies.minitaur.MOTOR_LIMITS).
     a, _, _ = gait(2.25)
     b, _, _ = gait(1.15)
-    direct = basin.transition_simulation(a, b, strides_before=2, strides_after=40)
+    direct = sm.studies.minitaur.transition_simulation(a, b, strides_before=2, strides_after=40)
     assert not direct.succeeded
     assert direct.failure is not None and "double_stance" in direct.failure
     assert len(direct.forward_speed) == 2       # it fails on the first switched stride
-    via = [basin.table_controller(v) for v in (2.05, 1.75, 1.4)]
-    r = basin.transition_simulation(a, b, via=via, strides_before=2, strides_via=15, strides_after=40)
+    via = [sm.studies.minitaur.table_controller(v) for v in (2.05, 1.75, 1.4)]
+    r = sm.studies.minitaur.transition_simulation(a, b, via=via, strides_before=2, strides_via=15, strides_after=40)
     assert r.failure is None
     assert r.converged, r.distance
     assert np.all(r.within_limits), (r.peak_torque.max(), r.peak_friction_ratio.max())
@@ -268,16 +268,16 @@ def test_transition_2_25_to_0_8_fails_or_violates_a_limit():
     # Section 4.2.3: the larger jump 2.25 -> 0.8 m/s fails (or exceeds a motor limit).
     a, _, _ = gait(2.25)
     b, _, _ = gait(0.8)
-    r = basin.transition_simulation(a, b, strides_before=2, strides_after=40)
+    r = sm.studies.minitaur.transition_simulation(a, b, strides_before=2, strides_after=40)
     assert not r.succeeded
     assert r.failure is not None or not np.all(r.within_limits)
 
 
 def test_table_4_4_constant_matches_the_data_file():
-    # basin.TABLE_4_4 (transcribed from the seed) against the shipped clean table
-    data = sm.minitaur.thesis_tables()["transition_map_table_4_4"]
-    assert tuple(data["speeds"]) == basin.TABLE_4_2_SPEEDS
-    assert data["from_row_to_column_reachable"] == basin.TABLE_4_4
+    # sm.studies.minitaur.TABLE_4_4 (transcribed from the seed) against the shipped clean table
+    data = sm.studies.minitaur.thesis_tables()["transition_map_table_4_4"]
+    assert tuple(data["speeds"]) == sm.studies.minitaur.TABLE_4_2_SPEEDS
+    assert data["from_row_to_column_reachable"] == sm.studies.minitaur.TABLE_4_4
 
 
 def toy_taylor(a=0.5, b=1.0):
@@ -358,11 +358,11 @@ def test_sos_transitions_are_confirmed_by_simulation():
     cells = [(i, j) for i in range(8) for j in range(8) if i != j and T[i, j]]
     assert cells                        # measured: 1.6 <-> 1.75 m/s
     for i, j in cells:
-        r = basin.transition_simulation(ctrl[i], ctrl[j], strides_before=1, strides_after=40)
+        r = sm.studies.minitaur.transition_simulation(ctrl[i], ctrl[j], strides_before=1, strides_after=40)
         assert r.converged, (SPEEDS[i], SPEEDS[j], r.failure, r.distance)
     # the simulated matrix of one row agrees with the single simulations it is made of
     i = SPEEDS.index(1.6)
-    M, res = basin.simulated_transition_matrix(ctrl, rows=[i], strides_after=40, dense_dt=1e-3)
+    M, res = sm.studies.minitaur.simulated_transition_matrix(ctrl, rows=[i], strides_after=40, dense_dt=1e-3)
     assert M[i, i] == -1 and np.all(np.delete(M, i, axis=0) == -1)
     for j in range(8):
         if j != i:
@@ -374,7 +374,7 @@ def test_sos_transitions_are_confirmed_by_simulation():
 
 def test_bad_inputs_name_the_parameter():
     with pytest.raises(ValueError, match="speed"):
-        basin.table_controller(3.0)
+        sm.studies.minitaur.table_controller(3.0)
     with pytest.raises(TypeError, match="controller"):
         basin.ClosedLoop(object())
     with pytest.raises(TypeError, match="taylor"):

@@ -22,7 +22,7 @@ from scipy.integrate import solve_ivp
 
 import stridemap as sm
 from stridemap import _core
-from stridemap.traits import ModelTraits, Seed, register
+from stridemap.maps.traits import ModelTraits, Seed, register
 
 ROOT = Path(__file__).resolve().parents[2]
 SOURCE = ROOT / "tests" / "models" / "hopper"

@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 import stridemap as sm
-from stridemap.gait_class import accepted_classes, format_class, gait_class
-from stridemap.traits import ModelTraits
+from stridemap.gaits.gait_class import accepted_classes, format_class, gait_class
+from stridemap.maps.traits import ModelTraits
 from tests.reference import scipy_models as ref
 
 BOUND = ("flight", "stance_anterior", "flight", "stance_posterior")   # seed 003's bound, sorted rotation

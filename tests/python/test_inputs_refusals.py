@@ -14,7 +14,7 @@ import stridemap as sm
 from conftest import BOUNDING_TD, BOUNDING_Z
 from test_robustness import names_argument
 
-W = sm.walking
+W = sm.studies.walking
 
 
 def _named(info, name):
@@ -124,23 +124,23 @@ def test_flight_time_at_an_extreme_pitch_rate_is_refused_not_looped():
     # dt = 0.2 / |thetad0| = 2e-13 s: 5e13 samples of (29) over t_max = 10 s (it ran for hours)
     m = sm.models.Bounding()
     with pytest.raises(ValueError, match=r"^z0, t_max: bracketing the touchdown .* thetad0 = 1e\+12 rad/s"):
-        sm.determinant.flight_time(m, [0.32, 0.02, 1.2, 0.05, 1e12], 0.2)
+        sm.studies.bounding.determinant.flight_time(m, [0.32, 0.02, 1.2, 0.05, 1e12], 0.2)
 
 
 @pytest.mark.parametrize("c", [1e300, -1e300])
 def test_symmetric_law_refuses_an_overflowing_angle(c):
     g = sm.find_gait(sm.models.Bounding(), 1.2, BOUNDING_TD)
-    law = sm.determinant.symmetric_law(g.model, 0.2, -0.2, c)
+    law = sm.studies.bounding.determinant.symmetric_law(g.model, 0.2, -0.2, c)
     w0 = np.array([e for e in g.events if e["guard"] == "liftoff_posterior"][0]["x"][1:])
     with pytest.raises(ValueError, match=r"^c: the touchdown angle of \(33\)"):
-        sm.determinant.flight_map_determinant(g.model, w0, law)
+        sm.studies.bounding.determinant.flight_map_determinant(g.model, w0, law)
 
 
 @pytest.mark.parametrize("call, name", [
-    (lambda: sm.determinant.constant_law(1.6), "gamma_a"),
-    (lambda: sm.determinant.flight_time(sm.models.Bounding(), [0.32, 0.02, 1.2, 0.05, -4.7], -1e300), "gamma_a"),
-    (lambda: sm.determinant.symmetric_law(sm.models.Bounding(), math.pi / 2, -0.2, 0.5), "gamma_a_bar"),
-    (lambda: sm.FactoredMap(sm.find_gait(sm.models.Bounding(), 1.2, BOUNDING_TD), 0.3, posterior=-1e300),
+    (lambda: sm.studies.bounding.determinant.constant_law(1.6), "gamma_a"),
+    (lambda: sm.studies.bounding.determinant.flight_time(sm.models.Bounding(), [0.32, 0.02, 1.2, 0.05, -4.7], -1e300), "gamma_a"),
+    (lambda: sm.studies.bounding.determinant.symmetric_law(sm.models.Bounding(), math.pi / 2, -0.2, 0.5), "gamma_a_bar"),
+    (lambda: sm.studies.bounding.FactoredMap(sm.find_gait(sm.models.Bounding(), 1.2, BOUNDING_TD), 0.3, posterior=-1e300),
      "posterior"),
 ], ids=["constant_law", "flight_time", "symmetric_law", "FactoredMap"])
 def test_leg_angles_of_the_flight_map_are_in_range(call, name):
@@ -191,7 +191,7 @@ def test_raw_model_functions_refuse_an_overflowing_result():
 MODEL_PARAMETERS = [("SLIP", k) for k in ("mass", "stiffness", "leg_length", "gravity")] + \
     [("Bounding", k) for k in ("mass", "inertia", "hip_to_com", "leg_length", "stiffness", "gravity")] + \
     [("Minitaur", k) for k in ("mass", "inertia", "hip_spacing", "gravity", "start_x")] + \
-    [("Pronking", k) for k in sm.pronking.PRONKING_DEFAULTS]
+    [("Pronking", k) for k in sm.studies.pronking.PRONKING_DEFAULTS]
 
 
 @pytest.mark.parametrize("kind, name", MODEL_PARAMETERS, ids=[f"{k}-{n}" for k, n in MODEL_PARAMETERS])
@@ -301,7 +301,7 @@ def test_pickles_hold_no_numpy_object(model, protocol):
     (sm.models.SLIP, ((80.0, 20000.0, 1.0, float("nan")),), r"parameter 3 must be finite, got nan"),
     (sm.models.Bounding, ((-20.0, 1.39, 0.276, 0.323, 7040.0, 9.81),), r"mass: must be finite and > 0, got -20"),
     (sm.models.Bounding, "state", r"expected a tuple, got 'state'"),
-    (sm.models.Pronking, (tuple(sm.pronking.PRONKING_DEFAULTS.values()), "yes"), r"entry 1 must be a bool"),
+    (sm.models.Pronking, (tuple(sm.studies.pronking.PRONKING_DEFAULTS.values()), "yes"), r"entry 1 must be a bool"),
     (sm.models.Minitaur, ((2.3, 0.027, 0.43, 9.8, 0.0), None, sm.models.Terrain()), r"entry 1 must be a FiveBarLeg"),
 ], ids=["array", "int", "nan", "negative mass", "not a tuple", "mass form", "leg"])
 def test_a_corrupt_state_is_a_value_error_naming_the_model(cls, state, why):
@@ -322,8 +322,8 @@ def test_simulate_reports_the_real_sample_limit():
                                        "return_map.py or the core's policies (issue 20, item 11)")
 def test_flight_map_refuses_a_touchdown_angle_of_minus_1e300():
     g = sm.find_gait(sm.models.Bounding(), 1.2, BOUNDING_TD)
-    F = sm.FactoredMap(g, 0.3)
-    w = sm.factored.G @ F.P1(g.z)
+    F = sm.studies.bounding.FactoredMap(g, 0.3)
+    w = sm.studies.bounding.factored.G @ F.P1(g.z)
     alpha = F.flight.alpha.copy()
     alpha[-1] = -1e300
     with pytest.raises(ValueError, match=r"touchdown_posterior"):

@@ -22,7 +22,7 @@ import pytest
 
 import stridemap as sm
 from stridemap import _core, basin
-from stridemap import pronk_scenarios as ps
+from stridemap.studies.pronking import scenarios as ps
 from conftest import BOUNDING_TD, BOUNDING_Z
 
 #: Time between the start of the call and the signal, s.
@@ -191,7 +191,7 @@ def test_continuation(bounding_gait):
 
 @pytest.fixture(scope="module")
 def minitaur_controller():
-    return basin.table_controller(2.25)
+    return sm.studies.minitaur.table_controller(2.25)
 
 
 def test_basin_sweep(minitaur_controller):
@@ -207,7 +207,7 @@ def test_basin_sweep(minitaur_controller):
 
 def test_max_step_down(minitaur_controller):
     # The bisection of Table 4.1 at a resolution of 1e-9 m, 10^5 strides per trial.
-    interrupted(lambda: sm.minitaur.max_step_down(minitaur_controller, resolution=1e-9, strides=10 ** 5))
+    interrupted(lambda: sm.studies.minitaur.max_step_down(minitaur_controller, resolution=1e-9, strides=10 ** 5))
 
 
 def test_pronk_scenario():

@@ -15,7 +15,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 import stridemap as sm
-from stridemap.minitaur import ALPHA_SETS, PHASE_ORDER, VppDlqr, stride_diagnostics, thesis_tables
+from stridemap.studies.minitaur import ALPHA_SETS, PHASE_ORDER, VppDlqr, stride_diagnostics, thesis_tables
 
 DATA = thesis_tables()  # the seed's clean tables, shipped with the package
 
@@ -242,24 +242,24 @@ def test_recovers_runs_the_controllers_own_map_on_the_step(alpha3_controller):
             independent = bool(np.linalg.norm(z[-1] - C.z_star) < 1e-3)
         except sm.StrideError:
             independent = False
-        assert sm.minitaur.recovers(C, depth) is independent is expected, depth
+        assert sm.studies.minitaur.recovers(C, depth) is independent is expected, depth
     with pytest.raises(ValueError, match="depth"):
-        sm.minitaur.recovers(C, -0.01)
+        sm.studies.minitaur.recovers(C, -0.01)
     with pytest.raises(TypeError, match="controller"):
-        sm.minitaur.recovers(C.P, 0.01)
+        sm.studies.minitaur.recovers(C.P, 0.01)
 
 
 def test_max_step_down_brackets_the_limit(alpha3_controller):
     # Table 4.1, ours for alpha_3: 4.2 cm (thesis 4.1). The bisection returns a depth the
     # loop recovers from, with a failing depth within its resolution (1 mm) above it.
     C = alpha3_controller
-    depth = sm.minitaur.max_step_down(C)
+    depth = sm.studies.minitaur.max_step_down(C)
     assert round(100 * depth, 1) == 4.2
-    assert sm.minitaur.recovers(C, depth) and not sm.minitaur.recovers(C, depth + 1e-3)
+    assert sm.studies.minitaur.recovers(C, depth) and not sm.studies.minitaur.recovers(C, depth + 1e-3)
     with pytest.raises(ValueError, match="resolution"):
-        sm.minitaur.max_step_down(C, resolution=0.0)
+        sm.studies.minitaur.max_step_down(C, resolution=0.0)
     with pytest.raises(TypeError, match="unknown"):
-        sm.minitaur.max_step_down(C, strdies=10)
+        sm.studies.minitaur.max_step_down(C, strdies=10)
 
 
 def test_dlqr_on_the_vpp_map_is_stabilising():

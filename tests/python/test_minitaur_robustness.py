@@ -41,8 +41,8 @@ def call_minitaur(params, policy, z, what):
         z1, A = P.jacobian(z)
         assert A.shape == (6, 6) and np.all(np.isfinite(A))
     else:
-        d = sm.minitaur.stride_diagnostics(P, z, 1, dense_dt=5e-3)
-        assert np.all(np.isfinite(d.tau)) and d.phases[0] == sm.minitaur.PHASE_ORDER
+        d = sm.studies.minitaur.stride_diagnostics(P, z, 1, dense_dt=5e-3)
+        assert np.all(np.isfinite(d.tau)) and d.phases[0] == sm.studies.minitaur.PHASE_ORDER
     return True
 
 

@@ -1,5 +1,5 @@
 """The Minitaur's VPP + DLQR loop tuned for the largest step down within the motor limits
-(seed 002, Table 4.1 with 3.5 N m and mu = 0.9; stridemap.minitaur_tuning): the tuned
+(seed 002, Table 4.1 with 3.5 N m and mu = 0.9; stridemap.studies.minitaur.tuning): the tuned
 controller's claim checked by simulation, against the untuned (thesis') controller, a
 short tune that reproduces it, and the errors of the new API."""
 import os
@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 import stridemap as sm
-from stridemap import minitaur_tuning as mt
-from stridemap.minitaur import MOTOR_LIMITS, MotorLimits
+from stridemap.studies.minitaur import tuning as mt
+from stridemap.studies.minitaur import MOTOR_LIMITS, MotorLimits
 
 
 @pytest.fixture(scope="module")
@@ -30,8 +30,8 @@ def untuned(design):
 def test_untuned_design_is_the_thesis_controller(untuned):
     # UNTUNED_X is (4.1)'s alpha_3 gait with the weights (4.4): rho = 0.837 (docs/minitaur.md).
     assert round(untuned.spectral_radius, 3) == 0.837
-    np.testing.assert_allclose(untuned.Q, sm.minitaur.DLQR_Q_4_4)
-    np.testing.assert_allclose(untuned.R, sm.minitaur.DLQR_R_4_4(sm.minitaur.ALPHA_SETS["alpha_3"]))
+    np.testing.assert_allclose(untuned.Q, sm.studies.minitaur.DLQR_Q_4_4)
+    np.testing.assert_allclose(untuned.R, sm.studies.minitaur.DLQR_R_4_4(sm.studies.minitaur.ALPHA_SETS["alpha_3"]))
 
 
 def test_tuned_controller_recovers_the_claimed_step_within_the_limits(design, tuned):

@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 import stridemap as sm
-from stridemap import pronk_scenarios as ps
-from stridemap import pronk_tuning as pt
+from stridemap.studies.pronking import scenarios as ps
+from stridemap.studies.pronking import tuning as pt
 
 from fd import five_point_jacobian
 

@@ -12,7 +12,7 @@ from scipy.integrate import solve_ivp
 
 import stridemap as sm
 from stridemap import _core
-from stridemap import pronk_scenarios as ps
+from stridemap.studies.pronking import scenarios as ps
 
 P_ = sm.models.Pronking().parameters
 I_B, D, K, B, L = (P_[n] for n in ("body_inertia", "half_hip_spacing", "stiffness", "damping", "leg_length"))

@@ -35,7 +35,7 @@ def _gait(i):
 def _controller():
     """The DLQR closed loop (alpha_3) at the 2.25 m/s Minitaur gait of Table 4.2."""
     if "ctrl" not in _CACHE:
-        _CACHE["ctrl"] = basin.table_controller(2.25)
+        _CACHE["ctrl"] = sm.studies.minitaur.table_controller(2.25)
     return _CACHE["ctrl"]
 
 
@@ -80,7 +80,7 @@ def test_continue_family(sandbox, i, parameter, kw):
 
 
 def call_root_locus(i, c, check_affinity):
-    rl = sm.root_locus(_gait(i), c, check=check_affinity)
+    rl = sm.studies.bounding.root_locus(_gait(i), c, check=check_affinity)
     n = len(rl.c)
     assert rl.eigenvalues.shape == (n, 5) and rl.nontrivial.shape == (n, 3)
     _finite("root_locus", [*np.abs(rl.eigenvalues).ravel(), *rl.abs_det])
@@ -103,13 +103,13 @@ def test_root_locus(sandbox, i, kw):
 
 def call_closed_loop(i, c, K, K_vel, offset, strides):
     g = _gait(i)
-    P = sm.closed_loop.closed_loop_map(g, c, K, K_vel)
+    P = sm.studies.bounding.closed_loop.closed_loop_map(g, c, K, K_vel)
     z = g.z + np.asarray(offset, dtype=float)
     z1, A = P.jacobian(z)
     _finite("closed_loop_map", [*z1, *A.ravel()])
-    Z, err = sm.closed_loop.iterate(P, z, strides)
+    Z, err = sm.studies.bounding.closed_loop.iterate(P, z, strides)
     assert len(Z) <= strides + 1 and (err is not None or len(Z) == strides + 1)
-    zp = sm.closed_loop.perturb_at_energy(P, g.z, offset)
+    zp = sm.studies.bounding.closed_loop.perturb_at_energy(P, g.z, offset)
     # Returned: the perturbation keeps the gait's energy (the energy is quadratic in xd:
     # rounding of the root, 1e-9 relative).
     assert abs(P.energy(zp) - g.energy) <= 1e-9 * abs(g.energy)
@@ -131,7 +131,7 @@ def test_closed_loops(sandbox, i, kw):
 
 def call_factored_map(i, c, posterior, offset, what):
     g = _gait(i)
-    F = sm.FactoredMap(g, c, posterior=posterior)
+    F = sm.studies.bounding.FactoredMap(g, c, posterior=posterior)
     z = g.z + np.asarray(offset, dtype=float)
     if what == "P":
         _finite("F(z)", F(z))
@@ -141,7 +141,7 @@ def call_factored_map(i, c, posterior, offset, what):
         if posterior is None:
             # Returned: P2 o P1 is the core's full map under (32)-(33) with the same c (the
             # factors integrate the same stride at rtol 1e-12: 1e-7).
-            full = sm.closed_loop.closed_loop_map(g, c, rtol=1e-12, atol=1e-12)
+            full = sm.studies.bounding.closed_loop.closed_loop_map(g, c, rtol=1e-12, atol=1e-12)
             np.testing.assert_allclose(z1, full(z), rtol=0, atol=1e-7)
     else:
         r = F.involution_residual(z)
@@ -160,7 +160,7 @@ def test_factored_map(sandbox, i, kw):
 
 
 def call_determinant(i, offset, law, c, t_max):
-    from stridemap.determinant import flight_map_determinant, flight_time, symmetric_law
+    from stridemap.studies.bounding.determinant import flight_map_determinant, flight_time, symmetric_law
     g = _gait(i)
     m = g.model
     w0 = np.array([e for e in g.events if e["guard"] == "liftoff_posterior"][0]["x"][1:]) + np.asarray(offset, float)
@@ -198,7 +198,7 @@ def _passive_map():
 
 def call_vpp_dlqr(inputs, Q, R, offset):
     P, z = _passive_map()
-    C = sm.minitaur.VppDlqr(P, z + np.asarray(offset, float), inputs=inputs, Q=Q, R=R)
+    C = sm.studies.minitaur.VppDlqr(P, z + np.asarray(offset, float), inputs=inputs, Q=Q, R=R)
     # Returned: the closed-loop eigenvalues are those of A - B K (3.24), and u = -K dz
     # stabilises the linearisation (dlqr's contract; 1e-6 |A - B K| for rounding).
     M = C.A - C.B @ C.K
@@ -211,7 +211,7 @@ def call_vpp_dlqr(inputs, Q, R, offset):
 
 @settings(max_examples=30, deadline=None, phases=NO_SHRINK)
 @given(kw=arguments(
-    dict(inputs=st.sampled_from([None, list(sm.minitaur.ALPHA_SETS["alpha_3"]), ["k_p", "d_p", "d_a"], ["d_p", "d_a"]]),
+    dict(inputs=st.sampled_from([None, list(sm.studies.minitaur.ALPHA_SETS["alpha_3"]), ["k_p", "d_p", "d_a"], ["d_p", "d_a"]]),
          Q=st.sampled_from([None, None, np.eye(6).tolist()]), R=st.just(None),
          offset=near((0.0,) * 6, (1e-6,) * 6)),
     dict(inputs=st.sampled_from([[], ["k_p", "k_p"], ["colour"], "k_p", [1, 2], ["mass"]]),
@@ -230,7 +230,7 @@ def call_step_down(depth, at, strides):
     z1 = P(Z_MINITAUR)
     _finite("P(z) on the step", z1)
     C = _controller()
-    r = sm.minitaur.recovers(C, depth, at=at, strides=strides)
+    r = sm.studies.minitaur.recovers(C, depth, at=at, strides=strides)
     assert isinstance(r, bool)
     return True
 
@@ -375,16 +375,16 @@ def test_transition_matrix(sandbox, kw):
 
 def call_table(speed, what):
     if what == "appendix_b":
-        S, rho = basin.appendix_b_quadratic(speed)
+        S, rho = sm.studies.minitaur.appendix_b_quadratic(speed)
         assert S.shape == (6, 6) and np.allclose(S, S.T) and (rho is None or rho > 0)
     else:
-        C = basin.table_controller(speed)
+        C = sm.studies.minitaur.table_controller(speed)
         assert C.spectral_radius < 1
     return True
 
 
 @settings(max_examples=30, deadline=None, phases=NO_SHRINK)
-@given(speed=st.one_of(st.sampled_from(basin.TABLE_4_2_SPEEDS), st.sampled_from(basin.TABLE_4_2_SPEEDS),
+@given(speed=st.one_of(st.sampled_from(sm.studies.minitaur.TABLE_4_2_SPEEDS), st.sampled_from(sm.studies.minitaur.TABLE_4_2_SPEEDS),
                        st.sampled_from([1.0, 2.5, "1.2", None, float("nan"), True])),
        what=st.sampled_from(["appendix_b", "appendix_b", "controller"]))
 def test_thesis_tables(sandbox, speed, what):
@@ -400,7 +400,7 @@ def call_basin_runs(what, kw):
         assert conv.shape == status.shape == strides.shape == (len(Z),)
         assert np.all(strides <= kw.get("max_strides", 300))
     elif what == "transition":
-        r = basin.transition_simulation(C, C, via=[C] * kw.pop("n_via"), **kw)
+        r = sm.studies.minitaur.transition_simulation(C, C, via=[C] * kw.pop("n_via"), **kw)
         # Returned: from the gait to itself the switch stays on it, inside the limits.
         assert r.failure is None and r.converged and r.succeeded
     else:

@@ -153,7 +153,7 @@ def test_core_model_functions(sandbox, kw):
 
 
 def call_core_pronking(what, x_offset, theta, gb, gf):
-    from stridemap import pronking
+    from stridemap.studies import pronking
     m = sm.models.Pronking()
     x = np.array([0.0, 0.29, 0.0, 0.8, 0.0, 0.0, 0.1, 0.1]) + np.asarray(x_offset, dtype=float)
     p = np.array(m.initial_p())
@@ -247,10 +247,10 @@ def call_plot_family_and_locus(quantity, nontrivial):
         g = sm.find_gait(sm.models.Bounding(), 1.2, (0.165, 0.26))
         _FAMILY["g"] = g
         _FAMILY["fam"] = sm.continue_family(g, "speed", max_points=3)
-        _FAMILY["rl"] = sm.root_locus(g, np.linspace(-1, 1, 5))
+        _FAMILY["rl"] = sm.studies.bounding.root_locus(g, np.linspace(-1, 1, 5))
     try:
         assert sm.plotting.plot_family(_FAMILY["fam"], quantity=quantity).axes
-        assert sm.plotting.plot_root_locus(_FAMILY["rl"], nontrivial=nontrivial).axes
+        assert sm.studies.bounding.plot_root_locus(_FAMILY["rl"], nontrivial=nontrivial).axes
         T = np.eye(3, dtype=bool)
         assert sm.basin.plot_transition_matrix(T, [1.0, 2.0, 3.0], reference=[[None, 1, 0], [1, None, 1], [0, 1, None]])
     finally:

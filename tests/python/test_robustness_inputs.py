@@ -65,7 +65,7 @@ BOUNDING_VALID = dict(mass=around(20.865), inertia=around(1.39), hip_to_com=arou
                       stiffness=around(7040.0), gravity=around(9.81))
 MINITAUR_VALID = dict(mass=around(2.3), inertia=around(0.027232), hip_spacing=around(0.4344), gravity=around(9.8),
                       start_x=st.floats(-1.0, 1.0))
-PRONKING_VALID = {k: around(v) if v else st.just(0.0) for k, v in sm.pronking.PRONKING_DEFAULTS.items()}
+PRONKING_VALID = {k: around(v) if v else st.just(0.0) for k, v in sm.studies.pronking.PRONKING_DEFAULTS.items()}
 PRONKING_NONNEGATIVE = ("damping", "leg_mass", "leg_inertia", "leg_com")
 MODELS = {
     "SLIP": (SLIP_VALID, {k: NOT_POSITIVE for k in SLIP_VALID}),
@@ -76,9 +76,9 @@ MODELS = {
     "Pronking": (PRONKING_VALID, {k: NEGATIVE_OR_NOT_FINITE if k in PRONKING_NONNEGATIVE else NOT_POSITIVE
                                   for k in PRONKING_VALID}),
     # the passive pronk: no damping, massless legs; a value for one of them is an error
-    "Pronking.passive": ({k: v for k, v in PRONKING_VALID.items() if k not in sm.pronking.PASSIVE_CHANGES},
+    "Pronking.passive": ({k: v for k, v in PRONKING_VALID.items() if k not in sm.studies.pronking.PASSIVE_CHANGES},
                          {**{k: st.one_of(st.sampled_from([1.0, 1e-6, 20.0]), NEGATIVE_OR_NOT_FINITE)
-                             for k in sm.pronking.PASSIVE_CHANGES},
+                             for k in sm.studies.pronking.PASSIVE_CHANGES},
                           "body_mass": NOT_POSITIVE, "stiffness": NOT_POSITIVE}),
 }
 
@@ -314,7 +314,7 @@ WALKING = {
 
 
 def call_walking(what, kw):
-    W = sm.walking
+    W = sm.studies.walking
     if what == "PaceRoll":
         r = W.PaceRoll(**kw)
         _finite("PaceRoll", [r.J, r.a, r.b, r.a_linearised])
@@ -372,7 +372,7 @@ def _liftoff_state(g):
 
 
 def call_flight(what, kw):
-    from stridemap import determinant as D
+    from stridemap.studies.bounding import determinant as D
     g = _gait()
     if what == "flight_time":
         T = D.flight_time(g.model, kw["z0"], kw["gamma_a"], kw["t_max"])
@@ -384,7 +384,7 @@ def call_flight(what, kw):
         det, d1, d2, T = D.flight_map_determinant(g.model, _liftoff_state(g), law)
         _finite("flight_map_determinant", [det, d1, d2, T])
     else:
-        F = sm.FactoredMap(g, kw["c"], posterior=kw["posterior"])
+        F = sm.studies.bounding.FactoredMap(g, kw["c"], posterior=kw["posterior"])
         _finite("P1", F.P1(g.z))
     return True
 

@@ -9,11 +9,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import stridemap as sm
-from stridemap import pronk_scenarios as ps
+from stridemap.studies.pronking import scenarios as ps
 from test_robustness import (NO_SHRINK, RARELY, arguments, around, assert_reaches_computation, check,
                              hostile_coordinate, hostile_number, near, not_a_number, parameters, special, vector)
 
-DEFAULTS = dict(sm.pronking.PRONKING_DEFAULTS)
+DEFAULTS = dict(sm.studies.pronking.PRONKING_DEFAULTS)
 #: The controlled gait at 0.8 m/s (docs/pronking.md), z = (y, theta, xd, thetad, gamma_b, gamma_f).
 Z_PRONK = (0.28667, -0.00119, 0.69585, 0.01308, 0.14661, 0.19697)
 Z_SCALE = (0.005, 0.01, 0.05, 0.1, 0.01, 0.01)

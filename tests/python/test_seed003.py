@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 
 import stridemap as sm
-from stridemap.closed_loop import closed_loop_map, iterate, perturb_at_energy, root_locus
-from stridemap.determinant import flight_map_determinant, flight_time, symmetric_law
-from stridemap.factored import G, FactoredMap, lemma1_residual
+from stridemap.studies.bounding.closed_loop import closed_loop_map, iterate, perturb_at_energy, root_locus
+from stridemap.studies.bounding.determinant import flight_map_determinant, flight_time, symmetric_law
+from stridemap.studies.bounding.factored import G, FactoredMap, lemma1_residual
 from tests.reference import scipy_models as ref
 
 TIGHT = dict(rtol=1e-12, atol=1e-12)
@@ -196,7 +196,7 @@ def test_gamma02_result_checked_on_the_scipy_reference(gaits):
     for c in (-0.5, 0.5):
         J = _fd_jacobian(_scipy_closed_loop(g, c), g.z)
         w = np.linalg.eigvals(J)
-        w_core = np.linalg.eigvals(sm.closed_loop.closed_loop_jacobian(g, c, **TIGHT))
+        w_core = np.linalg.eigvals(sm.studies.bounding.closed_loop.closed_loop_jacobian(g, c, **TIGHT))
         # independent model, integrator and derivative: moduli agree to FD accuracy
         assert np.sort(np.abs(w)) == pytest.approx(np.sort(np.abs(w_core)), abs=2e-4)
         pair = w[np.abs(w.imag) > 1e-3]
@@ -238,17 +238,17 @@ def test_fig5_discrete_evolution(gaits):
 def test_energy_controller_eigenvalue(gaits):
     g = gaits[FIG7]
     for K in (0.1, 0.3):
-        w = np.linalg.eigvals(sm.closed_loop.closed_loop_jacobian(g, 0.1, K, 0.0, **TIGHT))
+        w = np.linalg.eigvals(sm.studies.bounding.closed_loop.closed_loop_jacobian(g, 0.1, K, 0.0, **TIGHT))
         # (35) removes a fraction K of the energy error in each of the two stances
         assert np.min(np.abs(w - (1 - K) ** 2)) < 1e-6
 
 
 def test_fig7_combined_controller(gaits):
     g = gaits[FIG7]
-    w = np.linalg.eigvals(sm.closed_loop.closed_loop_jacobian(g, 0.1, 0.1, -0.05, **TIGHT))
+    w = np.linalg.eigvals(sm.studies.bounding.closed_loop.closed_loop_jacobian(g, 0.1, 0.1, -0.05, **TIGHT))
     assert np.max(np.abs(w)) < 0.96                       # stable: dominant |lambda| = 0.950
     # (36) as printed (K_vel = +0.05) pushes the family's unit eigenvalue out
-    w_seed = np.linalg.eigvals(sm.closed_loop.closed_loop_jacobian(g, 0.1, 0.1, 0.05, **TIGHT))
+    w_seed = np.linalg.eigvals(sm.studies.bounding.closed_loop.closed_loop_jacobian(g, 0.1, 0.1, 0.05, **TIGHT))
     assert np.max(np.abs(w_seed)) > 1.2
     P = closed_loop_map(g, 0.1, 0.1, -0.05)
     z0 = g.z + np.array([0, 0, 0.08, 0, 0])

@@ -4,9 +4,9 @@ import pytest
 import scipy.linalg
 
 import stridemap as sm
-from stridemap import pronk_scenarios as ps
-from stridemap.minitaur import VppDlqr
-from stridemap.stride_lqr import StrideLqr
+from stridemap.studies.pronking import scenarios as ps
+from stridemap.studies.minitaur import VppDlqr
+from stridemap.control.stride_lqr import StrideLqr
 
 
 @pytest.fixture(scope="module")
@@ -65,7 +65,7 @@ def test_a_conservative_gait_is_not_stabilisable_by_its_touchdown_angles():
 
 def test_vpp_dlqr_is_the_stride_lqr_with_the_thesis_weights():
     from stridemap import basin
-    C = basin.table_controller(2.25)
+    C = sm.studies.minitaur.table_controller(2.25)
     assert isinstance(C, StrideLqr) and isinstance(C, VppDlqr)
     G = StrideLqr(C.P, C.z_star, inputs=C.inputs, Q=C.Q, R=C.R)
     np.testing.assert_array_equal(G.K, C.K)

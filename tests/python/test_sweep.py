@@ -130,14 +130,14 @@ def test_gaits_equal_find_gait_and_warm_starts_agree_to_the_tolerance():
 
 def test_closed_loop_symmetric_policy_has_the_root_locus_radius():
     # (32)-(33) about the passive gait: the gait is the closed loop's fixed point, and the
-    # non-trivial radius equals sm.root_locus's at the same c (an independent path).
+    # non-trivial radius equals sm.studies.bounding.root_locus's at the same c (an independent path).
     grid = {"forward_speed": [1.2], "touchdown_anterior": [0.165], "touchdown_posterior": [0.26]}
     c = 0.3
     ds = sm.sweep.gaits(sm.models.Bounding, grid, policy=lambda g: sm.policies.SymmetricTouchdown(g, c),
                         chunks=1, progress=False, threads=1)
     assert int(ds.status.squeeze()) == 0
     g = sm.find_gait(sm.models.Bounding(), 1.2, (0.165, 0.26))
-    rl = sm.root_locus(g, [c], check=False)
+    rl = sm.studies.bounding.root_locus(g, [c], check=False)
     assert float(ds.spectral_radius.squeeze()) == pytest.approx(float(rl.spectral_radius[0]), abs=1e-7)
     np.testing.assert_allclose(ds.z.values.ravel(), g.z, atol=1e-9)
 
@@ -340,7 +340,7 @@ def expected_points(grid):
 
 
 def test_basin_sampling_chunked_equals_its_chunks_and_the_cluster(client):
-    C = sm.basin.table_controller(2.25)
+    C = sm.studies.minitaur.table_controller(2.25)
     S = np.eye(6) / 1e-4   # V = |dx|^2 / 1e-4: samples within 1e-2 of z* in norm... scaled below
     rho = 4.0
     local = sm.basin.sampling_estimate(C, S, rho, samples=24, chunks=8, seed=5, max_strides=40)

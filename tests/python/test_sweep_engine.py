@@ -14,7 +14,8 @@ import pytest
 
 import stridemap as sm
 import sweep_points
-from stridemap import _sweep_engine
+from stridemap._util import engine as _sweep_engine
+from stridemap._util import grid as _sweep_grid
 
 xr = pytest.importorskip("xarray")
 
@@ -134,11 +135,11 @@ def test_a_grid_too_large_is_refused_before_allocating_with_the_estimate(monkeyp
                                             "touchdown_posterior": [0.26]}, progress=False)
     # 10^9 points where the machine has 4 GiB: 16 bytes a point for status and message, 128
     # a chunk of 64 points (the default: a line of the last axis, at most 64)
-    monkeypatch.setattr(_sweep_engine, "memory_limit", lambda: 4 << 30)
+    monkeypatch.setattr(_sweep_grid, "memory_limit", lambda: 4 << 30)
     g9 = {"x": np.arange(1e3), "y": np.arange(1e3), "z": np.arange(1e3)}
     with pytest.raises(ValueError, match=r"1,000,000,000 points .* need about 16.8 GiB .* \(4 GiB\)"):
         sm.sweep.run(sweep_points.closed_form, g9, progress=False)
-    C = sm.basin.table_controller(2.25)
+    C = sm.studies.minitaur.table_controller(2.25)
     with pytest.raises(ValueError, match=r"samples: 2,147,483,647 points .* more than this machine's memory"):
         sm.basin.sampling_estimate(C, np.eye(6), 1.0, samples=2 ** 31 - 1, chunks=10)
 
@@ -146,7 +147,7 @@ def test_a_grid_too_large_is_refused_before_allocating_with_the_estimate(monkeyp
 def test_results_too_large_are_refused_when_the_first_chunk_shows_their_size(monkeypatch):
     # 100,000 points of 80 kB each (8 GB) on a machine of 1 GiB: refused after the first
     # chunk (64 points, 5 MB), never allocated
-    monkeypatch.setattr(_sweep_engine, "memory_limit", lambda: 1 << 30)
+    monkeypatch.setattr(_sweep_grid, "memory_limit", lambda: 1 << 30)
     grid = {"x": np.arange(1000.0), "y": np.arange(100.0)}
 
     def refuse():

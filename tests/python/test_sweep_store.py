@@ -24,7 +24,8 @@ import pytest
 import stridemap as sm
 import sweep_driver
 import sweep_points
-from stridemap import _sweep_store
+from stridemap._util import lock as _sweep_lock
+from stridemap._util import store as _sweep_store
 
 xr = pytest.importorskip("xarray")
 pytest.importorskip("zarr")
@@ -150,26 +151,26 @@ def test_second_writer_is_refused_while_the_first_runs_and_a_killed_writers_lock
 def test_lock_without_flock_uses_an_exclusive_file_with_owner_and_stale_detection(tmp_path, monkeypatch):
     # where fcntl is missing: O_EXCL lock file; a live owner on this host (this pid) or
     # an owner on another host is respected, a dead pid on this host is stale
-    monkeypatch.setattr(_sweep_store, "fcntl", None)
+    monkeypatch.setattr(_sweep_lock, "fcntl", None)
     store = str(tmp_path / "s.zarr")
-    lock = _sweep_store.WriterLock(store)
+    lock = _sweep_lock.WriterLock(store)
     lock.acquire()
     owner = json.loads(Path(lock.path).read_text())
     assert owner["pid"] == os.getpid()
     with pytest.raises(sm.sweep.StoreLockedError, match=f"pid {os.getpid()} on host"):
-        _sweep_store.WriterLock(store).acquire()
+        _sweep_lock.WriterLock(store).acquire()
     lock.release()
     assert not Path(lock.path).exists()
     dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
     pid = int(dead.stdout)   # the process has exited: its pid is (almost surely) free
-    Path(lock.path).write_text(json.dumps(dict(pid=pid, host=_sweep_store.socket.gethostname(), since="then")))
-    taker = _sweep_store.WriterLock(store)
+    Path(lock.path).write_text(json.dumps(dict(pid=pid, host=_sweep_lock.socket.gethostname(), since="then")))
+    taker = _sweep_lock.WriterLock(store)
     taker.acquire()
     assert taker.stale["pid"] == pid
     taker.release()
     Path(lock.path).write_text(json.dumps(dict(pid=pid, host="another-host", since="then")))
     with pytest.raises(sm.sweep.StoreLockedError, match="on host another-host"):
-        _sweep_store.WriterLock(store).acquire()
+        _sweep_lock.WriterLock(store).acquire()
 
 
 # --- 2. a fingerprint of what runs ---------------------------------------------------------------
@@ -232,7 +233,7 @@ def test_a_function_edited_between_runs_is_refused_and_a_comment_is_not(tmp_path
 
 
 def test_fingerprint_follows_code_closures_globals_and_defaults():
-    from stridemap._fingerprint import digest
+    from stridemap._util.fingerprint import digest
     k = 2.0
 
     def f(x, c=1.0):

@@ -12,7 +12,7 @@ import pytest
 
 import stridemap as sm
 from stridemap import _core, traits
-from stridemap.minitaur import thesis_tables
+from stridemap.studies.minitaur import thesis_tables
 from tests.reference import scipy_models as ref
 
 ACCURATE = dict(rtol=1e-12, atol=1e-12)

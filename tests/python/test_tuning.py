@@ -98,7 +98,7 @@ def test_tuned_gain_beats_every_gain_of_the_root_locus_grid(level_gait):
     # (to the map's rounding, 1e-9), and |det DP| = |c| (eq 34) holds at the tuned gain.
     g, P = level_gait
     f = sm.tuning.SpectralRadius(P, g.z, "c", trivial=(1.0, 1.0))
-    rl = sm.root_locus(g)
+    rl = sm.studies.bounding.root_locus(g)
     c_grid, rho_grid = rl.best()
     for algorithm, kw in (("LN_BOBYQA", {}), ("LD_MMA", dict(gradient=True))):
         obj = f.value_and_gradient if kw else f
@@ -218,7 +218,7 @@ def test_minimax_over_two_gaits_with_exact_spectral_radius_gradients(level_gait)
     P2 = sm.ReturnMap(m, sm.policies.SymmetricTouchdown(g2, c=0.5))
     f1 = sm.tuning.SpectralRadius(P, g.z, "c", trivial=(1.0, 1.0))
     f2 = sm.tuning.SpectralRadius(P2, g2.z, "c", trivial=(1.0, 1.0))
-    rl1, rl2 = sm.root_locus(g), sm.root_locus(g2)
+    rl1, rl2 = sm.studies.bounding.root_locus(g), sm.studies.bounding.root_locus(g2)
     grid = np.maximum(rl1.spectral_radius, rl2.spectral_radius)
     r = sm.tuning.minimax([f1, f2], [0.5], [(-0.99, 0.99)], xtol=1e-10)
     assert r.fun <= grid.min() + 1e-9

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import stridemap as sm
-from stridemap import pronk_scenarios as ps
+from stridemap.studies.pronking import scenarios as ps
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "examples"))
 import pronking_pitch_control as example  # noqa: E402

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import stridemap as sm
-from stridemap import closed_loop as cl
+from stridemap.studies.bounding import closed_loop as cl
 
 QUICK = os.environ.get("STRIDEMAP_QUICK") == "1"
 long = pytest.mark.skipif(QUICK, reason="long (6-20 s): runs without STRIDEMAP_QUICK=1")

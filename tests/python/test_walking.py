@@ -1,4 +1,4 @@
-"""sm.walking (seed 001, sections 4-6, 8.3 and Appendices B-D): each check compares with a
+"""sm.studies.walking (seed 001, sections 4-6, 8.3 and Appendices B-D): each check compares with a
 closed form, a seed number, an independent scipy computation or a finite difference."""
 import numpy as np
 import pytest
@@ -6,7 +6,7 @@ from scipy.optimize import minimize_scalar
 
 import stridemap as sm
 
-W = sm.walking
+W = sm.studies.walking
 #: Collie-2, seed section 5: U_limit (N m), J (kg m^2), l (m), T_max (s); section 4.3: 10 deg.
 U_LIMIT, J_SWING, LEG, T_MAX = 1.15, 0.0153, 0.3, 0.8
 XI_LIMIT = np.radians(10.0)

@@ -1,4 +1,4 @@
-"""Hostile numbers through sm.walking (same property and sandbox as test_robustness.py):
+"""Hostile numbers through sm.studies.walking (same property and sandbox as test_robustness.py):
 each call returns finite values that keep their contract, or raises ValueError/TypeError."""
 import numpy as np
 import pytest
@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 import stridemap as sm
 from test_robustness import NO_SHRINK, SPECIAL, arguments, check
 
-W = sm.walking
+W = sm.studies.walking
 #: Mostly working values (so that calls get past validation), sometimes hostile ones.
 _HOSTILE = [st.sampled_from(SPECIAL), st.floats(allow_nan=True, allow_infinity=True), st.sampled_from(["x", None])]
 number = st.integers(0, 12).flatmap(lambda i: st.floats(0.01, 3.0) if i < 10 else _HOSTILE[i - 10])
@@ -88,7 +88,7 @@ def test_pace_roll(sandbox, a, b, T, xi_limit):
     check(sandbox, call_roll, a, b, T, xi_limit, limit=30.0)
 
 
-# -- the other functions of sm.walking -----------------------------------------------------
+# -- the other functions of sm.studies.walking -----------------------------------------------------
 
 def call_swing(S, l, T, J, U, t):
     tr = W.swing_trajectory(S, l, T)
