@@ -387,4 +387,4 @@ def plot_family(family, ax=None, *, quantity="spectral_radius", title=None):
 
 
 #: seed 003's root locus plot moved to its study.
-__getattr__ = moved("stridemap.plotting", {"plot_root_locus": "stridemap.studies.bounding.plotting:plot_root_locus"})
+__getattr__ = moved("stridemap.plotting", {"plot_root_locus": "stridemap.studies.bounding:plot_root_locus"})

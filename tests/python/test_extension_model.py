@@ -21,7 +21,6 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import stridemap as sm
-from stridemap import _core
 from stridemap.maps.traits import ModelTraits, Seed, register
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -41,16 +40,6 @@ def _build():
                    check=True, capture_output=True)
 
 
-class FixedAngle:
-    """The hopper's passive policy: a constant touchdown angle (rad)."""
-
-    def __init__(self, angle):
-        self.angle = float(angle)
-
-    def build(self, model):
-        return _core.FixedControls(model, ["touchdown_angle"], [self.angle])
-
-
 @pytest.fixture(scope="module")
 def hopper():
     _build()
@@ -62,7 +51,7 @@ def hopper():
     # The traits: everything the generic layer needs, stated once.
     register(mod.Hopper, ModelTraits(
         default_section="apex", forward_speed="xd", gait_parameters=("touchdown_angle",),
-        policy=lambda td: FixedAngle(td[0]),
+        policy=lambda td: sm.policies.FixedTouchdown(angle=td[0]),   # its one slot: touchdown_angle
         # a fixed point of this library at rtol = atol = 1e-12 (max |P(z) - z| = 3e-12)
         seeds=(Seed(2.0, (0.25,), (0.5960831737209443, 2.0), (10.0, 4000.0, 4e5, 0.5, 9.81)),),
         trivial_eigenvalues=(1.0,), free_coordinates={"y": (0.45, 0.8)}))
@@ -96,7 +85,7 @@ def test_the_model_is_a_stridemap_model(hopper):
     h = hopper.Hopper()
     assert isinstance(h, sm.models.HybridSystem) and h.name == "Hopper"
     assert h.traits.default_section == "apex"
-    P = sm.ReturnMap(h, FixedAngle(0.25))  # the default section comes from the traits
+    P = sm.ReturnMap(h, sm.policies.FixedTouchdown(angle=0.25))  # the default section comes from the traits
     assert P.section_name == "apex" and P.coordinates == ["y", "xd"]
     with pytest.raises(ValueError, match="^mass"):
         hopper.Hopper(mass=-1.0)

@@ -207,3 +207,45 @@ def test_internal_module_references_resolve(module):
                 if not hasattr(target, node.attr):
                     missing.append(f"line {node.lineno}: {node.value.id}.{node.attr} ({target.__name__})")
     assert not missing, f"{module.__name__}: " + "; ".join(sorted(missing))
+
+
+#: Old path -> new path of the names that moved (docs/architecture.md, "Names that moved").
+MOVED = {
+    "minitaur": "studies.minitaur", "minitaur_tuning": "studies.minitaur.tuning", "pronking": "studies.pronking",
+    "pronk_scenarios": "studies.pronking.scenarios", "pronk_tuning": "studies.pronking.tuning",
+    "closed_loop": "studies.bounding.closed_loop", "determinant": "studies.bounding.determinant",
+    "factored": "studies.bounding.factored", "walking": "studies.walking", "FactoredMap": "studies.bounding.FactoredMap",
+    "RootLocus": "studies.bounding.RootLocus", "root_locus": "studies.bounding.root_locus",
+    "pronk_control": "policies.pronking", "return_map": "maps.return_map", "gait": "gaits.gait",
+    "gait_search": "gaits.search", "homotopy": "gaits.homotopy", "stride_lqr": "control.stride_lqr",
+    "basin.table_controller": "studies.minitaur.table_controller", "basin.APPENDIX_B": "studies.minitaur.APPENDIX_B",
+    "basin.transition_simulation": "studies.minitaur.transition_simulation",
+    "basin.touchdown_clearance": "studies.minitaur.touchdown_clearance",
+    "plotting.plot_root_locus": "studies.bounding.plot_root_locus",
+}
+
+
+@pytest.mark.parametrize("old", sorted(MOVED))
+def test_a_moved_name_warns_and_names_its_new_place(old):
+    new = MOVED[old]
+    with pytest.warns(DeprecationWarning, match=f"stridemap.{old} moved to stridemap.{new}"):
+        obj = resolve(old)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", DeprecationWarning)
+        assert obj is resolve(new)   # the new place itself never warns
+
+
+def test_an_unknown_name_is_an_attribute_error():
+    with pytest.raises(AttributeError, match="no attribute 'no_such_name'"):
+        sm.no_such_name
+    with pytest.raises(AttributeError, match="no attribute 'no_such_name'"):
+        sm.basin.no_such_name
+
+
+def test_the_generic_rooms_are_reached_without_warning():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", DeprecationWarning)
+        for path in ("ReturnMap", "find_gait", "tune", "basin.sos_estimate", "sweep.gaits", "traits.traits_of",
+                     "continuation.continue_family", "constrained.accelerations", "models.Minitaur",
+                     "policies.VirtualPivot", "tuning.BasinFraction"):
+            resolve(path)

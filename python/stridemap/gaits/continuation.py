@@ -38,7 +38,8 @@ import numpy as np
 from .. import _core
 from .._util import validate as check
 from . import arclength as _arclength
-from .gait import Gait, _describe, passive_map, remove_trivial
+from .gait import Gait, _describe, passive_map
+from ..maps.stability import remove_trivial
 from ..maps.traits import traits_of
 
 __all__ = ["Family", "continue_family", "nontrivial_eigenvalues", "stability_changes"]

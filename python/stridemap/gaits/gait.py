@@ -16,7 +16,7 @@ from .._util import validate as check
 from . import arclength as _arclength
 from .gait_class import format_class, gait_class
 from ..maps.return_map import ReturnMap
-from ..maps.stability import stability
+from ..maps.stability import remove_trivial, stability
 from ..maps.traits import traits_of
 
 __all__ = ["Gait", "fixed_point", "FixedPoint", "MultipleGaitsWarning"]
@@ -125,17 +125,6 @@ class Gait:
         others = "" if not self.alternatives else f", {self.alternatives} other gaits at this request"
         return (f"Gait({self.model.name}, xd={self.forward_speed:.4g} m/s, touchdown={tuple(round(a, 5) for a in self.touchdown)}, "
                 f"period={self.period:.4g} s, eigenvalues=[{ev}], class {format_class(self.gait_class)}{others})")
-
-
-def remove_trivial(eigenvalues, trivial):
-    """The eigenvalues left after removing, for each value in ``trivial``, the one
-    closest to it."""
-    w = list(np.asarray(eigenvalues, dtype=complex))
-    for t in trivial:
-        if not w:
-            break
-        w.pop(int(np.argmin([abs(x - t) for x in w])))
-    return np.array(w)
 
 
 def gait_parameter_values(P, z):

@@ -7,7 +7,28 @@ from .. import _core
 from .._util import validate as check
 from .traits import traits_of
 
-__all__ = ["stability", "dlqr", "Stability"]
+__all__ = ["stability", "dlqr", "Stability", "remove_trivial", "trivial_mask", "closed_loop_nontrivial"]
+
+
+def trivial_mask(eigenvalues, trivial):
+    """A boolean mask of ``eigenvalues``, False at the trivial ones: for each value in
+    ``trivial`` in turn, the eigenvalue closest to it among those not yet removed (the
+    first of equals). This is the one place the package removes structural eigenvalues
+    (a conserved energy's 1, a section's 0: ``model.traits.trivial``)."""
+    w = np.asarray(eigenvalues, dtype=complex)
+    keep = np.ones(len(w), bool)
+    for t in trivial:
+        if not keep.any():
+            break
+        keep[int(np.argmin(np.where(keep, np.abs(w - t), np.inf)))] = False
+    return keep
+
+
+def remove_trivial(eigenvalues, trivial):
+    """The eigenvalues left after removing, for each value in ``trivial``, the one
+    closest to it (:func:`trivial_mask`), in their order."""
+    w = np.asarray(eigenvalues, dtype=complex)
+    return w[trivial_mask(w, trivial)]
 
 
 @dataclass
@@ -17,6 +38,17 @@ class Stability:
     abs_determinant: float    #: |det A| (seed 003, eq. 17)
     nontrivial: np.ndarray = None       #: the eigenvalues without the trivial ones
     nontrivial_spectral_radius: float = float("nan")  #: their largest modulus
+
+
+def closed_loop_nontrivial(eigenvalues, trivial, tol=1e-6):
+    """The eigenvalues of a closed-loop stride map without its neutral directions: every
+    eigenvalue within ``tol`` of 1 (the energy level, and a family of gaits that the
+    controller leaves neutral, as the symmetric touchdown law of seed 003 does; an energy
+    controller leaves none), and for each other value of the passive map's ``trivial``
+    (a section's 0) the eigenvalue closest to it if it is within ``tol``."""
+    w = np.asarray(eigenvalues, dtype=complex)
+    keep = w[np.abs(w - 1.0) >= tol]
+    return remove_trivial(keep, [t for t in trivial if t != 1.0 and len(keep) and np.min(np.abs(keep - t)) < tol])
 
 
 def _matrix(name, A):
@@ -34,11 +66,7 @@ def stability(A, trivial=()):
         A = A.jacobian
     trivial = check.array("trivial", trivial, ndim=1) if len(trivial) else np.zeros(0)
     r = _core.analyze_stability(_matrix("A", A))
-    w = list(np.array(r.eigenvalues, dtype=complex))
-    for t in trivial:
-        if w:
-            w.pop(int(np.argmin([abs(x - t) for x in w])))
-    w = np.array(w)
+    w = remove_trivial(r.eigenvalues, trivial)
     return Stability(np.array(r.eigenvalues), r.spectral_radius, r.abs_determinant, w,
                      float(np.max(np.abs(w))) if len(w) else 0.0)
 

@@ -8,10 +8,11 @@ import numpy as np
 from .. import _core
 from .._util import engine
 from .._util import validate as check
-from ..gaits.gait import fixed_point, passive_map, remove_trivial
+from ..gaits.gait import fixed_point, passive_map
 from ..gaits.gait_class import accepted_classes, format_class
 from ..gaits.search import _find_gait, find_gait, find_gaits
 from ..maps.return_map import ReturnMap
+from ..maps.stability import closed_loop_nontrivial
 from ..maps.traits import traits_of
 from .common import CLASS_WIDTH, dataset, default_chunks, message_of, status_of
 
@@ -182,12 +183,7 @@ class _GaitKernel:
             _, A = P.jacobian(fp.z)
             w = np.linalg.eigvals(A)
             w = w[np.argsort(-np.abs(w), kind="stable")]
-            # the closed loop's neutral directions, its eigenvalues within 1e-6 of 1 (the
-            # energy level and the family of symmetric gaits under (32)-(33), none under an
-            # energy controller), and the section's eigenvalue 0 where the traits have one
-            keep = w[np.abs(w - 1.0) >= 1e-6]
-            keep = remove_trivial(keep, [t for t in tr.trivial(P.section_name)
-                                         if t != 1.0 and len(keep) and np.min(np.abs(keep - t)) < 1e-6])
+            keep = closed_loop_nontrivial(w, tr.trivial(P.section_name))
             row.update(z=np.array(fp.z), eigenvalues=w.astype(complex),
                        spectral_radius=np.float64(np.max(np.abs(keep)) if len(keep) else 0.0),
                        period=np.float64(P.evaluate(fp.z).period), energy=np.float64(P.energy(fp.z)))

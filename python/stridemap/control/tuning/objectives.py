@@ -5,6 +5,7 @@ import numpy as np
 from ..._util import validate as check
 from ...gaits.gait import fixed_point
 from ...maps.return_map import ReturnMap
+from ...maps.stability import trivial_mask
 from .values import TRIAL_FAILURES, real
 
 __all__ = ["SpectralRadius", "worst_case"]
@@ -90,11 +91,7 @@ class SpectralRadius:
 
     def _nontrivial(self, A):
         w, V = np.linalg.eig(A)
-        keep = np.ones(len(w), bool)
-        for t in self.trivial:
-            d = np.where(keep, np.abs(w - t), np.inf)
-            keep[int(np.argmin(d))] = False
-        return w, V, keep
+        return w, V, trivial_mask(w, self.trivial)
 
     def eigenvalues(self, x):
         """The non-trivial closed-loop eigenvalues at x, by decreasing modulus."""
