@@ -51,7 +51,10 @@ def scan(root):
         for node in ast.walk(tree):
             if not isinstance(node, (ast.Import, ast.ImportFrom)):
                 continue
-            for name in resolve(mod, is_pkg, node):
+            names = resolve(mod, is_pkg, node)
+            if isinstance(node, ast.ImportFrom) and all(n in modules for n in names[1:]) and len(names) > 1:
+                names = names[1:]   # `from package import module`: the modules, not the package
+            for name in names:
                 # the longest known module the name refers to
                 parts = name.split(".")
                 while parts and ".".join(parts) not in modules:
@@ -103,8 +106,10 @@ def cycles(edges):
 
 
 def floors(edges, ignore_init=True):
-    """Longest chain of imports below each module, package __init__ files left out (they
-    re-export and so sit on top)."""
+    """Longest chain of imports below each module (package ``__init__`` files, which
+    re-export, count as no floor of their own). The root package is left out as a
+    target: ``from .. import _core`` reads as an import of it (the C++ extension has no
+    source here), and it only re-exports, on top of everything."""
     memo = {}
 
     def depth(v, seen):
@@ -114,10 +119,11 @@ def floors(edges, ignore_init=True):
             return 0
         seen = seen | {v}
         below = [w for w in edges.get(v, ()) if not (ignore_init and is_init(w))]
-        memo[v] = 1 + max((depth(w, seen) for w in below), default=0)
+        # a package's __init__ re-exports: it adds no floor of its own
+        memo[v] = (0 if v in inits else 1) + max((depth(w, seen) for w in below), default=0)
         return memo[v]
 
-    is_init = lambda m: m in inits
+    is_init = lambda m: m == PKG
     return {v: depth(v, frozenset()) for v in edges}
 
 
@@ -136,7 +142,7 @@ if __name__ == "__main__":
     print(f"function-level imports of stridemap modules: {len(lazy)}")
     for m, line, t in lazy:
         print(f"  {m}:{line} -> {t}")
-    cyc = cycles({m: {w for w in d if w not in inits} for m, d in edges.items()})
-    print(f"cycles (package __init__ left out): {len(cyc)}")
+    cyc = cycles({m: {w for w in d if w != PKG} for m, d in edges.items()})
+    print(f"cycles (the root package left out): {len(cyc)}")
     for c in cyc:
         print("  " + " <-> ".join(c))
