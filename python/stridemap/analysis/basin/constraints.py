@@ -5,6 +5,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..._util import validate as check
+from ..._util.quadratic import quadratic_form
 from .taylor import positive_per_coordinate
 
 __all__ = ["QuadraticConstraint", "quadratic_constraint"]
@@ -27,7 +28,7 @@ class QuadraticConstraint:
 
     def __call__(self, dx):
         dx = np.asarray(dx, float)
-        return (self.g0 + dx @ self.grad + 0.5 * np.einsum("...i,ij,...j->...", dx, self.hess, dx)
+        return (self.g0 + dx @ self.grad + 0.5 * quadratic_form(dx, self.hess)
                 - self.margin)
 
 

@@ -8,6 +8,7 @@ import numpy as np
 
 from ..._util import engine as _sweep_engine
 from ..._util import validate as check
+from ..._util.quadratic import quadratic_form
 from ..._util.progress import progress as progress_bar
 from ...maps.closed_loop import as_closed_loop
 
@@ -51,7 +52,7 @@ class SamplingEstimate:
 
     def V(self, dx):
         dx = np.asarray(dx, float)
-        return np.einsum("...i,ij,...j->...", dx, self.S, dx)
+        return quadratic_form(dx, self.S)
 
 
 def iterate(closed_loop, Z0, *, S=None, tol=1e-4, max_strides=300, threads=None, progress=False):
@@ -66,7 +67,7 @@ def iterate(closed_loop, Z0, *, S=None, tol=1e-4, max_strides=300, threads=None,
     S = np.eye(F.dim) if S is None else check.array("S", S, (F.dim, F.dim))
     tol = check.positive("tol", tol)
     max_strides = check.count("max_strides", max_strides, minimum=0)
-    V = lambda z: np.einsum("...i,ij,...j->...", z - F.z_star, S, z - F.z_star)
+    V = lambda z: quadratic_form(z - F.z_star, S)
     v0 = V(Z)
     converged = v0 == 0.0
     status = np.zeros(N, int)
@@ -120,7 +121,7 @@ def sampling_estimate(closed_loop, S, rho_max, *, samples=200, distribution="lev
     dx0 = sample_ellipsoid(S, rho_max, samples, seed, distribution=distribution)
     conv, status, strides, _ = iterate(F, F.z_star + dx0, S=S, tol=tol, max_strides=max_strides,
                                        threads=threads, progress=progress)
-    v = np.einsum("...i,ij,...j->...", dx0, S, dx0)
+    v = quadratic_form(dx0, S)
     rho = float(np.min(v[~conv])) if np.any(~conv) else float(np.max(v))
     return SamplingEstimate(dx0=dx0, converged=conv, status=status, strides=strides, S=S, rho=rho,
                             rho_sampled=float(np.max(v)))
@@ -171,7 +172,7 @@ def _chunked_sampling(F, S, rho_max, *, samples, distribution, tol, max_strides,
         parts=parts, desc="basin samples", what="sampling_estimate", declared=declared,
         layout=dict(attrs=dict(chunks=chunks, sweep=_sweep_engine.describe("basin", grid, chunks))))
     dx0, conv = data["dx0"], data["converged"]
-    v = np.einsum("...i,ij,...j->...", dx0, S, dx0)
+    v = quadratic_form(dx0, S)
     rho = float(np.min(v[~conv])) if np.any(~conv) else float(np.max(v))
     return SamplingEstimate(dx0=dx0, converged=conv, status=data["stride_status"], strides=data["strides"],
                             S=S, rho=rho, rho_sampled=float(np.max(v)))

@@ -15,6 +15,7 @@ import numpy as np
 
 from ... import _core
 from ..._util import validate as check
+from ..._util.quadratic import quadratic_form
 from ..._util.progress import progress as progress_bar
 from .constraints import QuadraticConstraint
 from .sampling import sample_ellipsoid
@@ -123,7 +124,7 @@ class SosEstimate:
 
     def V(self, dx):
         dx = np.asarray(dx, float)
-        return np.einsum("...i,ij,...j->...", dx, self.S, dx)
+        return quadratic_form(dx, self.S)
 
     def contains(self, z):
         """Whether the states z (rows) lie in the estimate (z, not dx)."""
@@ -247,7 +248,7 @@ def _taylor_upper_bound(taylor, S, eps, rng, samples=20000):
         d = rng.standard_normal((samples // 25, n))
         d /= np.linalg.norm(d, axis=1, keepdims=True)
         dx = math.sqrt(r) * d @ L.T                          # V(dx) = r
-        viol = (np.einsum("...i,ij,...j->...", taylor(dx), S, taylor(dx)) - r
+        viol = (quadratic_form(taylor(dx), S) - r
                 + eps * np.sum(dx * dx, axis=1)) > 0
         if np.any(viol):
             best = min(best, r)
@@ -262,9 +263,9 @@ def _sampled_level(taylor, S, rho, eps, constraints, rng, samples=4000):
     linear model over a huge set), the certificate can cover points that violate the
     decrease, which this check finds."""
     dx = np.vstack([sample_ellipsoid(S, rho, samples // 2, rng, distribution=d) for d in ("volume", "level")])
-    v = np.einsum("...i,ij,...j->...", dx, S, dx)
+    v = quadratic_form(dx, S)
     fx = taylor(dx)
-    bad = (np.einsum("...i,ij,...j->...", fx, S, fx) - v + eps * np.sum(dx * dx, axis=1)) > 0
+    bad = (quadratic_form(fx, S) - v + eps * np.sum(dx * dx, axis=1)) > 0
     for c in constraints:
         bad |= c(dx) < 0
     return float(min(rho, np.min(v[bad]) * (1 - 1e-9))) if np.any(bad) else float(rho)

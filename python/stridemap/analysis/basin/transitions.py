@@ -3,6 +3,7 @@ picture."""
 import numpy as np
 
 from ..._util import validate as check
+from ..._util.quadratic import quadratic_form
 
 __all__ = ["transition_matrix", "plot_transition_matrix"]
 
@@ -23,7 +24,7 @@ def transition_matrix(z_stars, estimates):
         Sj = check.array(f"estimates[{j}].S", Sj, (n, n))
         rj = check.number(f"estimates[{j}].rho", rj, finite=False)   # -inf: an empty estimate
         d = Z - zj
-        T[:, j] = np.einsum("...i,ij,...j->...", d, Sj, d) <= rj
+        T[:, j] = quadratic_form(d, Sj) <= rj
     return T
 
 
