@@ -281,7 +281,7 @@ CHECKS = {
     "r = sm.tune(rho, x0=[0.5], bounds=[(-0.99, 0.99)])": tuning,
     "print(sm.models.Pronking.design_inertia(14000, 13, 20, 0.25))": seed000,
     "pol = sm.policies.VirtualPivot(": minitaur,
-    "T, g, est = sm.studies.minitaur.minitaur_estimate(C)": basins,
+    "T, g, est = minitaur.minitaur_estimate(C)": basins,
     "print(W.max_stride(1.15, 0.0153, 0.3, 0.8))": walking,
     "atlas = sm.sweep.gaits(sm.models.Bounding, grid, chunks=3, store=store, progress=False)": sweeps,
 }
