@@ -18,6 +18,7 @@ import pytest
 
 import stridemap as sm
 import sweep_points
+from stridemap._util import engine as sweep_engine
 
 xr = pytest.importorskip("xarray")
 distributed = pytest.importorskip("dask.distributed")
@@ -148,8 +149,7 @@ def test_a_cluster_left_without_workers_fails_the_chunks_left_and_does_not_hang(
     # scheduler holding the chunks forever. The sweep fails the
     # chunks left once the cluster has had no worker for NO_WORKER_TIMEOUT, and a later run
     # on a live cluster completes the store.
-    from stridemap import _sweep_engine
-    monkeypatch.setattr(_sweep_engine, "NO_WORKER_TIMEOUT", 3.0)
+    monkeypatch.setattr(sweep_engine, "NO_WORKER_TIMEOUT", 3.0)
     client = cluster(STRIDEMAP_SWEEP_SLEEP="0.1")
     counter = cluster.counter
     counter.write_text("")
