@@ -1,10 +1,17 @@
-# The pybind11 extension stridemap._core: thin bindings over stridemap_core,
-# one source file per area of the core.
+# The pybind11 extension stridemap._core: thin bindings over stridemap_core, in a tree
+# that mirrors cpp/include/stridemap/ (core, hybrid, analysis, control, models, dynamics),
+# one init_X() per area, each called once by src/module.cpp.
 find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
 find_package(pybind11 CONFIG REQUIRED)
 pybind11_add_module(_core MODULE
-  src/module.cpp src/errors.cpp src/hybrid.cpp src/analysis.cpp src/models.cpp src/control.cpp
-  src/minitaur.cpp src/pronking.cpp src/constrained.cpp src/interrupt.cpp)
+  src/module.cpp
+  src/core/errors.cpp src/core/interrupt.cpp
+  src/hybrid/hybrid_system.cpp
+  src/models/slip_bounding.cpp src/models/minitaur.cpp src/models/pronking.cpp
+  src/control/controllers.cpp
+  src/analysis/analysis.cpp
+  src/dynamics/constrained_dynamics.cpp)
+target_include_directories(_core PRIVATE src)
 target_link_libraries(_core PRIVATE stridemap_core)
 if(STRIDEMAP_STATIC_CXX_RUNTIME)
   # --exclude-libs: the copies of libstdc++ and libgcc are not exported, so that _core's calls

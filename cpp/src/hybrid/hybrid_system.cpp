@@ -60,13 +60,16 @@ void HybridSystem::energy_gradient(int, const CRef&, const CRef&, VRef ex, VRef 
   ep.setConstant(std::numeric_limits<double>::quiet_NaN());
 }
 
-void HybridSystem::set_parameters(std::vector<std::string> names, Vec values) {
+void HybridSystem::set_parameters(std::vector<std::string> names, Vec values, std::vector<std::string> units) {
   if (static_cast<Eigen::Index>(names.size()) != values.size())
     throw std::logic_error("set_parameters: size mismatch");
+  if (units.empty()) units.assign(names.size(), "");
+  if (units.size() != names.size()) throw std::logic_error("set_parameters: units size mismatch");
   for (std::size_t i = 0; i < names.size(); ++i)
     if (!std::isfinite(values[static_cast<Eigen::Index>(i)]))
       throw InvalidArgument(names[i], "must be finite");
   parameter_names_ = std::move(names);
+  parameter_units_ = std::move(units);
   parameters_ = std::move(values);
 }
 

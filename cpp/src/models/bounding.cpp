@@ -449,7 +449,7 @@ class ApexSection final : public Section {
 
 Bounding::Bounding(const Parameters& q) {
   set_states({"x", "y", "theta", "xd", "yd", "thetad"});
-  set_parameters(Parameters::names(), q.to_vector());
+  set_parameters(Parameters::names(), q.to_vector(), Parameters::units());
   Vec d = Vec::Zero(8);
   set_internal({"touchdown_anterior", "touchdown_posterior", "torque_anterior", "torque_posterior",
                 "toe_anterior", "toe_posterior", "had_anterior", "had_posterior"},

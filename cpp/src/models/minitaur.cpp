@@ -398,7 +398,7 @@ Minitaur::Minitaur(const Parameters& q, const FiveBarLeg& leg, const Terrain& te
     : leg_(leg), terrain_(terrain) {
   leg_.validate();
   set_states({"x", "y", "theta", "xd", "yd", "thetad"});
-  set_parameters(Parameters::names(), q.to_vector());
+  set_parameters(Parameters::names(), q.to_vector(), Parameters::units());
   // Internal slots default to the passive gait (4.1).
   Vec d(14);
   d << 2300.0, 2300.0, 0.2, 0.2, 1.8294, 1.5632, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0;

@@ -252,7 +252,7 @@ T energy_t(int phase, const CRefT<T>& x, const CRefT<T>& p, bool seed_mass_form)
 Pronking::Pronking(const Parameters& q, bool seed_mass_form) : seed_mass_form_(seed_mass_form) {
   set_states({"x", "y", "theta", "xd", "yd", "thetad", "clock_back", "clock_front"});
   static_assert(Parameters::kFields.size() == kNumPhysical, "one field per physical parameter");
-  set_parameters(Parameters::names(), q.to_vector());
+  set_parameters(Parameters::names(), q.to_vector(), Parameters::units());
   set_internal({"touchdown_back", "touchdown_front", "torque_back", "torque_front", "toe_back",
                 "toe_front", "had_back", "had_front", "swing_angle_back", "swing_angle_front",
                 "swing_rate_back", "swing_rate_front"},

@@ -141,7 +141,7 @@ Slip::Slip(double mass, double stiffness, double leg_length, double gravity) {
   set_states({"x", "y", "xd", "yd"});
   Vec v(4);
   v << mass, stiffness, leg_length, gravity;
-  set_parameters({"mass", "stiffness", "leg_length", "gravity"}, v);
+  set_parameters({"mass", "stiffness", "leg_length", "gravity"}, v, {"kg", "N/m", "m", "m/s^2"});
   Vec d(3);
   d << 0.0, 0.0, 0.0;
   set_internal({"touchdown_angle", "toe_x", "had_stance"}, d);

@@ -236,6 +236,10 @@ class HybridSystem:
         ...
     def internal_index(self, name: str) -> int:
         ...
+    def parameter_units(self) -> dict:
+        """
+        The SI unit of each physical parameter, {name: unit} in the order of parameter_names ('' where the model gives none).
+        """
     def phase_index(self, name: str) -> int:
         ...
     def section(self, name: str | None = None) -> Section:
@@ -272,7 +276,7 @@ class HybridSystem:
     @property
     def traits(self):
         """
-        The model's :class:`~stridemap.traits.ModelTraits` (``TypeError`` if it has none).
+        The model's :class:`~stridemap.maps.traits.ModelTraits` (``TypeError`` if it has none).
         """
 class EventRecord:
     """

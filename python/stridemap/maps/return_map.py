@@ -275,5 +275,5 @@ class ReturnMap:
                           events=events, z=zs)
 
 
-# The direct bindings of ReturnMap.__call__ and ReturnMap.jacobian (python/src/analysis.cpp).
+# The direct bindings of ReturnMap.__call__ and ReturnMap.jacobian (python/src/analysis/analysis.cpp).
 _core._bind_return_map_calls(ReturnMap)

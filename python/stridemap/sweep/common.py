@@ -26,14 +26,14 @@ STATUS = dict(_STATUS)
 #: Width of the gait-class strings of :func:`gaits` (a class is its phase names joined).
 CLASS_WIDTH = 256
 
-#: Units of the quantities a sweep knows by name (``attrs["units"]`` of its variables).
+#: Units of the quantities a sweep knows by name (``attrs["units"]`` of its variables): the
+#: gait request, the leg angles of the built-in models' policies and the gait's own results.
+#: A model's physical parameters carry their units themselves (``model.parameter_units()``,
+#: declared with the parameters in C++): :func:`stridemap.sweep.gaits` adds them.
 UNITS = dict(
     forward_speed="m/s", touchdown="rad", touchdown_angle="rad", touchdown_anterior="rad",
     touchdown_posterior="rad", touchdown_back="rad", touchdown_front="rad", theta_td_p="rad",
-    theta_td_a="rad", mass="kg", body_mass="kg", leg_mass="kg", inertia="kg m^2", body_inertia="kg m^2",
-    leg_inertia="kg m^2", stiffness="N/m", damping="N s/m", leg_length="m", hip_to_com="m",
-    hip_spacing="m", half_hip_spacing="m", leg_com="m", start_x="m", gravity="m/s^2",
-    positioning_time="s", period="s", energy="J", spectral_radius="1", eigenvalues="1",
+    theta_td_a="rad", period="s", energy="J", spectral_radius="1", eigenvalues="1",
     rho="1", rho_sampled="1")
 
 

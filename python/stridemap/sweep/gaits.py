@@ -342,7 +342,8 @@ def gaits(model, grid, *, policy=None, section=None, store=None, client=None, ch
                   attrs=dict(model=cls.__name__, section=section, chunks=chunks,
                              sweep=engine.describe("gaits", grid, chunks), policy=_describe_policy(policy),
                              spectral_radius="of the non-trivial eigenvalues", branches=branches),
-                  rename=alias)
+                  rename=alias,
+                  units={name: unit for name, unit in m0.parameter_units().items() if unit})
     parts = {"model": cls.__module__ + "." + cls.__qualname__, "model parameters": base, "policy": policy,
              "section": section, "extra": extra, "solver options": sorted(options.items()),
              "phases": repr(phases), "branches": (branches, max_branches, search_every)}

@@ -144,7 +144,8 @@ Hopper::Hopper(double mass, double stiffness, double hardening, double leg_lengt
   set_states({"x", "y", "xd", "yd"});
   Vec v(5);
   v << mass, stiffness, hardening, leg_length, gravity;
-  set_parameters({"mass", "stiffness", "hardening", "leg_length", "gravity"}, v);
+  set_parameters({"mass", "stiffness", "hardening", "leg_length", "gravity"}, v,
+                 {"kg", "N/m", "N/m^3", "m", "m/s^2"});
   set_internal({"touchdown_angle", "toe_x", "had_stance"}, Vec::Zero(3));
   check_parameters(parameters());
   touchdown_ = add_guard(std::make_unique<Touchdown>());

@@ -37,6 +37,9 @@ class HybridSystem {
   int num_p() const { return num_parameters() + num_internal(); }
   const std::vector<std::string>& state_names() const { return state_names_; }
   const std::vector<std::string>& parameter_names() const { return parameter_names_; }
+  /// The SI unit of each parameter, in the order of parameter_names() ("" where the
+  /// model gives none).
+  const std::vector<std::string>& parameter_units() const { return parameter_units_; }
   const std::vector<std::string>& internal_names() const { return internal_names_; }
   /// Physical parameter values of this model instance.
   const Vec& parameters() const { return parameters_; }
@@ -81,7 +84,9 @@ class HybridSystem {
   void set_states(std::vector<std::string> names) { state_names_ = std::move(names); }
   /// Declares the physical parameters; throws InvalidArgument naming the first
   /// non-finite value.
-  void set_parameters(std::vector<std::string> names, Vec values);
+  /// Declares the physical parameters: names, values and SI units (one per name, e.g.
+  /// "N/m"; empty: none given, each unit "").
+  void set_parameters(std::vector<std::string> names, Vec values, std::vector<std::string> units = {});
   void set_internal(std::vector<std::string> names, Vec defaults);
   int add_phase(std::unique_ptr<Phase> phase);
   int add_guard(std::unique_ptr<Guard> guard);
@@ -93,7 +98,7 @@ class HybridSystem {
 
  private:
   std::vector<std::string> state_names_;
-  std::vector<std::string> parameter_names_;
+  std::vector<std::string> parameter_names_, parameter_units_;
   std::vector<std::string> internal_names_;
   Vec parameters_;
   Vec internal_defaults_;

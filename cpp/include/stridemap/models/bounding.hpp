@@ -59,17 +59,18 @@ struct BoundingParameters {
          stiffness = 7040.0, gravity = 9.81;
   /// The fields in the order of the model's parameter vector (parameter_struct.hpp).
   static constexpr std::array<Field<BoundingParameters>, 6> kFields{
-      {{"mass", &BoundingParameters::mass},
-       {"inertia", &BoundingParameters::inertia},
-       {"hip_to_com", &BoundingParameters::hip_to_com},
-       {"leg_length", &BoundingParameters::leg_length},
-       {"stiffness", &BoundingParameters::stiffness},
-       {"gravity", &BoundingParameters::gravity}}};
+      {{"mass", &BoundingParameters::mass, "kg"},
+       {"inertia", &BoundingParameters::inertia, "kg m^2"},
+       {"hip_to_com", &BoundingParameters::hip_to_com, "m"},
+       {"leg_length", &BoundingParameters::leg_length, "m"},
+       {"stiffness", &BoundingParameters::stiffness, "N/m"},
+       {"gravity", &BoundingParameters::gravity, "m/s^2"}}};
   Vec to_vector() const { return parameters_to_vector(*this); }
   static BoundingParameters from_vector(const CRef& v) {
     return parameters_from_vector<BoundingParameters>(v, "parameters");
   }
   static std::vector<std::string> names() { return parameter_field_names<BoundingParameters>(); }
+  static std::vector<std::string> units() { return parameter_field_units<BoundingParameters>(); }
 };
 
 class Bounding final : public HybridSystem {

@@ -82,16 +82,17 @@ struct MinitaurParameters {
   }
   /// The fields in the order of the model's parameter vector (parameter_struct.hpp).
   static constexpr std::array<Field<MinitaurParameters>, 5> kFields{
-      {{"mass", &MinitaurParameters::mass},
-       {"inertia", &MinitaurParameters::inertia},
-       {"hip_spacing", &MinitaurParameters::hip_spacing},
-       {"gravity", &MinitaurParameters::gravity},
-       {"start_x", &MinitaurParameters::start_x}}};
+      {{"mass", &MinitaurParameters::mass, "kg"},
+       {"inertia", &MinitaurParameters::inertia, "kg m^2"},
+       {"hip_spacing", &MinitaurParameters::hip_spacing, "m"},
+       {"gravity", &MinitaurParameters::gravity, "m/s^2"},
+       {"start_x", &MinitaurParameters::start_x, "m"}}};
   Vec to_vector() const { return parameters_to_vector(*this); }
   static MinitaurParameters from_vector(const CRef& v) {
     return parameters_from_vector<MinitaurParameters>(v, "parameters");
   }
   static std::vector<std::string> names() { return parameter_field_names<MinitaurParameters>(); }
+  static std::vector<std::string> units() { return parameter_field_units<MinitaurParameters>(); }
 };
 
 /// Everything measured at one instant of a stance (per-stride diagnostics).

@@ -15,11 +15,13 @@
 
 namespace stridemap {
 
-/// One field of a parameter struct: its name and its member.
+/// One field of a parameter struct: its name, its member and its SI unit (as the
+/// model reports it, HybridSystem::parameter_units()).
 template <class P>
 struct Field {
   const char* name;
   double P::*member;
+  const char* unit;
 };
 
 /// The fields' values in table order.
@@ -48,6 +50,14 @@ std::vector<std::string> parameter_field_names() {
   std::vector<std::string> names;
   for (const auto& f : P::kFields) names.emplace_back(f.name);
   return names;
+}
+
+/// The fields' units in table order.
+template <class P>
+std::vector<std::string> parameter_field_units() {
+  std::vector<std::string> units;
+  for (const auto& f : P::kFields) units.emplace_back(f.unit);
+  return units;
 }
 
 }  // namespace stridemap

@@ -85,22 +85,23 @@ struct PronkingParameters {
          positioning_time = 0.05;
   /// The fields in the order of the model's parameter vector (parameter_struct.hpp).
   static constexpr std::array<Field<PronkingParameters>, 11> kFields{
-      {{"body_mass", &PronkingParameters::body_mass},
-       {"body_inertia", &PronkingParameters::body_inertia},
-       {"half_hip_spacing", &PronkingParameters::half_hip_spacing},
-       {"leg_length", &PronkingParameters::leg_length},
-       {"stiffness", &PronkingParameters::stiffness},
-       {"damping", &PronkingParameters::damping},
-       {"leg_mass", &PronkingParameters::leg_mass},
-       {"leg_inertia", &PronkingParameters::leg_inertia},
-       {"leg_com", &PronkingParameters::leg_com},
-       {"gravity", &PronkingParameters::gravity},
-       {"positioning_time", &PronkingParameters::positioning_time}}};
+      {{"body_mass", &PronkingParameters::body_mass, "kg"},
+       {"body_inertia", &PronkingParameters::body_inertia, "kg m^2"},
+       {"half_hip_spacing", &PronkingParameters::half_hip_spacing, "m"},
+       {"leg_length", &PronkingParameters::leg_length, "m"},
+       {"stiffness", &PronkingParameters::stiffness, "N/m"},
+       {"damping", &PronkingParameters::damping, "N s/m"},
+       {"leg_mass", &PronkingParameters::leg_mass, "kg"},
+       {"leg_inertia", &PronkingParameters::leg_inertia, "kg m^2"},
+       {"leg_com", &PronkingParameters::leg_com, "m"},
+       {"gravity", &PronkingParameters::gravity, "m/s^2"},
+       {"positioning_time", &PronkingParameters::positioning_time, "s"}}};
   Vec to_vector() const { return parameters_to_vector(*this); }
   static PronkingParameters from_vector(const CRef& v) {
     return parameters_from_vector<PronkingParameters>(v, "parameters");
   }
   static std::vector<std::string> names() { return parameter_field_names<PronkingParameters>(); }
+  static std::vector<std::string> units() { return parameter_field_units<PronkingParameters>(); }
 };
 
 class Pronking final : public HybridSystem {

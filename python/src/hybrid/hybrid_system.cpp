@@ -2,7 +2,7 @@
 #include <optional>
 
 #include "bindings.hpp"
-#include "interrupt.hpp"
+#include "core/interrupt.hpp"
 #include "stridemap/hybrid/hybrid_system.hpp"
 #include "stridemap/hybrid/section.hpp"
 
@@ -56,6 +56,16 @@ void init_hybrid(py::module_& m) {
       .def("section_names", &HybridSystem::section_names, "The names of the sections the model declares.")
       .def_property_readonly("state_names", &HybridSystem::state_names)
       .def_property_readonly("parameter_names", &HybridSystem::parameter_names)
+      .def(
+          "parameter_units",
+          [](const HybridSystem& s) {
+            py::dict d;
+            for (std::size_t i = 0; i < s.parameter_names().size(); ++i)
+              d[py::str(s.parameter_names()[i])] = s.parameter_units()[i];
+            return d;
+          },
+          "The SI unit of each physical parameter, {name: unit} in the order of parameter_names "
+          "('' where the model gives none).")
       .def_property_readonly("internal_names", &HybridSystem::internal_names)
       .def_property_readonly("parameter_values", &HybridSystem::parameters)
       .def_property_readonly("phase_names",

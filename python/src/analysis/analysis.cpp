@@ -7,7 +7,7 @@
 #include <pybind11/numpy.h>
 
 #include "bindings.hpp"
-#include "interrupt.hpp"
+#include "core/interrupt.hpp"
 #include "stridemap/analysis/batch.hpp"
 #include "stridemap/analysis/dlqr.hpp"
 #include "stridemap/analysis/fixed_point.hpp"
