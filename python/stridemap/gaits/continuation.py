@@ -44,10 +44,11 @@ from ..maps.traits import traits_of
 
 __all__ = ["Family", "continue_family", "nontrivial_eigenvalues", "stability_changes"]
 
-def nontrivial_eigenvalues(eigenvalues, trivial=(1.0, 0.0)):
+def nontrivial_eigenvalues(eigenvalues, trivial):
     """The eigenvalues left after removing, for each value in ``trivial``, the one
-    closest to it (for a passive bounding gait: 1 from energy, 0 from the section;
-    every model's are ``model.traits.trivial_eigenvalues``)."""
+    closest to it (a model's are in its traits, ``trivial_eigenvalues[section]``; for a
+    passive bounding gait at anterior touchdown: 1 from energy, 0 from the section).
+    No default: which eigenvalues are trivial depends on the model and the section."""
     return remove_trivial(eigenvalues, trivial)
 
 
