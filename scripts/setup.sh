@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
 # Installs everything stridemap needs on a fresh Debian 12 machine (run as root):
-# the system libraries from Debian's packages, then a virtual environment .venv
-# with stridemap and its test dependencies from PyPI.
+# the system libraries from Debian's packages; the binary wheel (scripts/build_wheel.sh:
+# SUNDIALS, NLopt and the C++ runtime inside it, as `pip install stridemap-*.whl` gives
+# users); then a virtual environment .venv with that wheel and the test dependencies
+# from PyPI. Every test and the demo run against the wheel a user installs, and the
+# packaging test (tests/packaging) reuses it instead of compiling again.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -17,5 +20,8 @@ if [ ! -x .venv/bin/python ]; then
   python3 -m venv .venv
 fi
 .venv/bin/python -m pip install -q --upgrade pip
-.venv/bin/python -m pip install -q ".[test]"
+bash scripts/build_wheel.sh
+wheel=$(ls dist/stridemap-*.whl)
+.venv/bin/python -m pip install -q --force-reinstall --no-deps "$wheel"
+.venv/bin/python -m pip install -q "${wheel}[test]"
 echo "stridemap installed in .venv"

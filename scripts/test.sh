@@ -2,8 +2,9 @@
 # Runs every test: the gtest suite through ctest (optimised, then again under
 # AddressSanitizer and UBSan), the Python tests (pytest, hypothesis), the independent
 # scipy reference, the examples and the notebooks in quick mode (nbmake), after the
-# import-linter contracts of the Python package's rooms (lint-imports). Expects
-# scripts/setup.sh to have run.
+# import-linter contracts of the Python package's rooms (lint-imports), then the binary
+# wheel in a fresh venv. Expects scripts/setup.sh to have run (it builds and installs the
+# wheel that every Python test here runs against).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -16,7 +17,7 @@ stage_start=0
 cmake -S . -B build-ci -DSTRIDEMAP_BUILD_PYTHON=OFF -DSTRIDEMAP_BUILD_TESTS=ON \
   -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build build-ci -j"$(nproc)"
-ctest --test-dir build-ci --output-on-failure
+ctest --test-dir build-ci --output-on-failure -j"$(nproc)"
 stage "gtest (build and run)"
 
 # The same gtest suite under AddressSanitizer and UBSan (a second build directory;
@@ -27,7 +28,7 @@ cmake -S . -B build-asan -DSTRIDEMAP_SANITIZE=ON -DSTRIDEMAP_BUILD_PYTHON=OFF -D
   -DCMAKE_BUILD_TYPE=Sanitize -DCMAKE_CXX_FLAGS=-O1 >/dev/null
 cmake --build build-asan -j"$(nproc)"
 ASAN_OPTIONS=detect_leaks=1:halt_on_error=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-  ctest --test-dir build-asan --output-on-failure
+  ctest --test-dir build-asan --output-on-failure -j"$(nproc)"
 stage "gtest under ASan + UBSan (build and run)"
 
 # The Python package's rooms import only downward and the studies never each other
@@ -38,5 +39,11 @@ export STRIDEMAP_QUICK=1 MPLBACKEND=Agg
 .venv/bin/python -m pytest tests/python tests/reference tests/notebooks tests/stubs \
   --nbmake notebooks -q -p no:cacheprovider --durations=15
 stage "pytest (with the notebooks)"
+
+# The wheel that scripts/setup.sh built and installed, in a fresh venv of its own with the
+# machine's SUNDIALS and NLopt hidden (tests/packaging/test_wheel.py; no second compile).
+STRIDEMAP_WHEEL=$(ls dist/stridemap-*.whl) .venv/bin/python -m pytest tests/packaging -m wheel \
+  -q -p no:cacheprovider -rA
+stage "the wheel in a fresh venv"
 trap - EXIT
 echo "stage times:${stages} total ${SECONDS} s"

@@ -26,11 +26,10 @@ venv (the wheel, its dependencies, pytest, hypothesis and pybind11, from PyPI or
 and the checks, the hopper's compile among them, add about 2 minutes more. STRIDEMAP_WHEEL
 skips the compile.
 
-CI: scripts/test.sh does not run it. `.ci/run` takes about 24 minutes on two idle cores, set-up
-included; the compile and the venv would take it to the edge of its 30-minute budget or past
-it, and every test run here in the wheel's venv also runs in CI against the source build. Run
-it when the build, the packaging or the bundled libraries change, and before handing out a
-wheel.
+CI: scripts/setup.sh builds the wheel and installs it into .venv (every Python test runs
+against it), and scripts/test.sh runs this module with STRIDEMAP_WHEEL set to that wheel, so
+CI compiles the core for Python once. Run it by hand (without STRIDEMAP_WHEEL) when the
+build, the packaging or the bundled libraries change.
 """
 import os
 import re
