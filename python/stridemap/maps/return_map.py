@@ -40,8 +40,53 @@ class Trajectory:
     phase: np.ndarray          #: phase index per sample
     phase_names: list          #: names of the phase indices
     state_names: list          #: names of the state columns
-    events: list = field(default_factory=list)   #: dicts: guard, time, from, to, x
+    #: dicts: guard, time, from, to, x (made continuous like the samples), p (as the simulator holds
+    #: it, in the stride's own frame), x_offset (the stride's shift, m)
+    events: list = field(default_factory=list)
     z: list = field(default_factory=list)        #: section states z_0, z_1, ..., z_strides
+
+    def event_of_samples(self):
+        """For every sample, the index of the event that ends the phase it is in (an
+        integer array (N,)): the first event later than the sample, or at its time and
+        fired from its phase, unless the sample is the one after that event's reset (the
+        second sample at that time in that phase, or one in the phase the event entered).
+        The simulator changes the parameter vector only at events (resets and the
+        policy), so that event's ``p`` is the one in effect at the sample. Raises
+        ``ValueError`` for a trajectory without samples or events."""
+        n = len(self.t)
+        if n == 0 or not self.events:
+            raise ValueError(f"traj: a trajectory with {n} samples and {len(self.events)} events has no "
+                             f"parameter history (ReturnMap.simulate records both)")
+        names = list(self.phase_names)
+        out = np.empty(n, dtype=int)
+        k, last = 0, None
+        for i in range(n):
+            t, phase = self.t[i], names[self.phase[i]]
+            while k < len(self.events) - 1:
+                e = self.events[k]
+                if e["time"] < t or (e["time"] == t and (e["from"] != phase or last == (k, t, phase))):
+                    k += 1
+                else:
+                    break
+            out[i] = k
+            last = (k, t, phase)
+        return out
+
+    def parameters(self):
+        """The model's parameter vector (physical parameters, then internal slots) in
+        effect at every sample, an array (N, np), from the events' ``p``
+        (:meth:`event_of_samples`). Its horizontal positions (toe slots) are in the frame
+        of the sample's stride, as the simulator holds them: add :meth:`x_offsets` for
+        the trajectory's frame. ``ValueError`` if the events carry no ``p``."""
+        if any("p" not in e for e in self.events):
+            raise ValueError("traj: its events carry no parameter vector 'p' (ReturnMap.simulate records it)")
+        return np.array([self.events[k]["p"] for k in self.event_of_samples()])
+
+    def x_offsets(self):
+        """The horizontal shift (m) of every sample's stride that makes ``x`` continuous
+        across strides (an array (N,), 0 in the first stride): the stride's own frame is
+        the trajectory's minus this."""
+        return np.array([self.events[k].get("x_offset", 0.0) for k in self.event_of_samples()])
 
 
 def _rebuild(cls, model, policy, section, options):
@@ -265,7 +310,8 @@ class ReturnMap:
                 xe[0] += x_off
                 events.append(dict(guard=self._guard_names[e.guard], time=e.t + t_off,
                                    **{"from": self._phase_names[e.from_phase]},
-                                   to=None if e.to_phase < 0 else self._phase_names[e.to_phase], x=xe))
+                                   to=None if e.to_phase < 0 else self._phase_names[e.to_phase], x=xe,
+                                   p=np.array(e.p), x_offset=x_off))
             t_off = t[-1]
             x_end = x[-1, 0]
             z = np.array(ev.z)

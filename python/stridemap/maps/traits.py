@@ -42,6 +42,12 @@ and the plotting helpers know nothing about particular models; they read a
   each a sequence of phase names in the order a stride visits them (any rotation):
   the gait classes (:mod:`stridemap.gaits.gait_class`) that the gait workflows accept by
   default; empty: every class.
+- ``drawing``: the model's stick figure, a :class:`~stridemap.maps.drawing.Drawing`
+  (points as functions of the state and the parameter vector, the segments, body,
+  masses, toes and ground to draw), or a callable ``model -> Drawing`` for a figure that
+  depends on the instance (its leg geometry, its terrain); read by
+  :func:`drawing_of`, drawn by :func:`stridemap.plotting.animate` and
+  :func:`stridemap.plotting.strobe`. ``None``: the model cannot be drawn.
 
 A model without traits is a ``TypeError`` naming it. A new model registers its traits
 next to its binding (``docs/adding_a_model.md``); no generic module is edited.
@@ -51,8 +57,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import _core
+from .drawing import Drawing
 
-__all__ = ["ModelTraits", "Seed", "register", "traits_of", "has_traits"]
+__all__ = ["ModelTraits", "Seed", "register", "traits_of", "has_traits", "drawing_of"]
 
 
 @dataclass(frozen=True)
@@ -95,6 +102,7 @@ class ModelTraits:
     to_section: object = None
     complete: object = None
     nominal_phases: tuple = ()
+    drawing: object = None
 
     def __post_init__(self):
         if not self.sections:
@@ -107,6 +115,9 @@ class ModelTraits:
                 isinstance(c, str) or not all(isinstance(p, str) for p in c) or not c for c in self.nominal_phases):
             raise TypeError("nominal_phases: expected a tuple of phase cycles, each a non-empty sequence of "
                             f"phase names, got {self.nominal_phases!r}")
+        if self.drawing is not None and not (isinstance(self.drawing, Drawing) or callable(self.drawing)):
+            raise TypeError(f"drawing: expected a stridemap.maps.drawing.Drawing, a callable model -> Drawing "
+                            f"or None, got {self.drawing!r}")
 
     def trivial(self, section):
         """The trivial eigenvalues of a passive gait on ``section``."""
@@ -144,6 +155,20 @@ def traits_of(model):
     raise TypeError(f"model: {model.name} ({type(model).__name__}) has no traits; register them with "
                     f"stridemap.maps.traits.register({type(model).__name__}, ModelTraits(...)) "
                     f"(docs/adding_a_model.md)")
+
+
+def drawing_of(model):
+    """The :class:`~stridemap.maps.drawing.Drawing` of ``model`` (an instance), from its
+    traits; a ``TypeError`` naming the model if it has none."""
+    d = traits_of(model).drawing
+    if d is None:
+        raise TypeError(f"model: {model.name} ({type(model).__name__}) has no drawing in its traits; give it one "
+                        f"with ModelTraits(drawing=stridemap.maps.drawing.Drawing(...)) (docs/animation.md)")
+    if not isinstance(d, Drawing):
+        d = d(model)
+        if not isinstance(d, Drawing):
+            raise TypeError(f"model: the drawing of {model.name} returned {type(d).__name__}, not a Drawing")
+    return d
 
 
 def _model_traits(self):

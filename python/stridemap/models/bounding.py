@@ -10,6 +10,7 @@ import numpy as np
 
 from .. import _core
 from .._util.validate import positive
+from ..maps.drawing import Drawing, rectangle
 from ..maps.traits import ModelTraits, Seed, register
 from ..policies.fixed import FixedTouchdown
 from .parameters import parameters
@@ -90,6 +91,32 @@ def _bounding_complete(P, z, touchdown):
     return z
 
 
+def _bounding_drawing(model):
+    """The torso between its hips and the two legs (bounding.hpp): hips H_a,p = C +- L
+    (cos theta, sin theta); a leg in stance has its toe on the ground at its memory slot
+    (toe_anterior, toe_posterior); a leg in the air is held at its touchdown angle,
+    hip->toe = l0 (sin gamma, -cos gamma)."""
+    L, l0 = (model.parameter_names.index(n) for n in ("hip_to_com", "leg_length"))
+    q = dict(zip(model.parameter_names, model.parameter_values))
+
+    def hip(s):
+        return lambda x, p: x[:2] + s * p[L] * np.array([np.cos(x[2]), np.sin(x[2])])
+
+    def toe(leg, s, stance):
+        gamma, slot, h = model.internal_index(f"touchdown_{leg}"), model.internal_index(f"toe_{leg}"), hip(s)
+        on_ground = lambda x, p: np.array([p[slot], 0.0])    # noqa: E731
+        return {stance: on_ground, "double_stance": on_ground,
+                "*": lambda x, p: h(x, p) + p[l0] * np.array([np.sin(p[gamma]), -np.cos(p[gamma])])}
+
+    torso = rectangle(lambda x, p: x[:2], lambda x, p: x[2], q["hip_to_com"], 0.12 * q["hip_to_com"], "torso")
+    return Drawing(
+        points={"com": lambda x, p: x[:2], "hip_anterior": hip(1.0), "hip_posterior": hip(-1.0),
+                "toe_anterior": toe("anterior", 1.0, "stance_anterior"),
+                "toe_posterior": toe("posterior", -1.0, "stance_posterior"), **torso},
+        segments=(("hip_anterior", "toe_anterior"), ("hip_posterior", "toe_posterior")), body=tuple(torso),
+        masses={"com": 0.06 * q["leg_length"]}, toes=("toe_anterior", "toe_posterior"))
+
+
 #: Bounding (Table I): passive fixed points with gamma_a = 0.20 and pitch theta =
 #: -0.023 rad at anterior touchdown, gamma_p solved for, found with this library from a
 #: fixed point located on the independent scipy implementation (tests/reference); and
@@ -126,4 +153,4 @@ register(_core.Bounding, ModelTraits(
     symmetry=(np.array([1.0, -1.0, 1.0, -1.0, 1.0]), "liftoff_posterior", "anterior_touchdown", slice(1, None)),
     in_domain=_bounding_in_domain, to_section=_bounding_to_section, complete=_bounding_complete,
     # seed 003 (section II): "bounding without double stance phase", sa > f > sp > f
-    nominal_phases=(("stance_anterior", "flight", "stance_posterior", "flight"),)))
+    nominal_phases=(("stance_anterior", "flight", "stance_posterior", "flight"),), drawing=_bounding_drawing))

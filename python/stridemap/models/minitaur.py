@@ -14,9 +14,12 @@ The thesis' controllers, diagnostics, tables and basins are the study
 """
 import math
 
+import numpy as np
+
 from .. import _core
 from .._util import validate as check
 from .._util.validate import finite as _finite
+from ..maps.drawing import Drawing, Ground, rectangle
 from ..maps.traits import ModelTraits, Seed, register
 from ..policies.minitaur import VirtualPivot
 
@@ -81,6 +84,68 @@ def _passive_seed():
                 parameters=(2.3, 0.027232, 0.4344, 9.8, 0.0))
 
 
+def _e(a):
+    return np.array([np.cos(a), np.sin(a)])
+
+
+def _minitaur_drawing(model):
+    """The torso, both five-bar legs and the terrain (minitaur.hpp, five_bar_leg.hpp).
+
+    Hips H_a,p = C +- (L/2) e(theta). The virtual leg's toe T: in stance the memory slots
+    (toe_i_x, toe_i_y); in the air the leg held at its touchdown angle and length,
+    T = H - l_i e(theta_td_i). The linkage follows from the virtual leg (length |H - T|,
+    angle phi = atan2(H - T) - theta) through ``FiveBarLeg.inverse``: knees K_i = H +
+    l_u e(theta - q_i), the lower links' joint E = H + rho e(theta + b), b = -(q1 + q2)/2,
+    rho = l_u cos(psi) + sqrt(l_l^2 - l_u^2 sin^2(psi)), psi = (q1 - q2)/2, and the foot
+    F = K1 + (1 + l_f / l_l)(E - K1), drawn as the toe (it is T: the linkage closes).
+    """
+    q = dict(zip(model.parameter_names, model.parameter_values))
+    leg, terrain = model.leg, model.terrain
+    lu, ll, lf = leg.upper, leg.lower, leg.foot
+    kappa = 1.0 + lf / ll
+
+    def hip(s):
+        return lambda x, p: x[:2] + s * 0.5 * q["hip_spacing"] * _e(x[2])
+
+    def virtual_toe(name, s, stance):
+        h = hip(s)
+        tx, ty = model.internal_index(f"toe_{name}_x"), model.internal_index(f"toe_{name}_y")
+        length, angle = model.internal_index(f"rest_length_{name}"), model.internal_index(f"touchdown_{name}")
+        on_ground = lambda x, p: np.array([p[tx], p[ty]])   # noqa: E731
+        return {stance: on_ground, f"{stance}_thrust": on_ground,
+                "*": lambda x, p: h(x, p) - p[length] * _e(p[angle])}
+
+    def linkage(name, s, stance):
+        h, toes = hip(s), virtual_toe(name, s, stance)
+
+        def joints(f):
+            def g(x, p):
+                H, T = h(x, p), f(x, p)
+                v = H - T
+                q1, q2 = leg.inverse(float(np.hypot(*v)), float(math.atan2(v[1], v[0]) - x[2]))
+                k1, k2 = H + lu * _e(x[2] - q1), H + lu * _e(x[2] - q2)
+                psi = 0.5 * (q1 - q2)
+                E = H + (lu * np.cos(psi) + np.sqrt(ll ** 2 - (lu * np.sin(psi)) ** 2)) * _e(x[2] - 0.5 * (q1 + q2))
+                return {"knee_1": k1, "knee_2": k2, "joint": E, "toe": k1 + kappa * (E - k1)}
+            return g
+
+        def part(key):
+            return {phase: (lambda g: lambda x, p: g(x, p)[key])(joints(f)) for phase, f in toes.items()}
+        return {f"{key}_{name}": part(key) for key in ("knee_1", "knee_2", "joint", "toe")}
+
+    legs = (("posterior", -1.0, "stance_posterior"), ("anterior", 1.0, "stance_anterior"))
+    points = {"com": lambda x, p: x[:2], **rectangle(lambda x, p: x[:2], lambda x, p: x[2], 0.5 * q["hip_spacing"],
+                                                     0.06 * q["hip_spacing"], "torso")}
+    segments = []
+    for name, s, stance in legs:
+        points[f"hip_{name}"] = hip(s)
+        points.update(linkage(name, s, stance))
+        segments += [(f"hip_{name}", f"knee_1_{name}", f"toe_{name}"), (f"hip_{name}", f"knee_2_{name}", f"joint_{name}")]
+    return Drawing(points=points, segments=tuple(segments), body=("torso_1", "torso_2", "torso_3", "torso_4"),
+                   masses={"com": 0.04 * q["hip_spacing"]}, toes=tuple(f"toe_{name}" for name, _, _ in legs),
+                   ground=Ground(heights=tuple(terrain.heights), edges=tuple(terrain.edges)))
+
+
 register(_core.Minitaur, ModelTraits(
     default_section="posterior_liftoff", forward_speed="xd", gait_parameters=("theta_td_p", "theta_td_a"),
     # leg angles from the +x axis: pi/2 is vertical
@@ -91,4 +156,4 @@ register(_core.Minitaur, ModelTraits(
     # the bound of the passive fixed point (4.1): each stance (compression, then thrust)
     # followed by a flight
     nominal_phases=(("flight_1", "stance_anterior", "stance_anterior_thrust", "flight_2", "stance_posterior",
-                     "stance_posterior_thrust"),)))
+                     "stance_posterior_thrust"),), drawing=_minitaur_drawing))

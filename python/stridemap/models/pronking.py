@@ -6,8 +6,11 @@ are absolute, from the vertical, toe ahead positive. Section ``"apex"``:
 ``z = (y, theta, xd, thetad, gamma_b_td, gamma_f_td)``. The conventions are written
 once in ``cpp/include/stridemap/models/pronking.hpp``.
 """
+import numpy as np
+
 from .. import _core
 from .._util import validate as check
+from ..maps.drawing import Drawing, rectangle
 from ..maps.traits import ModelTraits, Seed, register
 
 __all__ = ["Pronking", "PRONKING_DEFAULTS"]
@@ -101,6 +104,52 @@ def _no_policy(td):
     return None
 
 
+def _pronking_drawing(model):
+    """The body between its hips, the two legs and, with leg mass, each leg's mass
+    (pronking.hpp): hips at C + s d (cos theta, sin theta), s = -1 back, +1 front; a leg
+    in stance has its toe on the ground at its memory slot (toe_back, toe_front); a leg
+    in the air is at rest length L on its prescribed trajectory
+    (``Pronking.air_leg_angle``), hip->toe = L (sin gamma, -cos gamma); the leg's mass
+    sits on the leg axis at leg_com l1 from the hip."""
+    q = dict(zip(model.parameter_names, model.parameter_values))
+    d, L, l1 = (model.parameter_names.index(n) for n in ("half_hip_spacing", "leg_length", "leg_com"))
+
+    def hip(s):
+        return lambda x, p: x[:2] + s * p[d] * np.array([np.cos(x[2]), np.sin(x[2])])
+
+    def toe(leg, s, stance):
+        slot, h = model.internal_index(f"toe_{leg}"), hip(s)
+        on_ground = lambda x, p: np.array([p[slot], 0.0])    # noqa: E731
+
+        def in_air(x, p):
+            gamma = _core.Pronking.air_leg_angle(leg, x, p)[0]
+            return h(x, p) + p[L] * np.array([np.sin(gamma), -np.cos(gamma)])
+        return {stance: on_ground, "double_stance": on_ground, "*": in_air}
+
+    def leg_mass(leg, s, stance):
+        h, t = hip(s), toe(leg, s, stance)
+
+        def at(f):
+            def g(x, p):
+                a, b = h(x, p), f(x, p)
+                return a + p[l1] * (b - a) / np.linalg.norm(b - a)
+            return g
+        return {phase: at(f) for phase, f in t.items()}
+
+    legs = (("back", -1.0, "stance_back"), ("front", 1.0, "stance_front"))
+    points = {"com": lambda x, p: x[:2], **rectangle(lambda x, p: x[:2], lambda x, p: x[2], q["half_hip_spacing"],
+                                                     0.1 * q["half_hip_spacing"], "body")}
+    masses = {"com": 0.08 * q["leg_length"]}
+    for leg, s, stance in legs:
+        points[f"hip_{leg}"], points[f"toe_{leg}"] = hip(s), toe(leg, s, stance)
+        if q["leg_mass"] > 0:
+            points[f"leg_mass_{leg}"] = leg_mass(leg, s, stance)
+            masses[f"leg_mass_{leg}"] = 0.05 * q["leg_length"]
+    return Drawing(points=points, segments=tuple((f"hip_{leg}", f"toe_{leg}") for leg, _, _ in legs),
+                   body=("body_1", "body_2", "body_3", "body_4"), masses=masses,
+                   toes=tuple(f"toe_{leg}" for leg, _, _ in legs))
+
+
 register(_core.Pronking, ModelTraits(
     default_section="apex", forward_speed="xd", gait_parameters=("gamma_b_td", "gamma_f_td"),
     policy=_no_policy,
@@ -115,4 +164,4 @@ register(_core.Pronking, ModelTraits(
     # touch down (and lift off) one after the other, in either order, or at one instant
     # (a stance of zero length)
     nominal_phases=tuple(("flight", a, "double_stance", b) for a in ("stance_back", "stance_front")
-                         for b in ("stance_back", "stance_front"))))
+                         for b in ("stance_back", "stance_front")), drawing=_pronking_drawing))

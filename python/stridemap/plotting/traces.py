@@ -1,7 +1,4 @@
-"""Plotting helpers for stridemap results (matplotlib).
-
-matplotlib is imported inside the functions, so ``import stridemap.plotting`` costs
-nothing until a figure is drawn.
+"""State traces, eigenvalues and families (matplotlib).
 
 - :func:`plot_trajectory` -- the states of a :class:`~stridemap.Trajectory` over time,
   one panel per state, with a vertical line at every touchdown and liftoff (like
@@ -16,13 +13,12 @@ Each returns the matplotlib :class:`~matplotlib.figure.Figure` they drew on.
 """
 import numpy as np
 
-from ._util import validate as check
-from ._util.deprecation import moved
-from .gaits.continuation import Family
-from .maps.return_map import Trajectory
+from .._util import validate as check
+from ..gaits.continuation import Family
+from ..maps.return_map import Trajectory
 
-__all__ = ["plot_trajectory", "plot_eigenvalues", "plot_family", "state_label",
-           "EVENT_STYLES"]
+__all__ = ["plot_trajectory", "plot_eigenvalues", "plot_family", "state_label", "one_axes",
+           "EVENT_STYLES", "FAMILY_QUANTITIES"]
 
 #: Axis labels of the continuation parameters of :func:`stridemap.continuation.continue_family`.
 _PARAMETER_LABELS = {
@@ -385,6 +381,3 @@ def plot_family(family, ax=None, *, quantity="spectral_radius", title=None):
         ax.set_title(title)
     return fig
 
-
-#: seed 003's root locus plot moved to its study.
-__getattr__ = moved("stridemap.plotting", {"plot_root_locus": "stridemap.studies.bounding:plot_root_locus"})
