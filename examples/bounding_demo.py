@@ -6,7 +6,9 @@ symmetry, period, energy, eigenvalues of the return map, |det DP|, the symmetry
 residual of eq. 16), then
 
 - simulates three strides and writes a figure of the state over time with a line at
-  every touchdown and liftoff (like Fig. 3 of the seed) to ``<out>/bounding_gait.png``;
+  every touchdown and liftoff (like Fig. 3 of the seed) to ``<out>/bounding_gait.png``,
+  and an animation of the first stride, the model's stick figure at half speed
+  (12 frames per second), to ``<out>/bounding_gait.gif``;
 - closes the loop with the touchdown policy (32)-(33) of the seed,
   ``gamma_p_td = -gamma_a_lo``, ``gamma_a_td = gamma_a_bar + c (gamma_p_lo_bar - gamma_p_lo)``,
   and checks the analytical result |det DP| = |c| (eq. 34).
@@ -93,6 +95,11 @@ def main(argv=None):
     fig.savefig(path, dpi=130)
     plt.close(fig)
     print(f"\nFigure of {args.strides} strides written to {path}")
+    # The stick figure (from the model's traits) through the first stride, at half speed.
+    first = P.simulate(gait.z, 1, dense_dt=5e-3)
+    anim = sm.plotting.animate(first, model, fps=12, speed=0.5, title="Scout II bounding, half speed")
+    gif = sm.plotting.save_animation(anim, os.path.join(args.out, "bounding_gait.gif"), dpi=60)
+    print(f"Animation of one stride ({len(anim.frame_times)} frames) written to {gif}")
     print(f"(done in {time.perf_counter() - t_start:.2f} s)")
     return 0
 

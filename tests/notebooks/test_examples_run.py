@@ -6,6 +6,7 @@ import subprocess
 import sys
 
 import pytest
+from PIL import Image
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "examples"
@@ -21,11 +22,12 @@ def _env():
     return env
 
 
-@pytest.mark.parametrize("script, figure, expect", [
-    ("bounding_demo.py", "bounding_gait.png", ["|det DP| = 0.500000", "symmetry residual of eq (16)"]),
-    ("slip_quickstart.py", "slip_gait.png", ["eigenvalues of DP"]),
+@pytest.mark.parametrize("script, figure, expect, animation", [
+    ("bounding_demo.py", "bounding_gait.png", ["|det DP| = 0.500000", "symmetry residual of eq (16)"],
+     "bounding_gait.gif"),
+    ("slip_quickstart.py", "slip_gait.png", ["eigenvalues of DP"], None),
 ])
-def test_example_runs_and_writes_its_figure(tmp_path, script, figure, expect):
+def test_example_runs_and_writes_its_figure(tmp_path, script, figure, expect, animation):
     out = tmp_path / "out"
     run = subprocess.run([sys.executable, str(EXAMPLES / script), "--out", str(out)],
                          capture_output=True, text=True, cwd=tmp_path, env=_env(), timeout=300)
@@ -36,3 +38,7 @@ def test_example_runs_and_writes_its_figure(tmp_path, script, figure, expect):
     assert path.is_file(), f"{script} did not write {path}"
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert path.stat().st_size > 10_000
+    if animation is not None:   # the GIF next to the PNG, with the frames the script reports
+        frames = int(run.stdout.split("Animation of one stride (")[1].split(" frames)")[0])
+        with Image.open(out / animation) as im:
+            assert im.format == "GIF" and im.n_frames == frames > 1

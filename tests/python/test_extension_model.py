@@ -21,6 +21,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import stridemap as sm
+from stridemap.maps.drawing import Drawing
 from stridemap.maps.traits import ModelTraits, Seed, register
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -58,8 +59,18 @@ def hopper():
         policy=lambda td: sm.policies.FixedTouchdown(angle=td[0]),   # its one slot: touchdown_angle
         # a fixed point of this library at rtol = atol = 1e-12 (max |P(z) - z| = 3e-12)
         seeds=(Seed(2.0, (0.25,), (0.5960831737209443, 2.0), (10.0, 4000.0, 4e5, 0.5, 9.81)),),
-        trivial_eigenvalues=(1.0,), free_coordinates={"y": (0.45, 0.8)}))
+        trivial_eigenvalues=(1.0,), free_coordinates={"y": (0.45, 0.8)}, drawing=_hopper_drawing))
     return mod
+
+
+def _hopper_drawing(model):
+    """The mass and its leg (hopper.hpp): in stance the toe is at its memory slot toe_x on
+    the ground; in flight mass->toe = l0 (sin gamma, -cos gamma)."""
+    l0, gamma, toe = 3, model.internal_index("touchdown_angle"), model.internal_index("toe_x")
+    return Drawing(points={"mass": lambda x, p: x[:2],
+                           "toe": {"stance": lambda x, p: np.array([p[toe], 0.0]),
+                                   "*": lambda x, p: x[:2] + p[l0] * np.array([np.sin(p[gamma]), -np.cos(p[gamma])])}},
+                   segments=(("mass", "toe"),), masses={"mass": 0.04}, toes=("toe",))
 
 
 def scipy_stride(z, gamma, m=10.0, k=4000.0, k3=4e5, l0=0.5, g=9.81):
@@ -118,3 +129,17 @@ def test_continue_family_and_find_gaits(hopper):
     assert len(f) == 4 and np.all(f.residual <= 1e-9)
     r = sm.find_gaits(h, 2.0, 0.25, samples=5)
     assert len(r) >= 1 and all(np.max(np.abs(x.return_map(x.z) - x.z)) <= 1e-9 for x in r)
+
+
+def test_animate_draws_the_hopper_from_its_traits(hopper, tmp_path):
+    from PIL import Image
+    h = hopper.Hopper()
+    traj = sm.ReturnMap(h, sm.policies.FixedTouchdown(angle=0.25)).simulate(h.traits.seeds[0].z, dense_dt=5e-3)
+    anim = sm.plotting.animate(traj, h, fps=10.0)
+    # frames at t0 + k / fps, k = 0 .. floor(T fps) (sm.plotting.animation)
+    n = int(np.floor((traj.t[-1] - traj.t[0]) * 10.0 * (1 + 1e-9))) + 1
+    toe = [ln for ln in anim.ax.lines if ln.get_gid() == "toe:toe"][0].get_xydata()[0]
+    # hopper.hpp: the stride starts at the apex, in flight: toe = mass + l0 (sin gamma, -cos gamma)
+    np.testing.assert_allclose(toe, traj.x[0, :2] + 0.5 * np.array([np.sin(0.25), -np.cos(0.25)]), atol=1e-12)
+    with Image.open(sm.plotting.save_animation(anim, tmp_path / "hopper.gif", dpi=40)) as im:
+        assert im.n_frames == n

@@ -149,7 +149,21 @@ PUBLIC = {
     """,
 }
 
+#: Names added after the record was made (kept apart so that the record stays literal).
+ADDED = {
+    "plotting": """
+        animate save_animation strobe frame_times MAX_FRAMES one_axes
+    """,
+    "maps": """
+        Drawing Ground drawing_of drawing
+    """,
+    "traits": """
+        drawing_of
+    """,
+}
+
 PATHS = [f"{head}.{name}" if head else name for head, names in PUBLIC.items() for name in names.split()]
+ADDED_PATHS = [f"{head}.{name}" for head, names in ADDED.items() for name in names.split()]
 
 
 def resolve(path):
@@ -165,7 +179,7 @@ def test_the_record_is_not_empty():
     assert len(set(PATHS)) == len(PATHS)
 
 
-@pytest.mark.parametrize("path", PATHS)
+@pytest.mark.parametrize("path", PATHS + ADDED_PATHS)
 def test_public_name_reachable(path):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DeprecationWarning)
