@@ -12,7 +12,9 @@ Minitaur's toe through the five-bar linkage's inverse and forward kinematics), s
 toes agree to rounding; 1e-9 m is that with a wide margin.
 """
 import math
+import re
 import shutil
+from pathlib import Path
 
 import matplotlib
 import numpy as np
@@ -26,7 +28,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 # An animation that a test reads without rendering it warns when it is collected.
-pytestmark = pytest.mark.filterwarnings("ignore:Animation was deleted without rendering")
+pytestmark = [pytest.mark.filterwarnings("ignore:Animation was deleted without rendering"),
+              pytest.mark.filterwarnings("ignore::stridemap.MultipleGaitsWarning")]
 
 TOL = 1e-9   # m (module docstring)
 FPS, SPEED = 10.0, 1.0
@@ -251,4 +254,20 @@ def test_mp4_with_ffmpeg(tmp_path):
     model, traj, _ = slip()
     path = sm.plotting.save_animation(sm.plotting.animate(traj, model, fps=4.0), tmp_path / "gait.mp4", dpi=40)
     assert path.stat().st_size > 0
+    plt.close("all")
+
+
+def test_the_docs_snippet_runs(tmp_path, monkeypatch, capsys):
+    """docs/animation.md's snippet writes its GIF (with the frames of the rule) and PNG."""
+    text = (Path(__file__).resolve().parents[2] / "docs" / "animation.md").read_text()
+    block = re.findall(r"```python\n(.*?)```", text, re.S)[0]
+    monkeypatch.chdir(tmp_path)
+    ns = {}
+    exec(compile(block, "docs/animation.md", "exec"), ns)
+    traj = ns["traj"]
+    frames = math.floor((traj.t[-1] - traj.t[0]) * 12 / 0.5 * (1 + 1e-9)) + 1
+    assert capsys.readouterr().out.strip() == f"{frames} frames"
+    with Image.open(tmp_path / "bounding.gif") as im:
+        assert im.n_frames == frames
+    assert (tmp_path / "bounding_strobe.png").read_bytes()[:4] == b"\x89PNG"
     plt.close("all")
