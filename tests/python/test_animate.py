@@ -271,3 +271,30 @@ def test_the_docs_snippet_runs(tmp_path, monkeypatch, capsys):
         assert im.n_frames == frames
     assert (tmp_path / "bounding_strobe.png").read_bytes()[:4] == b"\x89PNG"
     plt.close("all")
+
+
+def test_ground_and_drawing_descriptions():
+    from stridemap.maps.drawing import Drawing, Ground
+    g = Ground(heights=(0, -0.041), edges=(0.2,), slope=0.1)   # integers are heights in m too
+    # h(x) = heights[i] + slope x: 0 + 0.01 before the edge, -0.041 + 0.03 after
+    np.testing.assert_allclose(g.height([0.1, 0.3]), [0.01, -0.011], rtol=0, atol=1e-15)
+    xs, ys = g.profile(0, 1)
+    np.testing.assert_allclose(xs, [0.0, 0.2, 0.2, 1.0])
+    np.testing.assert_allclose(ys, [0.0, 0.02, -0.021, 0.059], rtol=0, atol=1e-15)
+    with pytest.raises(ValueError, match="heights: expected one more height than edges"):
+        Ground(heights=(0.0, 1.0))
+    with pytest.raises(ValueError, match="edges: expected strictly increasing"):
+        Ground(heights=(0.0, 0.0, 0.0), edges=(1.0, 0.0))
+    f = lambda x, p: x[:2]   # noqa: E731
+    with pytest.raises(ValueError, match="segments: unknown point 'b'"):
+        Drawing(points={"a": f}, segments=(("a", "b"),))
+    with pytest.raises(TypeError, match=r"points\['a'\]: expected a callable"):
+        Drawing(points={"a": 3.0})
+    with pytest.raises(ValueError, match="masses: expected positive radii"):
+        Drawing(points={"a": f}, masses={"a": -1.0})
+    d = Drawing(points={"a": {"stance": f}})
+    with pytest.raises(ValueError, match="no formula for the phase 'flight'"):
+        d.point("a", np.zeros(4), np.zeros(1), "flight")
+    with pytest.raises(TypeError, match="drawing: expected a stridemap.maps.drawing.Drawing"):
+        ModelTraits(default_section="apex", forward_speed="xd", gait_parameters=(), policy=lambda td: None,
+                    drawing="stick")

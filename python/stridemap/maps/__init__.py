@@ -10,5 +10,5 @@ from .return_map import CONFIRM_FAILURES, STATUS, ReturnMap, Stride, Trajectory
 from .stability import Stability, dlqr, stability
 from .closed_loop import ClosedLoop, as_closed_loop
 
-__all__ = ["drawing", "Drawing", "Ground", "drawing_of", "traits", "ModelTraits", "Seed", "has_traits", "register", "traits_of", "CONFIRM_FAILURES", "STATUS",
-           "ReturnMap", "Stride", "Trajectory", "Stability", "dlqr", "stability", "ClosedLoop", "as_closed_loop"]
+__all__ = ["drawing", "Drawing", "Ground", "drawing_of", "traits", "ModelTraits", "Seed", "has_traits", "register",
+           "traits_of", "CONFIRM_FAILURES", "STATUS", "ReturnMap", "Stride", "Trajectory", "Stability", "dlqr", "stability", "ClosedLoop", "as_closed_loop"]

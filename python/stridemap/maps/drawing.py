@@ -50,8 +50,8 @@ class Ground:
     slope: float = 0.0
 
     def __post_init__(self):
-        heights = tuple(float(h) for h in np.atleast_1d(self.heights))
-        edges = tuple(float(e) for e in np.atleast_1d(self.edges)) if len(np.atleast_1d(self.edges)) else ()
+        heights = tuple(float(h) for h in np.atleast_1d(np.asarray(self.heights, dtype=float)))
+        edges = tuple(float(e) for e in np.atleast_1d(np.asarray(self.edges, dtype=float)))
         if len(heights) != len(edges) + 1:
             raise ValueError(f"heights: expected one more height than edges ({len(edges)} edges), "
                              f"got {len(heights)} heights")
@@ -76,7 +76,7 @@ class Ground:
         for e in inside:
             xs += [e, e]
         xs.append(x1)
-        xs = np.asarray(xs)
+        xs = np.asarray(xs, dtype=float)
         ys = np.empty_like(xs)
         ys[0], ys[-1] = self.height(x0), self.height(x1)
         for k, e in enumerate(inside):   # left and right of each edge

@@ -199,15 +199,16 @@ def save_animation(anim, path, *, fps=None, dpi=80):
     return path
 
 
-def strobe(traj, model, *, count=8, dt=None, ax=None, title=None, figsize=(8.0, 3.0), path=True):
+def strobe(traj, model, *, count=8, dt=None, ax=None, title=None, figsize=(8.0, 3.0), trace=True):
     """Poses of the model at equal time steps superimposed along its path (like the
     snapshot figures of the seeds), older poses fainter.
 
     ``count`` poses at ``t_0 + k (t_end - t_0) / (count - 1)``, ``k = 0 .. count - 1``, or,
     with ``dt`` (s), poses at ``t_0 + k dt`` for ``k = 0 .. floor((t_end - t_0) / dt)``; each
-    draws the first sample at or after its time. ``path`` draws the trace of the model's
-    centre point (its ``com`` or ``mass``). Returns the matplotlib Figure; its toes are
-    ``Line2D`` artists with ``gid = "toe:<point name>"``, one per pose and toe.
+    draws the first sample at or after its time. ``trace`` draws the path of the model's
+    centre point (its ``com`` or ``mass``), a dotted line with ``gid = "path"``. Returns
+    the matplotlib Figure; its toes are ``Line2D`` artists with ``gid = "toe:<point
+    name>"``, one per pose and toe.
     """
     traj = check_trajectory(traj)
     t0, t1 = float(traj.t[0]), float(traj.t[-1])
@@ -219,7 +220,7 @@ def strobe(traj, model, *, count=8, dt=None, ax=None, title=None, figsize=(8.0, 
         times = np.linspace(t0, t1, count) if count > 1 else np.array([t0])
     if len(times) > MAX_FRAMES:
         raise ValueError(f"dt: {len(times)} poses exceed MAX_FRAMES = {MAX_FRAMES}")
-    path = check.flag("path", path)
+    trace = check.flag("trace", trace)
     samples = frame_samples(traj, times)
     drawing, pose_list = poses(traj, model, samples)
     fig, ax, _ = _axes(ax, figsize)
@@ -227,9 +228,9 @@ def strobe(traj, model, *, count=8, dt=None, ax=None, title=None, figsize=(8.0, 
     draw_ground(ax, drawing, x0, x1)
     for k, pose in enumerate(pose_list):
         StickFigure(ax, drawing, alpha=0.25 + 0.75 * (k + 1) / len(pose_list)).update(pose)
-    if path:
+    if trace:
         centre = centre_name(drawing)
-        trace = np.array([pose[centre] for pose in poses(traj, model, range(len(traj.t)), [centre])[1]])
-        ax.plot(trace[:, 0], trace[:, 1], ":", color="0.4", lw=1.0, zorder=0, gid="path")
+        xy = np.array([pose[centre] for pose in poses(traj, model, range(len(traj.t)), [centre])[1]])
+        ax.plot(xy[:, 0], xy[:, 1], ":", color="0.4", lw=1.0, zorder=0, gid="path")
     _style(ax, (x0, x1, y0, y1), title)
     return fig
