@@ -7,7 +7,8 @@ purpose: it is the record of what users could reach, which no later refactor may
 Each key is a dotted path from ``stridemap`` (``""`` the package itself), each value the
 names found there: the package's non-private attributes, and for a module its ``__all__``
 and the names it defines. Names that moved under ``stridemap.studies`` are still reached,
-through a ``DeprecationWarning`` that names the new place.
+through a ``DeprecationWarning`` that names the new place. Public names added since are
+listed in ``ADDED`` and must be reachable too.
 """
 import ast
 import importlib
