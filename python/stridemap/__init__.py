@@ -32,7 +32,8 @@ room                        what it holds (the main names re-exported here)
 ``control``                 :class:`StrideLqr`, :mod:`tuning` (:func:`tune`,
                             :class:`TuneResult`, robust objectives)
 ``sweep``                   ``sweep.run``, ``sweep.gaits``, ``sweep.open_store``
-``plotting``                trajectories, eigenvalues, families
+``plotting``                trajectories, eigenvalues, families; ``animate``, ``strobe``
+                            (a model's stick figure, from its traits)
 ``studies``                 one package per paper: ``bounding`` (seed 003), ``pronking``
                             (seed 000), ``minitaur`` (seed 002), ``walking`` (seed 001)
 ==========================  =================================================================
