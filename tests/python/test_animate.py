@@ -91,6 +91,8 @@ def minitaur(terrain=None):
 
 CASES = {"slip": slip, "bounding": bounding, "pronking": pronking, "minitaur": minitaur,
          "minitaur_step_down": lambda: minitaur("step")}
+#: Frames per second of each case's GIF: 7-9 frames over its trajectory.
+CASE_FPS = {"slip": 20.0, "bounding": 10.0, "pronking": 14.0, "minitaur": 50.0, "minitaur_step_down": 50.0}
 
 
 @pytest.fixture(scope="module", params=sorted(CASES))
@@ -104,10 +106,11 @@ def _toes(ax):
 
 def test_the_gif_has_the_frames_of_the_sampling_and_frame_0_the_models_toes(case, tmp_path):
     name, model, traj, toes = case
-    anim = sm.plotting.animate(traj, model, fps=FPS, speed=SPEED)
+    fps = CASE_FPS[name]
+    anim = sm.plotting.animate(traj, model, fps=fps, speed=SPEED)
     # the rule of sm.plotting.animation: frames at t0 + k speed / fps, k = 0 .. floor(T fps / speed)
-    expected = math.floor((traj.t[-1] - traj.t[0]) * FPS / SPEED * (1 + 1e-9)) + 1
-    assert len(anim.frame_times) == expected
+    expected = math.floor((traj.t[-1] - traj.t[0]) * fps / SPEED * (1 + 1e-9)) + 1
+    assert len(anim.frame_times) == expected and expected >= 7
     drawn = _toes(anim.ax)
     want = toes(traj.x[0])
     assert set(drawn) == set(want)
