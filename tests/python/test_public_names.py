@@ -7,7 +7,8 @@ purpose: it is the record of what users could reach, which no later refactor may
 Each key is a dotted path from ``stridemap`` (``""`` the package itself), each value the
 names found there: the package's non-private attributes, and for a module its ``__all__``
 and the names it defines. Names that moved under ``stridemap.studies`` are still reached,
-through a ``DeprecationWarning`` that names the new place.
+through a ``DeprecationWarning`` that names the new place. Public names added since are
+listed in ``ADDED`` and must be reachable too.
 """
 import ast
 import importlib
@@ -149,7 +150,21 @@ PUBLIC = {
     """,
 }
 
+#: Names added after the record was made (kept apart so that the record stays literal).
+ADDED = {
+    "plotting": """
+        animate save_animation strobe frame_times MAX_FRAMES one_axes
+    """,
+    "maps": """
+        Drawing Ground drawing_of drawing
+    """,
+    "traits": """
+        drawing_of
+    """,
+}
+
 PATHS = [f"{head}.{name}" if head else name for head, names in PUBLIC.items() for name in names.split()]
+ADDED_PATHS = [f"{head}.{name}" for head, names in ADDED.items() for name in names.split()]
 
 
 def resolve(path):
@@ -165,7 +180,7 @@ def test_the_record_is_not_empty():
     assert len(set(PATHS)) == len(PATHS)
 
 
-@pytest.mark.parametrize("path", PATHS)
+@pytest.mark.parametrize("path", PATHS + ADDED_PATHS)
 def test_public_name_reachable(path):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DeprecationWarning)
