@@ -94,7 +94,7 @@ def bad_grid(valid):
 ENGINE = [
     ("chunks", _values(0, -1, 2.5, "2", True, 2 ** 40, NAN, [1])),
     ("threads", _values(0, -1, 1.5, "2", True, 10 ** 6, [2])),
-    ("progress", _values("yes", 1, None, 0.5, "True", [True])),
+    ("progress", _values("yes", 1, 0.5, "True", [True])),
     ("client", _values("tcp://127.0.0.1:8786", 1, 2.5, [1])),
     ("store", _values("", 123, 2.5, b"s.zarr", [], True, "<file>", "<foreign>", "<damaged>", "<format 1>")),
 ]

@@ -30,6 +30,7 @@ so a task survives the loss of every worker that held it; a task whose workers k
 (``distributed.scheduler.allowed-failures``) fails its chunk's points with status 4
 without storing them (a later run retries them), and the sweep goes on.
 """
+import contextlib
 import hashlib
 import math
 import os
@@ -286,7 +287,7 @@ def execute(kernel, grid, *, chunks, store, client, progress, threads, kind, par
     st = None
     if store is not None:
         st = storage.Store(store, fingerprint(kind, grid, chunks, parts), grid, n, chunks, layout or {})
-    bar = None
+    bars = contextlib.ExitStack()
     try:
         if st is not None:
             results.load(st)
@@ -298,10 +299,9 @@ def execute(kernel, grid, *, chunks, store, client, progress, threads, kind, par
         def bounds(k):
             return k * chunks, min(n, (k + 1) * chunks)
 
-        bar = progress_bar(progress, total=n, desc=desc, unit="point", dynamic_ncols=True)
-        if bar is not None:
-            bar.update(n - sum(b - a for a, b in map(bounds, todo)))
-            bar.set_postfix_str(f"chunks {nchunks - len(todo)}/{nchunks}")
+        bar = bars.enter_context(progress_bar(progress, total=n, desc=desc, unit="point"))
+        bar.update(n - sum(b - a for a, b in map(bounds, todo)))   # the points a store held
+        bar.set_postfix_str(f"chunks {nchunks - len(todo)}/{nchunks}")
         count = [nchunks - len(todo)]
 
         def finished(k, d, s, m, store_it=True):
@@ -313,9 +313,8 @@ def execute(kernel, grid, *, chunks, store, client, progress, threads, kind, par
                 st.write(k, start, stop, {name: results.data[name][start:stop] for name in results.schema},
                          results.status[start:stop], results.message[start:stop])
             count[0] += 1
-            if bar is not None:
-                bar.update(stop - start)
-                bar.set_postfix_str(f"chunks {count[0]}/{nchunks}")
+            bar.update(stop - start)
+            bar.set_postfix_str(f"chunks {count[0]}/{nchunks}")
 
         def failed(k, text):
             start, stop = bounds(k)
@@ -330,8 +329,7 @@ def execute(kernel, grid, *, chunks, store, client, progress, threads, kind, par
             else:
                 _threads(kernel, grid, todo, bounds, finished, workers)
     finally:
-        if bar is not None:
-            bar.close()
+        bars.close()   # the bar, closed on every exit (an error, Ctrl-C)
         if st is not None:
             st.close()
     return results.finish()

@@ -8,6 +8,7 @@ import numpy as np
 
 from . import store as storage
 from . import validate as check
+from .progress import check_progress
 
 
 # --- arguments ------------------------------------------------------------------------------
@@ -61,7 +62,7 @@ def check_engine(*, store, client, chunks, progress, threads):
         if not isinstance(client, Client):
             raise TypeError(f"client: expected a dask.distributed.Client, got {client!r} ({type(client).__name__})")
     chunks = None if chunks is None else check.count("chunks", chunks)
-    progress = check.flag("progress", progress)
+    progress = check_progress(progress)
     threads = None if threads is None else check.count("threads", threads, maximum=4096)
     return path, chunks, progress, threads
 

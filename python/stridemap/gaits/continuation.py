@@ -37,6 +37,7 @@ import numpy as np
 
 from .. import _core
 from .._util import validate as check
+from .._util.progress import check_progress, progress as progress_bar
 from . import arclength as _arclength
 from .gait import Gait, _describe, passive_map
 from ..maps.stability import remove_trivial
@@ -237,7 +238,7 @@ class _Problem:
 
 def continue_family(gait, parameter, *, span=None, step=0.01, max_step=0.05, min_step=1e-5,
                     max_points=200, direction=1, tol=1e-10, max_corrector=8, rtol=1e-12,
-                    atol=1e-12, **options):
+                    atol=1e-12, progress=None, **options):
     """Traces the family of passive gaits through ``gait`` in ``parameter``.
 
     ``parameter``: ``"speed"`` (gait parameters held), ``"energy"`` (same slice,
@@ -250,6 +251,13 @@ def continue_family(gait, parameter, *, span=None, step=0.01, max_step=0.05, min
     corrected to ``max |P(z) - z| <= tol``; the map integrates at ``rtol``/``atol``
     (1e-12 by default: the attainable residual of a conservative map is bounded by
     its energy drift, ~rtol per stride). Returns a :class:`Family`.
+
+    Parameters
+    ----------
+    progress : bool or None, optional
+        A bar of the family's points (the start and every continuation step taken, out
+        of ``max_points``); None shows it in a terminal or a notebook only
+        (:mod:`stridemap._util.progress`).
     """
     if not isinstance(gait, Gait):
         raise TypeError(f"gait: expected a stridemap Gait, got {type(gait).__name__}")
@@ -265,6 +273,7 @@ def continue_family(gait, parameter, *, span=None, step=0.01, max_step=0.05, min
         lo, hi = check.vector("span", span, 2)
         if not lo < hi:
             raise ValueError(f"span: expected (lo, hi) with lo < hi, got {span!r}")
+    progress = check_progress(progress)
     options = dict(options, rtol=rtol, atol=atol)
     pb = _Problem(gait, parameter, options)
     u = np.concatenate([gait.z, [pb.alpha0[k] for k in pb.free]])
@@ -277,24 +286,28 @@ def continue_family(gait, parameter, *, span=None, step=0.01, max_step=0.05, min
         t = -t
     points = [(u, r, t, 0.0)]
     h, s, reason = float(step), 0.0, "max_points reached"
-    while len(points) < max_points:
-        u0, _, t0, _ = points[-1]
-        u_pred = u0 + h * pb.scale * t0
-        u1, r1, J1, iterations = _arclength.correct(pb.eq, u_pred, t0, u_pred, tol, max_corrector)
-        if u1 is None:
-            h /= 2.0
-            if h < min_step:
-                reason = f"corrector failed at the minimum step ({r1})"
+    with progress_bar(progress, total=max_points, desc=f"continue_family ({parameter})", unit="point") as bar:
+        bar.update(1)
+        while len(points) < max_points:
+            u0, _, t0, _ = points[-1]
+            u_pred = u0 + h * pb.scale * t0
+            u1, r1, J1, iterations = _arclength.correct(pb.eq, u_pred, t0, u_pred, tol, max_corrector)
+            if u1 is None:
+                h /= 2.0
+                if h < min_step:
+                    reason = f"corrector failed at the minimum step ({r1})"
+                    break
+                continue
+            t1 = _arclength.tangent(J1, pb.scale, t0)
+            s += h
+            lam = pb.value(u1)
+            if span is not None and not (lo <= lam <= hi):
+                reason = f"parameter left span at {lam:.6g}"
                 break
-            continue
-        t1 = _arclength.tangent(J1, pb.scale, t0)
-        s += h
-        lam = pb.value(u1)
-        if span is not None and not (lo <= lam <= hi):
-            reason = f"parameter left span at {lam:.6g}"
-            break
-        points.append((u1, r1, t1, s))
-        h = min(1.5 * h, max_step) if iterations <= 3 else h
+            points.append((u1, r1, t1, s))
+            bar.update(1)
+            bar.set_postfix_str(f"{parameter} = {lam:.4g}")
+            h = min(1.5 * h, max_step) if iterations <= 3 else h
     return _assemble(pb, points, reason)
 
 

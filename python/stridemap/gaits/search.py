@@ -40,6 +40,7 @@ import numpy as np
 
 from .. import _core
 from .._util import validate as check
+from .._util.progress import check_progress, progress as progress_bar
 from .gait import Gait, MultipleGaitsWarning, _describe, _request_equations, check_request, passive_map, solve_request
 from .gait_class import accepted_classes, class_accepted, format_class
 from .homotopy import homotopy
@@ -230,43 +231,61 @@ def _template(P, tr, v, td, base):
 
 
 def _search(P, tr, v, td, accepted, *, base, guesses, spread, samples, max_attempts, tol, distinct, power, shift,
-            max_iterations, notes):
-    """The deflated search of :func:`find_gaits` on the passive map ``P``."""
+            max_iterations, notes, progress=False):
+    """The deflated search of :func:`find_gaits` on the passive map ``P`` (``progress``:
+    a bar of the starting guesses tried)."""
     base = None if base is None else np.array(base, dtype=float)
-    starts = _starts(P, tr, td, list(guesses), base, _template(P, tr, v, td, base), spread, samples)
+    guesses = list(guesses)
+    starts = _starts(P, tr, td, guesses, base, _template(P, tr, v, td, base), spread, samples)
+    n_starts = len(guesses) + (base is not None) + samples ** len(spread)
     eq = _request_equations(P, tr, v, td)
     starts_tried, roots, gaits, others = [], [], [], []
     attempts = converged = duplicates = 0
     failures = Counter()
-    for z0 in starts:
-        if attempts >= max_attempts:
-            break
-        starts_tried.append(np.array(z0, dtype=float))
-        while attempts < max_attempts:
-            attempts += 1
-            z, why = _deflated_solve(eq, z0, roots, power=power, shift=shift, tol=tol,
-                                     max_iterations=max_iterations)
-            if z is None:
-                failures[why] += 1
+    with progress_bar(progress, total=n_starts, desc="find_gaits", unit="start") as bar:
+        for z0 in starts:
+            if attempts >= max_attempts:
                 break
-            converged += 1
-            z, why = _polish(eq, z, why)
-            if any(np.linalg.norm(z - q) <= distinct for q in roots):
-                duplicates += 1
-                break
-            try:
-                gait = _describe(P, z, why)
-            except (_core.ConvergenceError, _core.StrideError) as err:
-                failures[f"converged to no gait ({err})"] += 1
-                roots.append(z)  # deflate it all the same
-                continue
-            roots.append(z)
-            (gaits if class_accepted(gait.gait_class, accepted) else others).append(replace(gait, found_by="search"))
+            starts_tried.append(np.array(z0, dtype=float))
+            attempts, converged, duplicates = _from_start(
+                eq, P, z0, roots, gaits, others, failures, accepted, attempts, converged, duplicates,
+                max_attempts=max_attempts, power=power, shift=shift, tol=tol, max_iterations=max_iterations,
+                distinct=distinct)
+            bar.update(1)
+            bar.set_postfix_str(f"{len(gaits)} gaits, {attempts} solves")
     gaits.sort(key=_order)
     others.sort(key=_order)
     return GaitSearch(gaits=gaits, attempts=attempts, converged=converged, duplicates=duplicates,
                       failures=failures, starts=np.array(starts_tried).reshape(-1, P.dim), spread=spread,
                       forward_speed=v, touchdown=td, notes=notes, other_classes=others, classes=accepted)
+
+
+def _from_start(eq, P, z0, roots, gaits, others, failures, accepted, attempts, converged, duplicates, *,
+                max_attempts, power, shift, tol, max_iterations, distinct):
+    """The deflated solves from one start, until one fails or gives a known gait: the
+    new gaits appended to ``gaits`` / ``others`` (and ``roots``), the failures counted;
+    returns (attempts, converged, duplicates)."""
+    while attempts < max_attempts:
+        attempts += 1
+        z, why = _deflated_solve(eq, z0, roots, power=power, shift=shift, tol=tol,
+                                 max_iterations=max_iterations)
+        if z is None:
+            failures[why] += 1
+            break
+        converged += 1
+        z, why = _polish(eq, z, why)
+        if any(np.linalg.norm(z - q) <= distinct for q in roots):
+            duplicates += 1
+            break
+        try:
+            gait = _describe(P, z, why)
+        except (_core.ConvergenceError, _core.StrideError) as err:
+            failures[f"converged to no gait ({err})"] += 1
+            roots.append(z)  # deflate it all the same
+            continue
+        roots.append(z)
+        (gaits if class_accepted(gait.gait_class, accepted) else others).append(replace(gait, found_by="search"))
+    return attempts, converged, duplicates
 
 
 def _order(gait):
@@ -283,7 +302,7 @@ def _search_options(samples, max_attempts, tol, distinct, power, shift, max_iter
 
 def find_gaits(model, forward_speed, touchdown, *, phases="nominal", spread=None, samples=7, guesses=(),
                max_attempts=200, tol=1e-9, distinct=1e-5, power=2.0, shift=1.0, max_iterations=30, rtol=1e-12,
-               atol=1e-12, **options):
+               atol=1e-12, progress=None, **options):
     """Every distinct passive gait of ``model`` that deflated Newton finds at forward
     speed ``forward_speed`` (m/s) and gait parameters ``touchdown`` (as for
     :func:`find_gait`), of the gait classes ``phases`` accepts (:mod:`stridemap.gaits.gait_class`;
@@ -303,10 +322,17 @@ def find_gaits(model, forward_speed, touchdown, *, phases="nominal", spread=None
     duplicates. The gaits are sorted by their non-trivial spectral radius
     (``Gait.nontrivial_spectral_radius``), most stable first, then by ``z``. The map
     integrates at ``rtol``/``atol``; ``options`` go to :class:`~stridemap.ReturnMap`.
+
+    Parameters
+    ----------
+    progress : bool or None, optional
+        A bar of the starting guesses tried (after the continuation to the base gait);
+        None shows it in a terminal or a notebook only (:mod:`stridemap._util.progress`).
     """
     tr, v, td = check_request(model, forward_speed, touchdown)
     accepted = accepted_classes(model, phases)
     search = _search_options(samples, max_attempts, tol, distinct, power, shift, max_iterations)
+    progress = check_progress(progress)
     options = dict(options, rtol=rtol, atol=atol)
     P = passive_map(model, td, tr.default_section, **options)
     spread = _spread(tr, P, spread)
@@ -317,7 +343,8 @@ def find_gaits(model, forward_speed, touchdown, *, phases="nominal", spread=None
     except _core.ConvergenceError as err:
         notes.append(f"the continuation from the seed gaits found no base gait: {err}")
         base = None
-    return _search(P, tr, v, td, accepted, base=base, guesses=guesses, spread=spread, notes=notes, **search)
+    return _search(P, tr, v, td, accepted, base=base, guesses=guesses, spread=spread, notes=notes, progress=progress,
+                   **search)
 
 
 def find_gait(model, forward_speed, touchdown, *, guess=None, section=None, tol=1e-8, max_points=400,

@@ -103,7 +103,7 @@ class _GaitKernel:
         tol = self.options["tol"]
         opts.setdefault("rtol", 1e-10)
         opts.setdefault("atol", 1e-10)
-        found = find_gaits(model, p["forward_speed"], td, phases=self.phases, tol=tol, **opts)
+        found = find_gaits(model, p["forward_speed"], td, phases=self.phases, tol=tol, progress=False, **opts)
         gaits = []
         for g in found.gaits:
             if self.section != tr.default_section:
@@ -250,7 +250,7 @@ def _gait_options(options):
     return {k: v for k, v in options.items() if k in _MAP_OPTIONS}
 
 
-def gaits(model, grid, *, policy=None, section=None, store=None, client=None, chunks=None, progress=True,
+def gaits(model, grid, *, policy=None, section=None, store=None, client=None, chunks=None, progress=None,
           threads=None, extra=None, tol=1e-8, phases="nominal", branches="one", max_branches=4, search_every=1,
           **options):
     """The gait of ``model`` at every point of ``grid``.
@@ -290,6 +290,12 @@ def gaits(model, grid, *, policy=None, section=None, store=None, client=None, ch
     ``status`` (:data:`STATUS`: 6 tells "no gait of the accepted classes here, a global
     search made" from 5 "the continuation lost the branch"), ``message`` (for 6 and 7, what
     the search tried).
+
+    Parameters
+    ----------
+    progress : bool or None, optional
+        A bar of the grid points done, updated as each chunk completes (on Dask too);
+        None shows it in a terminal or a notebook only (:mod:`stridemap._util.progress`).
     """
     cls, base = _model_factory(model)
     m0 = cls(**base)

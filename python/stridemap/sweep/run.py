@@ -31,7 +31,7 @@ class _FunctionKernel:
         return engine.stack(out, status), status, message
 
 
-def run(fn, grid, *, store=None, client=None, chunks=None, progress=True, threads=None, units=None):
+def run(fn, grid, *, store=None, client=None, chunks=None, progress=None, threads=None, units=None):
     """``fn(**point)`` at every point of ``grid`` (a dict of 1-D arrays); ``fn`` returns a
     dict of arrays (numbers, bools or strings, or arrays of one shape per name).
 
@@ -43,6 +43,12 @@ def run(fn, grid, *, store=None, client=None, chunks=None, progress=True, thread
     and ``progress``: see the module's doc. ``fn`` must pickle (cloudpickle) with
     ``client=``; with ``store=`` its code, defaults, closure and the globals it reads
     (the helpers of its module recursively) are its fingerprint.
+
+    Parameters
+    ----------
+    progress : bool or None, optional
+        A bar of the grid points done, updated as each chunk completes (on Dask too);
+        None shows it in a terminal or a notebook only (:mod:`stridemap._util.progress`).
     """
     if not callable(fn):
         raise TypeError(f"fn: expected a function, got {check.show(fn)} ({type(fn).__name__})")

@@ -9,7 +9,7 @@ import numpy as np
 from ..._util import engine as _sweep_engine
 from ..._util import validate as check
 from ..._util.quadratic import quadratic_form
-from ..._util.progress import progress as progress_bar
+from ..._util.progress import check_progress, progress as progress_bar
 from ...maps.closed_loop import as_closed_loop
 
 __all__ = ["sample_ellipsoid", "SamplingEstimate", "iterate", "sampling_estimate"]
@@ -55,47 +55,59 @@ class SamplingEstimate:
         return quadratic_form(dx, self.S)
 
 
-def iterate(closed_loop, Z0, *, S=None, tol=1e-4, max_strides=300, threads=None, progress=False):
+def iterate(closed_loop, Z0, *, S=None, tol=1e-4, max_strides=300, threads=None, progress=None):
     """Iterates the closed loop from every row of ``Z0`` in batch (the samples still
     running, all cores) until ``V(z - z*) <= tol * V(z0 - z*)`` with ``V = dx' S dx``
     (S default I): converged. A failed stride (its STATUS code kept), ``V > 1e4 V(z0)``
     (diverging) or ``max_strides`` strides: not converged.
-    Returns (converged, status, strides taken, final states)."""
+    Returns (converged, status, strides taken, final states).
+
+    Parameters
+    ----------
+    progress : bool or None, optional
+        A bar of the batch strides made (one per stride of the samples still running, out
+        of ``max_strides``); None shows it in a terminal or a notebook only
+        (:mod:`stridemap._util.progress`).
+    """
     F = as_closed_loop(closed_loop)
     Z = check.array("Z0", Z0, (None, F.dim))
     N = len(Z)
     S = np.eye(F.dim) if S is None else check.array("S", S, (F.dim, F.dim))
     tol = check.positive("tol", tol)
     max_strides = check.count("max_strides", max_strides, minimum=0)
+    progress = check_progress(progress)
     V = lambda z: quadratic_form(z - F.z_star, S)
     v0 = V(Z)
     converged = v0 == 0.0
     status = np.zeros(N, int)
     strides = np.zeros(N, int)
     active = ~converged
-    for k in progress_bar(progress, range(int(max_strides)), desc="strides", leave=False):
-        idx = np.flatnonzero(active)
-        if len(idx) == 0:
-            break
-        Z1, st = F.batch(Z[idx], threads=threads)
-        strides[idx] += 1
-        bad = st != 0
-        status[idx[bad]] = st[bad]
-        active[idx[bad]] = False
-        ok = idx[~bad]
-        Z[ok] = Z1[~bad]
-        v = V(Z[ok])
-        done = v <= tol * v0[ok]
-        converged[ok[done]] = True
-        active[ok[done]] = False
-        # a state that leaves far (1e4 times its initial V) is counted as diverging
-        far = v > 1e4 * np.maximum(v0[ok], 1e-300)
-        active[ok[far]] = False
+    with progress_bar(progress, total=int(max_strides), desc="strides", unit="stride") as bar:
+        for _ in range(int(max_strides)):
+            idx = np.flatnonzero(active)
+            if len(idx) == 0:
+                break
+            Z1, st = F.batch(Z[idx], threads=threads)
+            strides[idx] += 1
+            bar.update(1)
+            bar.set_postfix_str(f"{len(idx)} running")
+            bad = st != 0
+            status[idx[bad]] = st[bad]
+            active[idx[bad]] = False
+            ok = idx[~bad]
+            Z[ok] = Z1[~bad]
+            v = V(Z[ok])
+            done = v <= tol * v0[ok]
+            converged[ok[done]] = True
+            active[ok[done]] = False
+            # a state that leaves far (1e4 times its initial V) is counted as diverging
+            far = v > 1e4 * np.maximum(v0[ok], 1e-300)
+            active[ok[far]] = False
     return converged, status, strides, Z
 
 
 def sampling_estimate(closed_loop, S, rho_max, *, samples=200, distribution="level", tol=1e-4,
-                      max_strides=300, seed=0, threads=None, progress=False, client=None, store=None,
+                      max_strides=300, seed=0, threads=None, progress=None, client=None, store=None,
                       chunks=None):
     """The true closed loop iterated (batch, all cores) from ``samples`` initial states
     ``z* + dx`` with ``V(dx) = dx' S dx <= rho_max`` (see :func:`sample_ellipsoid`);
@@ -106,11 +118,20 @@ def sampling_estimate(closed_loop, S, rho_max, *, samples=200, distribution="lev
     With ``client`` (a ``dask.distributed.Client``), ``store`` (a zarr path, resumable)
     or ``chunks`` (samples per task) the samples run chunked through
     :mod:`stridemap.sweep`: chunk k draws its samples from the generator seeded
-    ``(seed, k)``, so the estimate depends on ``chunks`` but not on the engine."""
+    ``(seed, k)``, so the estimate depends on ``chunks`` but not on the engine.
+
+    Parameters
+    ----------
+    progress : bool or None, optional
+        A bar of the batch strides made (:func:`iterate`), or chunked, of the samples
+        done (updated as each chunk completes, on Dask too); None shows it in a terminal
+        or a notebook only (:mod:`stridemap._util.progress`).
+    """
     F = as_closed_loop(closed_loop)
     S = check.array("S", S, (F.dim, F.dim))
     rho_max = check.positive("rho_max", rho_max)
     samples = check.count("samples", samples)
+    progress = check_progress(progress)
     if client is not None or store is not None or chunks is not None:
         check.choice("distribution", distribution, ("volume", "level"))
         return _chunked_sampling(F, S, rho_max, samples=samples, distribution=distribution,
@@ -141,7 +162,7 @@ class _BasinKernel:
         rng = np.random.default_rng([self.seed, k])
         dx0 = sample_ellipsoid(self.S, self.rho_max, n, rng, distribution=self.distribution)
         conv, status, strides, _ = iterate(self.F, self.F.z_star + dx0, S=self.S, tol=self.tol,
-                                           max_strides=self.max_strides, threads=self.threads)
+                                           max_strides=self.max_strides, threads=self.threads, progress=False)
         data = dict(dx0=dx0, converged=np.asarray(conv, bool), stride_status=np.asarray(status, np.int64),
                     strides=np.asarray(strides, np.int64))
         return data, np.zeros(n, np.int64), [""] * n

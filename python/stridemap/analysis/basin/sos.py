@@ -16,7 +16,7 @@ import numpy as np
 from ... import _core
 from ..._util import validate as check
 from ..._util.quadratic import quadratic_form
-from ..._util.progress import progress as progress_bar
+from ..._util.progress import check_progress, progress as progress_bar
 from .constraints import QuadraticConstraint
 from .sampling import sample_ellipsoid
 from .taylor import TaylorModel
@@ -272,7 +272,7 @@ def _sampled_level(taylor, S, rho, eps, constraints, rng, samples=4000):
 
 
 def sos_estimate(taylor, S0=None, *, eps=None, constraints=(), iterations=4, objective="trace",
-                 solver="CLARABEL", rho_rtol=1e-3, seed=0, progress=False):
+                 solver="CLARABEL", rho_rtol=1e-3, seed=0, progress=None):
     """SOS estimate (3.22) of the basin of the Taylor model ``taylor``.
 
     ``S0``: initial quadratic Lyapunov function (default: the solution of
@@ -292,6 +292,13 @@ def sos_estimate(taylor, S0=None, *, eps=None, constraints=(), iterations=4, obj
     (the stride's domain, e.g. :func:`touchdown_clearance`), each certified by the
     S-procedure with a constant multiplier: ``g - sigma (rho - V)`` is a PSD quadratic
     form in (1, dx) (lossless for one quadratic constraint).
+
+    Parameters
+    ----------
+    progress : bool or None, optional
+        A bar of the rounds made (each a rho-step, then a V-step but in the last, out of
+        ``iterations``); None shows it in a terminal or a notebook only
+        (:mod:`stridemap._util.progress`).
     """
     check.choice("objective", objective, ("trace", "ball"))
     if not isinstance(taylor, TaylorModel):
@@ -299,6 +306,7 @@ def sos_estimate(taylor, S0=None, *, eps=None, constraints=(), iterations=4, obj
     import cvxpy as cp
     check.choice("solver", solver, cp.installed_solvers())
     iterations = check.count("iterations", iterations)
+    progress = check_progress(progress)
     rho_rtol = check.positive("rho_rtol", rho_rtol)
     eps = check.optional(check.positive, "eps", eps)
     if isinstance(constraints, QuadraticConstraint):
@@ -334,57 +342,60 @@ def sos_estimate(taylor, S0=None, *, eps=None, constraints=(), iterations=4, obj
     St = Ds @ S @ Ds
     history = []
     rho, M, G = 0.0, None, None
-    for it in progress_bar(progress, range(int(iterations)), desc="SOS", leave=False):
-        prob, rho_p, Mv, Gv, sigv = prog.rho_problem(St)
-        snap = lambda: (Mv.value.copy(), Gv.value.copy(),
-                        None if sigv is None else np.maximum(sigv.value, 0.0).copy())
-        S_raw = np.diag(1 / D) @ St @ np.diag(1 / D)
-        hi = _taylor_upper_bound(taylor, S_raw, eps, rng)
-        lo = rho if it > 0 else 0.0
-        best = None
-        if it > 0:
-            rho_p.value = lo
-            if prog.solve(prob):
-                best = snap()
-        if not np.isfinite(hi):
-            hi = max(1.0, 10 * lo)
-            while True:
-                rho_p.value = hi
-                if not prog.solve(prob):
-                    break
-                lo, best, hi = hi, snap(), 10 * hi
-        if best is None:
-            # find any feasible level first (the certificate always exists near 0)
-            t = hi
-            for _ in range(60):
-                t *= 0.5
-                rho_p.value = t
+    with progress_bar(progress, total=int(iterations), desc="sos_estimate", unit="round") as bar:
+        for it in range(int(iterations)):
+            prob, rho_p, Mv, Gv, sigv = prog.rho_problem(St)
+            snap = lambda: (Mv.value.copy(), Gv.value.copy(),
+                            None if sigv is None else np.maximum(sigv.value, 0.0).copy())
+            S_raw = np.diag(1 / D) @ St @ np.diag(1 / D)
+            hi = _taylor_upper_bound(taylor, S_raw, eps, rng)
+            lo = rho if it > 0 else 0.0
+            best = None
+            if it > 0:
+                rho_p.value = lo
                 if prog.solve(prob):
-                    lo, best = t, snap()
-                    break
+                    best = snap()
+            if not np.isfinite(hi):
+                hi = max(1.0, 10 * lo)
+                while True:
+                    rho_p.value = hi
+                    if not prog.solve(prob):
+                        break
+                    lo, best, hi = hi, snap(), 10 * hi
             if best is None:
-                raise _core.ConvergenceError("sos_estimate: no feasible rho found")
-            hi = min(hi, 2 * lo)
-        while hi - lo > rho_rtol * lo:
-            mid = 0.5 * (lo + hi)
-            rho_p.value = mid
-            if prog.solve(prob):
-                lo, best = mid, snap()
-            else:
-                hi = mid
-        rho, (M, G, sig) = lo, best
-        history.append(("rho", rho, float(np.trace(St) / rho)))
-        if it == iterations - 1:
-            break
-        vprob, Sv, Gv2 = prog.v_problem(M, rho, objective, sig)
-        if not prog.solve(vprob):
-            break
-        St_new = 0.5 * (Sv.value + Sv.value.T)
-        if np.linalg.eigvalsh(St_new)[0] <= 0:
-            break
-        St = St_new
-        G = Gv2.value.copy()
-        history.append(("V", rho, float(np.trace(St) / rho)))
+                # find any feasible level first (the certificate always exists near 0)
+                t = hi
+                for _ in range(60):
+                    t *= 0.5
+                    rho_p.value = t
+                    if prog.solve(prob):
+                        lo, best = t, snap()
+                        break
+                if best is None:
+                    raise _core.ConvergenceError("sos_estimate: no feasible rho found")
+                hi = min(hi, 2 * lo)
+            while hi - lo > rho_rtol * lo:
+                mid = 0.5 * (lo + hi)
+                rho_p.value = mid
+                if prog.solve(prob):
+                    lo, best = mid, snap()
+                else:
+                    hi = mid
+            rho, (M, G, sig) = lo, best
+            history.append(("rho", rho, float(np.trace(St) / rho)))
+            bar.update(1)
+            bar.set_postfix_str(f"rho = {rho:.4g}")
+            if it == iterations - 1:
+                break
+            vprob, Sv, Gv2 = prog.v_problem(M, rho, objective, sig)
+            if not prog.solve(vprob):
+                break
+            St_new = 0.5 * (Sv.value + Sv.value.T)
+            if np.linalg.eigvalsh(St_new)[0] <= 0:
+                break
+            St = St_new
+            G = Gv2.value.copy()
+            history.append(("V", rho, float(np.trace(St) / rho)))
     res, mineig = prog.check(St, M, G, rho)
     S_raw = np.diag(1 / D) @ St @ np.diag(1 / D)
     M_raw = np.diag(1 / D) @ M @ np.diag(1 / D)

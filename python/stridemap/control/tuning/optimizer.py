@@ -7,6 +7,7 @@ import numpy as np
 
 from ... import _core
 from ..._util import validate as check
+from ..._util.progress import check_progress, enabled, progress as progress_bar
 from .objectives import SpectralRadius
 from .robust import ScenarioReport, Scenarios
 from .values import TRIAL_FAILURES, grad, real, value_and_gradient
@@ -79,7 +80,7 @@ def _algorithm(algorithm, name="algorithm"):
 
 
 def tune(objective, x0, bounds, *, algorithm="LN_BOBYQA", gradient=None, max_evaluations=200,
-         xtol=1e-8, ftol=0.0, stopval=None, initial_step=None, local_algorithm=None, progress=False,
+         xtol=1e-8, ftol=0.0, stopval=None, initial_step=None, local_algorithm=None, progress=None,
          constraints=(), constraint_tol=1e-8, penalty=None):
     """Minimises ``objective(x)`` over ``bounds`` from ``x0`` with an NLopt algorithm.
 
@@ -89,8 +90,7 @@ def tune(objective, x0, bounds, *, algorithm="LN_BOBYQA", gradient=None, max_eva
     ``objective(x)`` itself returns ``(value, gradient)``. ``xtol`` and ``ftol`` are
     NLopt's relative tolerances on x and f; ``stopval`` stops at the first f <= stopval;
     ``local_algorithm`` is the local optimiser of algorithms that need one
-    (``"G_MLSL_LDS"``, ``"AUGLAG"``). ``progress=True`` shows a tqdm bar of the evaluations
-    with the best value so far. ``max_evaluations`` is NLopt's maxeval, which some
+    (``"G_MLSL_LDS"``, ``"AUGLAG"``). ``max_evaluations`` is NLopt's maxeval, which some
     algorithms exceed by an evaluation (``LD_LBFGS`` checks it between line searches,
     ``GN_DIRECT_L`` after dividing a box).
 
@@ -102,6 +102,13 @@ def tune(objective, x0, bounds, *, algorithm="LN_BOBYQA", gradient=None, max_eva
     The objective must return finite real values. A failed stride (``StrideError``) at a
     trial point is infeasible: it gets ``penalty`` (see the module docstring). For a
     :class:`Scenarios` objective the result carries its training and held-out reports at x.
+
+    Parameters
+    ----------
+    progress : bool or None, optional
+        A bar of the objective's evaluations (out of ``max_evaluations``) with the best
+        value so far; None shows it in a terminal or a notebook only
+        (:mod:`stridemap._util.progress`).
     """
     if not callable(objective):
         raise TypeError(f"objective: expected a callable f(x) -> float, got {check.show(objective)}")
@@ -137,7 +144,7 @@ def tune(objective, x0, bounds, *, algorithm="LN_BOBYQA", gradient=None, max_eva
             raise TypeError(f"constraints: expected callables c(x) (<= 0 feasible), got {check.show(c)}")
     constraint_tol = check.positive("constraint_tol", constraint_tol)
     penalty = None if penalty is None else check.finite("penalty", penalty)
-    progress = check.flag("progress", progress)
+    progress = enabled(progress)
 
     failures = [0]
     failed_x = []
@@ -165,10 +172,6 @@ def tune(objective, x0, bounds, *, algorithm="LN_BOBYQA", gradient=None, max_eva
     cache = {x0.tobytes(): (v0, g0, failed0)}
     worst = [-np.inf if failed0 is not None else v0]
 
-    bar = None
-    if progress:
-        from tqdm.auto import tqdm
-        bar = tqdm(total=max_evaluations, desc=f"tune ({algorithm})", leave=False)
     best = [np.inf]
 
     def f(x):
@@ -188,20 +191,16 @@ def tune(objective, x0, bounds, *, algorithm="LN_BOBYQA", gradient=None, max_eva
             out = (v, g)
         else:
             out = v
-        if bar is not None:
-            best[0] = min(best[0], v)
-            bar.update(1)
-            bar.set_postfix(best=f"{best[0]:.6g}")
+        best[0] = min(best[0], v)
+        bar.update(1)
+        bar.set_postfix(best=f"{best[0]:.6g}")
         return out
 
-    try:
+    with progress_bar(progress, total=max_evaluations, desc=f"tune ({algorithm})", unit="evaluation") as bar:
         r = _core.minimize(f, x0, b[:, 0].copy(), b[:, 1].copy(), uses_gradient, algorithm,
                            local_algorithm or "", max_evaluations, float(xtol), float(ftol), 0.0,
                            float(stopval), step, [_constraint(c, uses_gradient, n) for c in constraints],
                            float(constraint_tol))
-    finally:
-        if bar is not None:
-            bar.close()
     res = TuneResult(x=np.array(r.x), fun=float(r.fun), code=int(r.code), message=r.message,
                      evaluations=int(r.evaluations), history=np.array(r.history_f),
                      history_x=np.array(r.history_x).reshape(-1, n), algorithm=algorithm,
@@ -221,9 +220,9 @@ def tune(objective, x0, bounds, *, algorithm="LN_BOBYQA", gradient=None, max_eva
     if isinstance(owner, SpectralRadius):      # the objective or its value_and_gradient
         res.eigenvalues = owner.eigenvalues(res.x)
     if isinstance(owner, Scenarios):
-        res.training = owner.report(res.x)
+        res.training = owner.report(res.x, progress=progress)
         if owner.held_out:
-            res.held_out = owner.report(res.x, "held_out")
+            res.held_out = owner.report(res.x, "held_out", progress=progress)
     return res
 
 
@@ -238,7 +237,7 @@ def _constraint(c, uses_gradient, n):
 
 
 def minimax(objectives, x0, bounds, *, algorithm="LD_SLSQP", max_evaluations=200, xtol=1e-8,
-            t_bounds=None, constraint_tol=1e-10, progress=False):
+            t_bounds=None, constraint_tol=1e-10, progress=None):
     """Minimises ``max_k f_k(x)`` over ``bounds`` in the epigraph form
     ``min_{x,t} t`` subject to ``f_k(x) - t <= 0``: smooth wherever each f_k is, so a
     gradient-based algorithm converges to the minimax point (where the worst objectives
@@ -256,6 +255,13 @@ def minimax(objectives, x0, bounds, *, algorithm="LD_SLSQP", max_evaluations=200
     Returns a :class:`TuneResult`: ``x`` (without t), ``fun`` = max_k f_k(x), ``values``
     (each f_k at x), ``history`` of max_k f_k over the trial points, ``code``, and for
     SpectralRadius objectives the eigenvalues of the worst one at x.
+
+    Parameters
+    ----------
+    progress : bool or None, optional
+        A bar of the trial points x evaluated (each f_k once at each; ``evaluations`` of
+        the result, x0 included) with the best max_k f_k so far; None shows it in a terminal
+        or a notebook only (:mod:`stridemap._util.progress`).
     """
     if callable(objectives) or isinstance(objectives, (str, bytes)) or objectives is None:
         raise TypeError(f"objectives: expected a sequence of objectives, got {check.show(objectives)}")
@@ -278,7 +284,7 @@ def minimax(objectives, x0, bounds, *, algorithm="LD_SLSQP", max_evaluations=200
     max_evaluations = check.count("max_evaluations", max_evaluations)
     xtol = check.nonnegative("xtol", xtol)
     constraint_tol = check.positive("constraint_tol", constraint_tol)
-    progress = check.flag("progress", progress)
+    progress = check_progress(progress)
     if t_bounds is not None:
         if isinstance(t_bounds, (str, bytes, dict)) or np.ndim(t_bounds) != 1 or len(t_bounds) != 2:
             raise ValueError(f"t_bounds: expected (lower, upper), got {check.show(t_bounds)}")
@@ -318,8 +324,28 @@ def minimax(objectives, x0, bounds, *, algorithm="LD_SLSQP", max_evaluations=200
             cache["key"], cache["out"] = key, out
             trials_x.append(np.array(x, float))
             trials_f.append(max(v for v, _ in out))
+            bar.update(1)
+            bar.set_postfix(best=f"{min(trials_f):.6g}")
         return cache["out"]
 
+    with progress_bar(progress, total=max_evaluations + 1, desc=f"minimax ({algorithm})", unit="x") as bar:
+        r = _minimax_run(evaluate, x0, b, n, algorithm, uses_gradient, max_evaluations, xtol, constraint_tol,
+                         None if t_bounds is None else (t_lo, t_hi), top, len(fns))
+        x = r.x[:n]
+        vals = np.array([v for v, _ in evaluate(x)])
+    res = TuneResult(x=x, fun=float(vals.max()), code=r.code, message=r.message, evaluations=len(trials_f),
+                     history=np.array(trials_f), history_x=np.array(trials_x).reshape(-1, n),
+                     algorithm=algorithm, failures=failures[0], max_constraint=r.max_constraint, values=vals)
+    worst = objectives[int(np.argmax(vals))]
+    if isinstance(worst, SpectralRadius):
+        res.eigenvalues = worst.eigenvalues(x)
+    return res
+
+
+def _minimax_run(evaluate, x0, b, n, algorithm, uses_gradient, max_evaluations, xtol, constraint_tol, t_bounds,
+                 top, count):
+    """The epigraph problem of :func:`minimax` solved by :func:`tune` (``top[0]`` set to
+    the failure value): its TuneResult in (x, t)."""
     try:
         v0 = [v for v, _ in evaluate(x0)]
     except TRIAL_FAILURES as e:
@@ -327,9 +353,11 @@ def minimax(objectives, x0, bounds, *, algorithm="LD_SLSQP", max_evaluations=200
                          f"({type(e).__name__}: {e}); start from a feasible point") from e
     F0 = max(v0)
     top[0] = F0 + 1.0 + abs(F0)
-    if t_bounds is None:
+    if t_bounds is not None:
+        t_lo, t_hi = t_bounds
+    else:
         t_lo, t_hi = min(v0) - 10.0 * (1.0 + abs(F0)), top[0]
-    elif not t_lo <= F0 <= t_hi:
+    if t_bounds is not None and not t_lo <= F0 <= t_hi:
         raise ValueError(f"t_bounds: expected lower <= max_k f_k(x0) = {F0:g} <= upper, got {check.show(t_bounds)}")
 
     def epigraph(y):
@@ -347,16 +375,6 @@ def minimax(objectives, x0, bounds, *, algorithm="LD_SLSQP", max_evaluations=200
             return v - y[n]
         return c
 
-    r = tune(epigraph, np.append(x0, min(F0, t_hi)), np.vstack([b, [t_lo, t_hi]]), algorithm=algorithm,
-             gradient=True if uses_gradient else None, max_evaluations=max_evaluations, xtol=xtol,
-             progress=progress, constraints=[branch(k) for k in range(len(fns))],
-             constraint_tol=constraint_tol)
-    x = r.x[:n]
-    vals = np.array([v for v, _ in evaluate(x)])
-    res = TuneResult(x=x, fun=float(vals.max()), code=r.code, message=r.message, evaluations=len(trials_f),
-                     history=np.array(trials_f), history_x=np.array(trials_x).reshape(-1, n),
-                     algorithm=algorithm, failures=failures[0], max_constraint=r.max_constraint, values=vals)
-    worst = objectives[int(np.argmax(vals))]
-    if isinstance(worst, SpectralRadius):
-        res.eigenvalues = worst.eigenvalues(x)
-    return res
+    return tune(epigraph, np.append(x0, min(F0, t_hi)), np.vstack([b, [t_lo, t_hi]]), algorithm=algorithm,
+                gradient=True if uses_gradient else None, max_evaluations=max_evaluations, xtol=xtol,
+                progress=False, constraints=[branch(k) for k in range(count)], constraint_tol=constraint_tol)

@@ -8,6 +8,7 @@ from scipy.linalg import solve_discrete_lyapunov
 
 from ... import _core
 from ..._util import validate as check
+from ..._util.progress import check_progress, progress as progress_bar
 from ...analysis import basin
 from ...maps.return_map import ReturnMap
 from .values import TRIAL_FAILURES, real
@@ -123,16 +124,31 @@ class Scenarios:
             out, details = out
         return real(name, out, x), "", details
 
-    def evaluate(self, x, which="training"):
-        """A :class:`ScenarioReport` of the set ``which`` ("training" or "held_out") at x."""
+    def evaluate(self, x, which="training", *, progress=None):
+        """A :class:`ScenarioReport` of the set ``which`` ("training" or "held_out") at x.
+
+        Parameters
+        ----------
+        progress : bool or None, optional
+            A bar of the scenarios run; None
+            shows it in a terminal or a notebook only (:mod:`stridemap._util.progress`).
+            The objective's own calls (by :func:`tune`) show none.
+        """
         check.choice("which", which, ("training", "held_out"))
         x = check.vector("x", x)
+        progress = check_progress(progress)
         scen = self.training if which == "training" else self.held_out
-        if self.threads > 1 and len(scen) > 1:
-            with ThreadPoolExecutor(self.threads) as pool:
-                outs = list(pool.map(lambda s: self._one(x, s), scen))
-        else:
-            outs = [self._one(x, s) for s in scen]
+        outs = []
+        with progress_bar(progress, total=len(scen), desc=f"scenarios ({which})", unit="scenario") as bar:
+            if self.threads > 1 and len(scen) > 1:
+                with ThreadPoolExecutor(self.threads) as pool:
+                    for out in pool.map(lambda s: self._one(x, s), scen):   # in order, as they finish
+                        outs.append(out)
+                        bar.update(1)
+            else:
+                for s in scen:
+                    outs.append(self._one(x, s))
+                    bar.update(1)
         failed = np.array([v is None for v, _, _ in outs], bool)
         values = np.array([np.nan if v is None else v for v, _, _ in outs])
         if failed.any() and self.failure_value is None:
@@ -149,12 +165,18 @@ class Scenarios:
             return float(np.mean(v))
         return float(np.quantile(v, self.q))
 
-    def report(self, x, which="training"):
-        """The same as :meth:`evaluate` (the name :func:`tune` calls)."""
-        return self.evaluate(x, which)
+    def report(self, x, which="training", *, progress=None):
+        """The same as :meth:`evaluate` (the name :func:`tune` calls).
+
+        Parameters
+        ----------
+        progress : bool or None, optional
+            As for :meth:`evaluate`.
+        """
+        return self.evaluate(x, which, progress=progress)
 
     def __call__(self, x):
-        rep = self.last = self.evaluate(x)
+        rep = self.last = self.evaluate(x, progress=False)
         if rep.failed.any() and self.failure_value is None:
             i = int(np.flatnonzero(rep.failed)[0])
             raise _core.StrideError(f"scenario {rep.scenarios[i]!r} failed: {rep.failures[i]}")
@@ -276,7 +298,7 @@ class BasinFraction:
         """The fraction of the starts that converge under ``controller(x)``."""
         F = basin.ClosedLoop(self.controller(np.array(x, float)))
         conv, status, strides, _ = basin.iterate(F, self.starts(F.z_star), S=self.weight(F), tol=self.tol,
-                                                 max_strides=self.max_strides, threads=self.threads)
+                                                 max_strides=self.max_strides, threads=self.threads, progress=False)
         self.last = (conv, status, strides)
         return float(np.mean(conv))
 

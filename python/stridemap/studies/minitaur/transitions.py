@@ -6,7 +6,7 @@ import numpy as np
 
 from ... import _core
 from ..._util import validate as check
-from ..._util.progress import progress as progress_bar
+from ..._util.progress import check_progress, progress as progress_bar
 from .control import as_controller
 from .diagnostics import MOTOR_LIMITS, MotorLimits, stride_diagnostics
 
@@ -84,19 +84,29 @@ def transition_simulation(a, b, *, via=(), strides_before=2, strides_via=15, str
                             converged=failure is None and dist < tol, diagnostics=diags)
 
 
-def simulated_transition_matrix(controllers, *, rows=None, strides_after=60, progress=False, **kwargs):
+def simulated_transition_matrix(controllers, *, rows=None, strides_after=60, progress=None, **kwargs):
     """The transition matrix by direct simulation: ``T[i, j]`` is 1 when the switch from
     gait i to gait j (:func:`transition_simulation`, one stride at i first) converges
     with every stride inside the limits, 0 otherwise (-1 on the diagonal and for rows
-    not in ``rows``); also returns the :class:`TransitionResult` per pair."""
+    not in ``rows``); also returns the :class:`TransitionResult` per pair.
+
+    Parameters
+    ----------
+    progress : bool or None, optional
+        A bar of the pairs simulated; None shows it in a terminal or a notebook only
+        (:mod:`stridemap._util.progress`).
+    """
+    progress = check_progress(progress)
     n = len(controllers)
     rows = range(n) if rows is None else [check.count("rows", i, minimum=0, maximum=n - 1) for i in rows]
     T = -np.ones((n, n), int)
     results = {}
     pairs = [(i, j) for i in rows for j in range(n) if i != j]
-    for i, j in progress_bar(progress, pairs, desc="transitions"):
-        r = transition_simulation(controllers[i], controllers[j], strides_before=1,
-                                  strides_after=strides_after, **kwargs)
-        results[(i, j)] = r
-        T[i, j] = int(r.succeeded)
+    with progress_bar(progress, total=len(pairs), desc="transitions", unit="pair") as bar:
+        for i, j in pairs:
+            r = transition_simulation(controllers[i], controllers[j], strides_before=1,
+                                      strides_after=strides_after, **kwargs)
+            results[(i, j)] = r
+            T[i, j] = int(r.succeeded)
+            bar.update(1)
     return T, results
