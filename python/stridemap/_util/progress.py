@@ -13,7 +13,8 @@ Every such call takes ``progress=``:
 Any other value is a ``TypeError`` naming ``progress``. A bar counts the call's own
 units (evaluations, grid points, continuation steps, starts, strides, scenarios) against
 their total where it is known, and is closed when the call ends, by an exception or
-Ctrl-C too: :func:`progress` returns a context manager.
+Ctrl-C too: :func:`progress` returns a context manager. The calls and their units:
+docs/progress.md.
 """
 import os
 import sys

@@ -257,7 +257,7 @@ def continue_family(gait, parameter, *, span=None, step=0.01, max_step=0.05, min
     progress : bool or None, optional
         A bar of the family's points (the start and every continuation step taken, out
         of ``max_points``); None shows it in a terminal or a notebook only
-        (:mod:`stridemap._util.progress`).
+        (docs/progress.md).
     """
     if not isinstance(gait, Gait):
         raise TypeError(f"gait: expected a stridemap Gait, got {type(gait).__name__}")

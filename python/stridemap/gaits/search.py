@@ -327,7 +327,7 @@ def find_gaits(model, forward_speed, touchdown, *, phases="nominal", spread=None
     ----------
     progress : bool or None, optional
         A bar of the starting guesses tried (after the continuation to the base gait);
-        None shows it in a terminal or a notebook only (:mod:`stridemap._util.progress`).
+        None shows it in a terminal or a notebook only (docs/progress.md).
     """
     tr, v, td = check_request(model, forward_speed, touchdown)
     accepted = accepted_classes(model, phases)

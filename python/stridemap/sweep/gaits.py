@@ -295,7 +295,7 @@ def gaits(model, grid, *, policy=None, section=None, store=None, client=None, ch
     ----------
     progress : bool or None, optional
         A bar of the grid points done, updated as each chunk completes (on Dask too);
-        None shows it in a terminal or a notebook only (:mod:`stridemap._util.progress`).
+        None shows it in a terminal or a notebook only (docs/progress.md).
     """
     cls, base = _model_factory(model)
     m0 = cls(**base)

@@ -48,7 +48,7 @@ def run(fn, grid, *, store=None, client=None, chunks=None, progress=None, thread
     ----------
     progress : bool or None, optional
         A bar of the grid points done, updated as each chunk completes (on Dask too);
-        None shows it in a terminal or a notebook only (:mod:`stridemap._util.progress`).
+        None shows it in a terminal or a notebook only (docs/progress.md).
     """
     if not callable(fn):
         raise TypeError(f"fn: expected a function, got {check.show(fn)} ({type(fn).__name__})")

@@ -67,7 +67,7 @@ def iterate(closed_loop, Z0, *, S=None, tol=1e-4, max_strides=300, threads=None,
     progress : bool or None, optional
         A bar of the batch strides made (one per stride of the samples still running, out
         of ``max_strides``); None shows it in a terminal or a notebook only
-        (:mod:`stridemap._util.progress`).
+        (docs/progress.md).
     """
     F = as_closed_loop(closed_loop)
     Z = check.array("Z0", Z0, (None, F.dim))
@@ -125,7 +125,7 @@ def sampling_estimate(closed_loop, S, rho_max, *, samples=200, distribution="lev
     progress : bool or None, optional
         A bar of the batch strides made (:func:`iterate`), or chunked, of the samples
         done (updated as each chunk completes, on Dask too); None shows it in a terminal
-        or a notebook only (:mod:`stridemap._util.progress`).
+        or a notebook only (docs/progress.md).
     """
     F = as_closed_loop(closed_loop)
     S = check.array("S", S, (F.dim, F.dim))

@@ -298,7 +298,7 @@ def sos_estimate(taylor, S0=None, *, eps=None, constraints=(), iterations=4, obj
     progress : bool or None, optional
         A bar of the rounds made (each a rho-step, then a V-step but in the last, out of
         ``iterations``); None shows it in a terminal or a notebook only
-        (:mod:`stridemap._util.progress`).
+        (docs/progress.md).
     """
     check.choice("objective", objective, ("trace", "ball"))
     if not isinstance(taylor, TaylorModel):

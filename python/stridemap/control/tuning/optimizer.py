@@ -108,7 +108,7 @@ def tune(objective, x0, bounds, *, algorithm="LN_BOBYQA", gradient=None, max_eva
     progress : bool or None, optional
         A bar of the objective's evaluations (out of ``max_evaluations``) with the best
         value so far; None shows it in a terminal or a notebook only
-        (:mod:`stridemap._util.progress`).
+        (docs/progress.md).
     """
     if not callable(objective):
         raise TypeError(f"objective: expected a callable f(x) -> float, got {check.show(objective)}")
@@ -261,7 +261,7 @@ def minimax(objectives, x0, bounds, *, algorithm="LD_SLSQP", max_evaluations=200
     progress : bool or None, optional
         A bar of the trial points x evaluated (each f_k once at each; ``evaluations`` of
         the result, x0 included) with the best max_k f_k so far; None shows it in a terminal
-        or a notebook only (:mod:`stridemap._util.progress`).
+        or a notebook only (docs/progress.md).
     """
     if callable(objectives) or isinstance(objectives, (str, bytes)) or objectives is None:
         raise TypeError(f"objectives: expected a sequence of objectives, got {check.show(objectives)}")

@@ -131,7 +131,7 @@ class Scenarios:
         ----------
         progress : bool or None, optional
             A bar of the scenarios run; None
-            shows it in a terminal or a notebook only (:mod:`stridemap._util.progress`).
+            shows it in a terminal or a notebook only (docs/progress.md).
             The objective's own calls (by :func:`tune`) show none.
         """
         check.choice("which", which, ("training", "held_out"))

@@ -94,7 +94,7 @@ def simulated_transition_matrix(controllers, *, rows=None, strides_after=60, pro
     ----------
     progress : bool or None, optional
         A bar of the pairs simulated; None shows it in a terminal or a notebook only
-        (:mod:`stridemap._util.progress`).
+        (docs/progress.md).
     """
     progress = check_progress(progress)
     n = len(controllers)
