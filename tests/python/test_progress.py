@@ -18,9 +18,9 @@ import numpy as np
 import pytest
 
 import stridemap as sm
+import sweep_points
 from stridemap import basin
 from stridemap._util import progress as progress_module
-from tests.python import sweep_points
 
 REQUEST = (1.0, (0.20, 0.2033))   # the README's bounding request (Scout II)
 
@@ -131,7 +131,7 @@ def call_scenarios(progress):
 
 def call_transitions(progress):
     mt = sm.studies.minitaur
-    T, results = mt.simulated_transition_matrix([_controller(), mt.table_controller(1.15)], strides_after=3,
+    _, results = mt.simulated_transition_matrix([_controller(), mt.table_controller(1.15)], strides_after=3,
                                                 progress=progress)
     return "transitions", len(results), 2
 
@@ -259,7 +259,6 @@ def interrupt_scenarios(monkeypatch):
 
 
 def interrupt_transitions(monkeypatch):
-    mt = sm.studies.minitaur
     from stridemap.studies.minitaur import transitions
     monkeypatch.setattr(transitions, "transition_simulation", after(1, KeyboardInterrupt,
                                                                     transitions.transition_simulation))
