@@ -297,3 +297,19 @@ def test_tqdm_is_imported_only_when_a_bar_is_shown():
     env = {k: v for k, v in os.environ.items() if k != progress_module.ENVIRONMENT}
     subprocess.run([sys.executable, "-c", code], check=True, env=env, stdin=subprocess.DEVNULL,
                    stderr=subprocess.PIPE, timeout=120)
+
+
+def test_the_default_shows_the_bar_in_a_jupyter_kernel():
+    nbformat = pytest.importorskip("nbformat")
+    nbclient = pytest.importorskip("nbclient")
+    nb = nbformat.v4.new_notebook()
+    nb.cells = [nbformat.v4.new_code_cell(
+        "import stridemap as sm\n"
+        "r = sm.tune(lambda x: (x[0] - 0.3) ** 2, [0.0], [(-1, 1)], max_evaluations=5)\n"
+        "print(r.evaluations)")]
+    # the kernel inherits this environment, STRIDEMAP_PROGRESS removed (no_environment)
+    nbclient.NotebookClient(nb, timeout=120, kernel_name="python3").execute()
+    outputs = nb.cells[0].outputs
+    err = "".join(o.get("text", "") for o in outputs if o.get("name") == "stderr")
+    evaluations = int("".join(o.get("text", "") for o in outputs if o.get("name") == "stdout"))
+    assert final_count(err, "tune (LN_BOBYQA)") == (evaluations, 5)
