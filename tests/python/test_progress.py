@@ -1,9 +1,8 @@
 """progress= on every long call: with True a tqdm bar on stderr whose final count is the
 number of units the call made (starts, continuation points, evaluations, grid points,
 strides, SOS rounds, scenarios, transition pairs), against its total; with False nothing
-on stderr; the default (None) silent when stderr is not a terminal (as under pytest), shown in a
-Jupyter kernel, and
-overridden by STRIDEMAP_PROGRESS; a bad value a TypeError naming ``progress``; no bar
+on stderr; the default (None) silent when stderr is not a terminal (as under pytest),
+shown in a Jupyter kernel, and overridden by STRIDEMAP_PROGRESS; a bad value a TypeError naming ``progress``; no bar
 left open when a call ends by an exception or Ctrl-C.
 
 The counts are compared with what the call reports about itself (``GaitSearch.starts``,
