@@ -168,7 +168,10 @@ LATENCY = 1.0
 
 def _interrupted_after(call):
     """Runs call() in the main thread, SIGINT DELAY s after its start: (s from the signal
-    to the KeyboardInterrupt, s from then until the sweep's threads had ended)."""
+    to the KeyboardInterrupt, CPU s the process spent from then until the sweep's threads
+    had ended). The second is CPU time (all threads, ``time.process_time``), not wall time:
+    threads that go on working spend it, threads that stopped do not, whatever the load of
+    the machine (on a 2-core machine at load 7 the wall time of ending is ~3x the CPU time)."""
     sent, armed = [], [True]
 
     def handler(signum, frame):
@@ -187,6 +190,7 @@ def _interrupted_after(call):
             call()
         except KeyboardInterrupt:
             caught = time.perf_counter()
+            cpu_caught = time.process_time()
         else:
             caught = None
         finally:
@@ -201,7 +205,7 @@ def _interrupted_after(call):
             faulthandler.dump_traceback(all_threads=True)   # where they are, in the test's output
             raise AssertionError("the sweep's threads still run 10 s after the interrupt")
         time.sleep(0.005)
-    return caught - sent[0], time.perf_counter() - caught
+    return caught - sent[0], time.process_time() - cpu_caught
 
 
 def test_ctrl_c_stops_a_gait_sweep_on_threads_at_once():
