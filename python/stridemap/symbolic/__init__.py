@@ -102,3 +102,9 @@ fields, guard gradients, resets, energy, lifts and projections, and the return m
 ``DP`` and ``dP/dalpha``): the derivative factory of docs/adding_a_model.md, for any
 model, generated or not.
 """
+from .errors import CompileError, CompilerNotFoundError, DerivativeError, ModelError
+from .build import cache_dir
+from .builder import STATUSES, ModelBuilder
+
+__all__ = ["ModelBuilder", "ModelError", "CompileError", "CompilerNotFoundError", "DerivativeError",
+           "cache_dir", "STATUSES"]
