@@ -50,10 +50,10 @@ The declarations (each raises :class:`ModelError` naming the piece at once, or a
 - ``phase(name, field, *, timeout="section_not_reached")``: ``field`` a dict
   ``{state: dx/dt}`` naming every state; ``timeout`` the status of a phase that lasts
   over ``max_phase_time`` (a name of :data:`stridemap.STATUS`).
-- ``mechanical_phase(name, q, M, forces, *, timeout=...)``: the state is
-  ``(q, qd)`` (the declared states, positions first), ``M(q) qdd = forces(q, qd)``; the
-  generated code solves the linear system (``M`` symmetric positive definite) and
-  differentiates the solution ``qdd_x = M^-1 (forces_x - M_x qdd)``.
+- ``mechanical_phase(name, q, qd, M, forces, *, timeout=...)``: the states are the
+  positions ``q`` and their rates ``qd`` (every state once), ``M(q, p) qdd = forces(q, qd, p)``,
+  ``M`` symmetric positive definite; the generated code solves the linear system (LDLT)
+  and differentiates its solution, ``qdd_x = M^-1 (forces - M qdd)_x`` at fixed ``qdd``.
 - ``guard(name, *, phase, expr, to=None, direction=-1, reset=None)``: the event
   ``expr = 0`` watched in ``phase`` (a name or a list of names, the priority the order of
   declaration), firing when ``expr`` decreases through 0 (``direction=-1``), increases
@@ -77,17 +77,21 @@ The declarations (each raises :class:`ModelError` naming the piece at once, or a
   coordinate, ``gait_parameters=()`` and ``policy`` a :class:`~stridemap.policies.FixedTouchdown`
   of the gait parameters when they are ``touchdown_*`` slots (else no policy). ``seeds``
   take :class:`~stridemap.maps.traits.Seed` s or ``(speed, gait_parameters, z, parameters)``.
-- ``build(*, cache_dir=None, verbose=False)``: the model class (a subclass of the
-  generated pybind11 class and of ``stridemap.models.HybridSystem``). Its constructor
-  takes the parameters by name or position (the declared defaults); its instances
-  pickle as their definition and parameter values (a Dask worker rebuilds the class from
-  its cache, or compiles it once). ``cls.source_dir`` is the directory of the generated
-  C++ (``<name>.hpp``, ``<name>.cpp``, ``<name>_module.cpp``).
+- ``build(*, verbose=False)``: the model class, a subclass of ``GeneratedModel`` (a
+  ``stridemap.models.HybridSystem``). Its constructor takes the parameters by name or
+  position (the declared defaults); its instances pickle as their definition and parameter
+  values (a Dask worker rebuilds the class from its cache, or compiles it once).
+  ``cls.source_dir`` is the directory of the generated C++ (``<name>.hpp``,
+  ``<name>.cpp``), laid out as the hand-written hopper of docs/adding_a_model.md, and of
+  its shared library ``cls.library``. One pybind11 module, compiled once per toolchain and
+  cached like the models, binds ``GeneratedModel`` (its constructor loads a model's
+  library and calls its factory) and the probes of :func:`check_derivatives`: a model's
+  build compiles its own code only, no pybind11.
 
 The cache: ``$STRIDEMAP_CACHE_DIR``, else ``$XDG_CACHE_HOME/stridemap``, else
 ``~/.cache/stridemap`` (:func:`cache_dir`); one directory per key, the hash of the
-generated source, the compiler (its path and ``--version``), the stridemap and pybind11
-versions and the Python ABI. A later process loads the compiled module without generating
+generated source, the compiler (its path and ``--version``), the flags, the stridemap and
+pybind11 versions and the Python ABI. A later process loads the compiled module without generating
 or compiling (a definition's key is remembered beside it); an edited expression is a new
 key. Concurrent builds of one key are safe (a lock file; the build moved into place by
 an atomic rename). The compiler is ``$CXX`` or ``c++``/``g++``/``clang++`` on the
@@ -105,6 +109,7 @@ model, generated or not.
 from .errors import CompileError, CompilerNotFoundError, DerivativeError, ModelError
 from .build import cache_dir
 from .builder import STATUSES, ModelBuilder
+from .check import check_derivatives
 
 __all__ = ["ModelBuilder", "ModelError", "CompileError", "CompilerNotFoundError", "DerivativeError",
-           "cache_dir", "STATUSES"]
+           "cache_dir", "check_derivatives", "STATUSES"]

@@ -67,9 +67,13 @@ def compiler():
                                 f"to native code: {_INSTALL}")
 
 
-def _compiler_version(cxx, root):
+def _stamp(cxx):
     st = os.stat(cxx)
-    stamp = f"{cxx}:{st.st_size}:{st.st_mtime_ns}"
+    return f"{cxx}:{st.st_size}:{st.st_mtime_ns}"
+
+
+def _compiler_version(cxx, root):
+    stamp = _stamp(cxx)
     memo = root / "compilers.json"
     try:
         known = json.loads(memo.read_text())
@@ -129,11 +133,11 @@ def _hash(*parts):
 
 
 def definition_key(definition_text, generator_text):
-    """The key of a definition: its text, the generator's source and the toolchain."""
-    root = cache_dir() / "symbolic"
+    """The key of a definition: its text, the generator's source, the flags, the stridemap
+    and pybind11 versions and the Python ABI (the compiler is checked at the lookup)."""
     tc = _toolchain()
-    cxx = compiler()
-    return _hash(definition_text, generator_text, json.dumps(_identity(tc, cxx, root), sort_keys=True))
+    return _hash(definition_text, generator_text,
+                 json.dumps({k: tc[k] for k in ("stridemap", "pybind11", "abi", "python", "flags")}, sort_keys=True))
 
 
 def _load(path, module):
@@ -198,13 +202,14 @@ def _build(artifacts, cxx, tc, verbose):
         inc = [a for d in tc["include"] + [_eigen_include()] for a in ("-isystem", d)]
         t0 = time.perf_counter()
         jobs = []
+        extra = os.environ.get("CXXFLAGS", "").split()
         for a in todo:
             a.tmp = Path(tempfile.mkdtemp(dir=a.root, prefix=f"tmp-{a.key}-"))
             for n, t in a.sources.items():
                 (a.tmp / n).write_text(t)
             a.log = []
             for n in (n for n in a.sources if n.endswith(".cpp")):
-                cmd = [cxx, *tc["flags"], *inc, "-I", str(a.tmp), "-c", str(a.tmp / n), "-o", str(a.tmp / (n + ".o"))]
+                cmd = [cxx, *tc["flags"], *extra, *inc, "-I", str(a.tmp), "-c", str(a.tmp / n), "-o", str(a.tmp / (n + ".o"))]
                 jobs.append((a, n, cmd, subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                                          text=True)))
         failed = None
@@ -229,11 +234,12 @@ def _build(artifacts, cxx, tc, verbose):
             dest.parent.mkdir(parents=True, exist_ok=True)
             os.rename(a.tmp, dest)
             where = dest / where.name
-            first = _first_error(out)
+            first = _first_error(out).replace(str(a.tmp), str(dest))
             raise CompileError(f"{a.what}: the generated C++ does not compile: {first}\n  generated file: {where}\n"
                                f"  build log: {dest / 'build.log'}", source=str(where), first_error=first,
-                               log="\n".join(a.log))
+                               log="\n".join(a.log).replace(str(a.tmp), str(dest)))
         for a in todo:
+            COMPILED.append(a.what)
             try:
                 os.rename(a.tmp, a.final)
             except OSError:
@@ -249,6 +255,9 @@ def _build(artifacts, cxx, tc, verbose):
         for lk in reversed(locks):
             lk.__exit__()
 
+
+#: What this process compiled, in order (the artifacts' descriptions): for tests and logs.
+COMPILED = []
 
 _HOST_FILES = ("host.cpp", "probe.hpp", "generated_model.hpp")
 _HOST = "_symbolic_host"
@@ -276,12 +285,19 @@ def host(verbose=False):
 
 
 def cached(defkey):
-    """``(host module, library path)`` of a definition key from the cache, or None."""
+    """``(host module, library path)`` of a definition key from the cache, or None. The
+    entry must have been compiled by the compiler found now (its path, size and time);
+    with no compiler at all, the cached entry is used."""
     root = cache_dir() / "symbolic"
     try:
         info = json.loads((root / "index" / f"{defkey}.json").read_text())
     except (OSError, ValueError):
         return None
+    try:
+        if _stamp(compiler()) != info["stamp"]:
+            return None
+    except CompilerNotFoundError:
+        pass
     lib = root / info["key"] / info["library"]
     hpath = root / info["host"] / (_HOST + info["abi"])
     if not lib.is_file() or not hpath.is_file():
@@ -310,5 +326,5 @@ def load_or_build(defkey, what, generate_sources, verbose=False):
     if pending:
         _build(pending, cxx, tc, verbose)
     _atomic_write(root / "index" / f"{defkey}.json", json.dumps(dict(key=key, library=lib.output, host=h.key,
-                                                                     abi=tc["abi"])))
+                                                                     abi=tc["abi"], stamp=_stamp(cxx))))
     return cached(defkey)

@@ -51,6 +51,14 @@ STATUSES = {"fell": "kFell", "no_touchdown": "kNoTouchdown", "no_liftoff": "kNoL
             "section_not_reached": "kSectionNotReached", "constraint_violated": "kConstraintViolated"}
 _ALIASES = {"fall": "fell"}
 _IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+#: C++ keywords and names of the generated code, which a model's class name must not be.
+_RESERVED = set("""alignas alignof and and_eq asm auto bitand bitor bool break case catch char char16_t char32_t
+class compl const constexpr const_cast continue decltype default delete do double dynamic_cast else enum explicit
+export extern false float for friend goto if inline int long mutable namespace new noexcept not not_eq nullptr
+operator or or_eq private protected public register reinterpret_cast return short signed sizeof static
+static_assert static_cast struct switch template this thread_local throw true try typedef typeid typename union
+unsigned using virtual void volatile wchar_t while xor xor_eq HybridSystem Phase Guard Section Vec Mat CRef VRef
+MRef GeneratedModel""".split())
 
 
 def _status(piece, status):
@@ -93,8 +101,10 @@ class ModelBuilder:
     """A symbolic hybrid model, declared piece by piece (see :mod:`stridemap.symbolic`)."""
 
     def __init__(self, name, doc=""):
-        if not isinstance(name, str) or not _IDENT.match(name):
-            raise ModelError(f"name: expected a C++ identifier (the class name), got {name!r}")
+        if not isinstance(name, str) or not _IDENT.match(name) or name in _RESERVED or name.startswith("Phase") \
+                or name.startswith("Guard") or name.startswith("Section"):
+            raise ModelError(f"name: expected a C++ identifier for the class name (not a keyword, nor Phase*, "
+                             f"Guard*, Section*), got {name!r}")
         self.name = name
         self.doc = str(doc)
         self._states = []        # (symbol, unit)
@@ -181,6 +191,10 @@ class ModelBuilder:
         if undef:
             raise ModelError(f"{piece}: unknown function {', '.join(undef)} in {e}")
         e = e.xreplace({s: known[s.name] for s in e.free_symbols if known[s.name] is not s})
+        try:
+            codegen.printable(e)
+        except Exception as err:  # sympy's PrintMethodNotImplementedError and kin
+            raise ModelError(f"{piece}: {e} has no C++ form ({str(err).splitlines()[0]})") from None
         return e
 
     def _state_or_slot(self, piece, key, allow_params=False):
@@ -389,8 +403,15 @@ class ModelBuilder:
         self.check()
         tag = f"{self.name.lower()}_{key[:16]}"
         factory = f"stridemap_make_{tag}"
-        host, lib = _build.load_or_build(
-            key, tag, lambda: codegen.generate(self, f"stridemap::generated::{tag}", factory), verbose)
+        def sources():
+            try:
+                return codegen.generate(self, f"stridemap::generated::{tag}", factory)
+            except Exception as err:
+                if type(err).__name__ != "PrintMethodNotImplementedError":
+                    raise
+                raise ModelError(f"{self.name}: a derivative has no C++ form ({str(err).splitlines()[0]})") from None
+
+        host, lib = _build.load_or_build(key, tag, sources, verbose)
         cls = model_class(self, host, lib, factory, definition, _rebuild)
         _CLASSES[key] = cls
         return cls

@@ -17,7 +17,11 @@ __all__ = ["generate"]
 
 
 class _Printer(CXX17CodePrinter):
-    """C++17 with small integer powers as products and square roots as std::sqrt."""
+    """C++17 with small integer powers as products, square roots as std::sqrt and
+    integers as doubles (std::min(1.0, x), not std::min(1, x))."""
+
+    def _print_Integer(self, expr):
+        return f"{int(expr)}.0"
 
     def _print_Pow(self, expr):
         b, e = expr.base, expr.exp
@@ -43,6 +47,11 @@ _PR = _Printer()
 
 def _c(e):
     return _PR.doprint(e)
+
+
+def printable(e):
+    """Raises sympy's PrintMethodNotImplementedError if ``e`` has no C++ form."""
+    _PR.doprint(e)
 
 
 def _vec(prefix, n):
@@ -486,7 +495,7 @@ def generate(builder, namespace, factory):
                        for j, (s, v, u, r) in enumerate(b._params))
     slots = "\n".join(f"///  - p[{m.nphys + k}] {s.name} (internal, default {v!r})"
                       for k, (s, v) in enumerate(b._internal))
-    args = ", ".join(f"double {s.name}" for s, *_ in b._params)
+    args = "const Vec& values"
     hpp = f"""#pragma once
 /// @file
 /// {name}: a stridemap model generated from its symbolic definition (stridemap.symbolic).
@@ -506,6 +515,7 @@ namespace {namespace} {{
 
 class {name} final : public symbolic::GeneratedModel {{
  public:
+  /// The physical parameters, in the order above.
   explicit {name}({args});
   std::string name() const override {{ return "{name}"; }}
   void check_parameters(const CRef& parameters) const override;
@@ -513,7 +523,6 @@ class {name} final : public symbolic::GeneratedModel {{
 
 }}  // namespace {namespace}
 """
-    vals = ", ".join(s.name for s, *_ in b._params)
     guard_lists = []
     for ph in m.phases:
         idx = [i for i, g in enumerate(b._guards) if ph in g["phases"]]
@@ -538,9 +547,7 @@ namespace {{
 
 {name}::{name}({args}) {{
   set_states({{{names(s.name for s, _ in b._states)}}});
-  Vec v({m.nphys});
-{'  v << ' + vals + ';' if m.nphys else ''}
-  set_parameters({{{names(s.name for s, *_ in b._params)}}}, v, {{{names(u for _, _, u, _ in b._params)}}});
+  set_parameters({{{names(s.name for s, *_ in b._params)}}}, values, {{{names(u for _, _, u, _ in b._params)}}});
   Vec d({m.nint});
 {'  d << ' + ', '.join(repr(v) for _, v in b._internal) + ';' if m.nint else ''}
   set_internal({{{names(s.name for s, _ in b._internal)}}}, d);
@@ -564,7 +571,7 @@ extern "C" __attribute__((visibility("default"))) stridemap::symbolic::Generated
     const double* v, int n) {{
   if (n != {m.nphys}) throw stridemap::InvalidArgument("parameters", "expected {m.nphys} values, got " + std::to_string(n));
   (void)v;
-  return new {namespace}::{name}({', '.join(f'v[{j}]' for j in range(m.nphys))});
+  return new {namespace}::{name}(Eigen::Map<const stridemap::Vec>(v, n));
 }}
 """
     return {f"{name}.hpp": hpp, f"{name}.cpp": cpp + factory, "generated_model.hpp": support_header("generated_model.hpp")}
