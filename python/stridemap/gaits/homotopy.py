@@ -70,7 +70,7 @@ def _homotopy_from(tr, P, seed, v, td, tol, max_points, direction):
             a_seed[names.index(name)] = s_val
     # Scale of s: the size of the change in speed (m/s), angles (rad) and model
     # parameters (relative), so that a unit step is comparable in every direction.
-    length = max(abs(v - seed.speed), np.max(np.abs(np.subtract(td, seed.gait_parameters))),
+    length = max(abs(v - seed.speed), np.max(np.abs(np.subtract(td, seed.gait_parameters)), initial=0.0),
                  np.max(_relative_change(a_seed[:nphys], a_goal[:nphys])), 1e-3)
     scale = np.concatenate([np.ones(n), [1.0 / length]])
     eq = _arclength.GaitEquations(P, tr, alpha0=a_seed, D=(a_goal - a_seed)[:, None],

@@ -1,0 +1,312 @@
+"""stridemap.symbolic: a model declared in SymPy, generated, compiled, cached and run as an
+ordinary model. The model is the rimless wheel (McGeer 1990; Tedrake, *Underactuated
+Robotics*, ch. 4): a point mass at the hub of spokes of length l, 2 alpha apart, on a
+slope gamma. theta is the stance spoke's angle from the vertical, positive downhill;
+theta'' = (g / l) sin(theta); the next spoke lands at theta = gamma + alpha, where
+theta -> theta - 2 alpha and omega -> cos(2 alpha) omega (angular momentum about the new
+contact). The section is the state just after a collision, z = omega+. Energy
+conservation over the roll from gamma - alpha to gamma + alpha gives the speed map
+omega_{k+1} = cos(2 alpha) sqrt(omega_k^2 + c), c = 4 (g / l) sin(alpha) sin(gamma), whose
+fixed point is omega* = cot(2 alpha) sqrt(c) and whose derivative there is
+cos(2 alpha) omega* / sqrt(omega*^2 + c) = cos^2(2 alpha).
+
+One cache directory per test session (a temporary one); the first build compiles the
+package's pybind11 module and the wheel, each later model its own code only.
+"""
+import json
+import os
+import pickle
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sp = pytest.importorskip("sympy")
+
+import stridemap as sm  # noqa: E402
+from stridemap import symbolic as sy  # noqa: E402
+from stridemap.symbolic import build as sybuild  # noqa: E402
+
+HERE = Path(__file__).resolve().parent
+# The strides are integrated at rtol = atol = 1e-12: P(z) is exact to ~1e-12, and the fixed
+# point's error is that over 1 - DP >= 1 - cos^2(2 alpha) >= 1/4 here, so 1e-10 is a margin
+# of ~25; the variational equations carry DP to the same ~1e-12.
+ACCURATE = dict(rtol=1e-12, atol=1e-12)
+
+
+def wheel(name="RimlessWheel", factor=None):
+    """The rimless wheel as a user declares it; ``factor`` replaces the collision's
+    cos(2 alpha) (an edited expression)."""
+    m = sy.ModelBuilder(name, doc="The rimless wheel on a slope (McGeer 1990).")
+    th, w = m.states(("theta", "rad"), ("omega", "rad/s"))
+    l, alpha, gamma, g = m.parameters(("l", 1.0, "m", "positive"), ("alpha", sp.pi / 8, "rad", (0, sp.pi / 4)),
+                                      ("gamma", 0.08, "rad"), ("g", 9.81, "m/s^2", "positive"))
+    m.phase("roll", {th: w, w: g / l * sp.sin(th)})
+    m.guard("collision", phase="roll", to="roll", expr=th - (gamma + alpha), direction=+1,
+            reset={th: th - 2 * alpha, w: (sp.cos(2 * alpha) if factor is None else factor) * w})
+    m.failure("stalled", phase="roll", expr=w, direction=-1, status="fell")
+    m.section("collision", after="collision", coordinates=[w], lift={th: gamma - alpha, w: w})
+    m.energy(l ** 2 * w ** 2 / 2 + g * l * sp.cos(th))      # per unit mass
+    ws = float(np.sqrt(4 * 9.81 * np.sin(np.pi / 8) * np.sin(0.08)))   # cot(pi/4) = 1
+    m.traits(forward_speed="omega", nominal_phases=[("roll",)], trivial_eigenvalues=(),
+             seeds=[(ws, (), (ws,), (1.0, float(np.pi / 8), 0.08, 9.81))], free_coordinates={"omega": (0.5, 2.0)})
+    return m
+
+
+def closed_form(l, alpha, gamma, g):
+    c = 4 * g / l * np.sin(alpha) * np.sin(gamma)
+    return np.sqrt(c) / np.tan(2 * alpha), c
+
+
+# Each rolls: its omega* clears the top of the roll, omega*^2 > 2 (g / l) (1 - cos(alpha - gamma))
+# (Tedrake, sec. 4.2.1); the slower wheels of a shallower slope stall instead.
+PARAMETERS = [dict(l=1.0, alpha=np.pi / 8, gamma=0.08, g=9.81),
+              dict(l=0.8, alpha=np.pi / 10, gamma=0.10, g=9.81),
+              dict(l=1.5, alpha=np.pi / 12, gamma=0.12, g=3.71)]
+
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory):
+    d = tmp_path_factory.mktemp("stridemap-cache")
+    old = os.environ.get("STRIDEMAP_CACHE_DIR")
+    os.environ["STRIDEMAP_CACHE_DIR"] = str(d)
+    yield d
+    if old is None:
+        del os.environ["STRIDEMAP_CACHE_DIR"]
+    else:
+        os.environ["STRIDEMAP_CACHE_DIR"] = old
+
+
+@pytest.fixture(scope="module")
+def Wheel(cache):
+    return wheel().build()
+
+
+@pytest.mark.parametrize("params", PARAMETERS, ids=["default", "alpha=pi/10", "mars"])
+def test_the_rolling_fixed_point_and_its_multiplier_are_the_closed_forms(Wheel, params):
+    model = Wheel(**params)
+    assert isinstance(model, sm.models.HybridSystem) and model.name == "RimlessWheel"
+    P = sm.ReturnMap(model, **ACCURATE)           # the default section from the traits
+    w, c = closed_form(**params)
+    a = params["alpha"]
+    assert w ** 2 > 2 * params["g"] / params["l"] * (1 - np.cos(a - params["gamma"]))
+    z = np.array([1.25 * w])
+    assert abs(P(z)[0] - np.cos(2 * a) * np.sqrt(z[0] ** 2 + c)) <= 1e-11   # the speed map itself
+    fp = sm.fixed_point(P, [1.3 * w], tol=1e-12)
+    assert abs(fp.z[0] - w) <= 1e-10
+    _, J = P.jacobian(fp.z)
+    assert abs(J[0, 0] - np.cos(2 * a) * w / np.sqrt(w ** 2 + c)) <= 1e-9
+    assert abs(J[0, 0] - np.cos(2 * a) ** 2) <= 1e-9
+
+
+def test_the_generic_workflows_run_it_unchanged(Wheel):
+    model = Wheel()
+    w0, _ = closed_form(**PARAMETERS[0])
+    g = sm.find_gait(model, w0, (), tol=1e-12, **ACCURATE)     # from the seed
+    assert abs(g.z[0] - w0) <= 1e-10 and g.phases == ["roll"]
+    # the multiplier cos^2(2 alpha) = 1/2; no trivial eigenvalue (z is the speed alone)
+    assert abs(g.eigenvalues[0] - 0.5) <= 1e-9 and g.nontrivial_spectral_radius < 1
+    # the declared energy at the lifted state (theta = gamma - alpha), per unit mass
+    assert abs(g.energy - (w0 ** 2 / 2 + 9.81 * np.cos(0.08 - np.pi / 8))) <= 1e-10
+    Z1, status = sm.ReturnMap(model, **ACCURATE).batch(np.array([[0.5], [1.0], [-0.5]]))
+    assert list(status) == [0, 0, 1]     # a wheel started backwards stalls at once: "fell"
+    assert abs(Z1[1, 0] - np.cos(np.pi / 4) * np.sqrt(1 + closed_form(**PARAMETERS[0])[1])) <= 1e-11
+
+
+def test_check_derivatives_passes_and_finds_a_wrong_jacobian(Wheel, monkeypatch):
+    model = Wheel(l=0.9, gamma=0.1)
+    rep = sy.check_derivatives(model, {"roll": [(0.1, 1.0), (-0.2, 0.5)]}, sections={"collision": [[1.0], [1.3]]})
+    for piece in ("phase 'roll': df/dx", "phase 'roll': df/dp", "guard 'collision': reset Jacobian",
+                  "guard 'stalled': dh/dx", "energy in 'roll': dE/dp", "section 'collision': lift Jacobian in p",
+                  "section 'collision': projection Jacobian in p", "section 'collision': DP",
+                  "section 'collision': dP/dalpha"):
+        assert piece in rep and rep[piece][0] <= rep[piece][1]
+    host = sybuild.host()
+    right = host._probe_jacobians
+
+    def wrong(m, ph, x, p):
+        fx, fp = right(m, ph, x, p)
+        fx[1, 0] *= 1.001
+        return fx, fp
+    monkeypatch.setattr(host, "_probe_jacobians", wrong)
+    with pytest.raises(sy.DerivativeError, match=r"^phase 'roll': df/dx: entry \(1, 0\)"):
+        sy.check_derivatives(model, {"roll": [(0.1, 1.0)]})
+
+
+def test_check_derivatives_on_a_built_in_model(cache):
+    slip = sm.models.SLIP()
+    p_stance = np.array([80.0, 2e4, 1.0, 9.81, 0.3, 0.2, 1.0])
+    rep = sy.check_derivatives(slip, {"flight": [(0.0, 1.1, 3.0, 0.5)], "stance": [((0.1, 0.95, 3.0, -0.5), p_stance)]},
+                               sections={"apex": [[1.0, 3.0]]}, policy=sm.policies.FixedTouchdown(angle=0.3))
+    assert "guard 'touchdown': reset Jacobian" in rep and "section 'apex': dP/dalpha" in rep
+
+
+def test_a_second_process_loads_from_the_cache_without_compiling(Wheel, cache, tmp_path):
+    model = Wheel(gamma=0.09)
+    P = sm.ReturnMap(model, **ACCURATE)
+    z = np.array([1.1])
+    (tmp_path / "map.pkl").write_bytes(pickle.dumps(P))
+    child = textwrap.dedent(f"""
+        import json, pickle, subprocess, sys, time
+        def refused(*args, **kwargs):
+            raise AssertionError(f"a process was started: {{args[0] if args else kwargs}}")
+        subprocess.Popen = refused          # no compiler, no process of any kind
+        import numpy as np
+        sys.path.insert(0, {str(HERE)!r})
+        from test_symbolic_core import wheel
+        from stridemap.symbolic import build
+        m = wheel()
+        t0 = time.perf_counter()
+        W = m.build()
+        t1 = time.perf_counter()
+        P = pickle.load(open({str(tmp_path / 'map.pkl')!r}, "rb"))   # a map of the wheel, from its definition
+        z = np.array([1.1])
+        print(json.dumps(dict(load=t1 - t0, compiled=build.COMPILED, z=P(z).tobytes().hex(),
+                              same=type(P.model) is W)))
+    """)
+    env = dict(os.environ, STRIDEMAP_SYMBOLIC_NO_COMPILE="1")
+    r = subprocess.run([sys.executable, "-c", child], capture_output=True, text=True, env=env, timeout=120)
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    assert out["compiled"] == [] and out["same"]
+    assert bytes.fromhex(out["z"]) == P(z).tobytes()     # bitwise: the same compiled code, the same stride
+
+
+def test_an_edited_expression_is_a_new_key_built_once_by_concurrent_processes(Wheel, cache):
+    # two processes build the edited wheel (collision factor 7/10) at once: one compiles
+    # it (under the key's lock), the other waits and loads it; both get the new map.
+    child = textwrap.dedent(f"""
+        import json, sys
+        import numpy as np
+        import sympy as sp
+        sys.path.insert(0, {str(HERE)!r})
+        from test_symbolic_core import wheel
+        from stridemap.symbolic import build
+        import stridemap as sm
+        W = wheel(factor=sp.Rational(7, 10)).build()
+        P = sm.ReturnMap(W(), rtol=1e-12, atol=1e-12)
+        print(json.dumps(dict(compiled=build.COMPILED, z=float(P(np.array([1.0]))[0]), library=W.library)))
+    """)
+    procs = [subprocess.Popen([sys.executable, "-c", child], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                              text=True) for _ in range(2)]
+    outs = []
+    for p in procs:
+        o, e = p.communicate(timeout=300)
+        assert p.returncode == 0, e
+        outs.append(json.loads(o.strip().splitlines()[-1]))
+    compiled = [o["compiled"] for o in outs]
+    assert sorted(len(c) for c in compiled) == [0, 1], compiled     # compiled once, the host module not again
+    assert "rimlesswheel_" in (compiled[0] + compiled[1])[0]
+    assert outs[0]["library"] == outs[1]["library"] != Wheel.library
+    c = closed_form(**PARAMETERS[0])[1]
+    for o in outs:
+        assert abs(o["z"] - 0.7 * np.sqrt(1.0 + c)) <= 1e-11
+    # the unchanged declaration in this process builds nothing and is the same class
+    n = len(sybuild.COMPILED)
+    assert wheel().build() is Wheel and len(sybuild.COMPILED) == n
+
+
+def test_pickling_rebuilds_the_model_from_its_definition(Wheel):
+    model = Wheel(l=1.2, alpha=0.3)
+    m2 = pickle.loads(pickle.dumps(model))
+    assert type(m2) is Wheel and list(m2.parameter_values) == list(model.parameter_values)
+    z = np.array([0.9])
+    P, P2 = sm.ReturnMap(model, **ACCURATE), sm.ReturnMap(m2, **ACCURATE)
+    assert P(z).tobytes() == P2(z).tobytes()
+    assert pickle.loads(pickle.dumps(P))(z).tobytes() == P(z).tobytes()
+
+
+def test_parameters_are_checked(Wheel):
+    with pytest.raises(ValueError, match="^l: must be finite and > 0"):
+        Wheel(l=-1.0)
+    with pytest.raises(ValueError, match=r"^alpha: must be finite and in \(0.0, 0.785"):
+        Wheel(alpha=1.0)
+    with pytest.raises(TypeError, match="unknown parameter 'mass'"):
+        Wheel(mass=1.0)
+    P = sm.ReturnMap(Wheel(), **ACCURATE)
+    _, status = P.batch(np.array([[1.0]]), np.array([[1.0, 1.0, 0.08, 9.81]]))
+    assert sm.STATUS[int(status[0])] == "invalid_parameter"      # check_parameters in the core
+
+
+# -- errors, each naming its piece --------------------------------------------------------------
+
+def _base():
+    m = sy.ModelBuilder("W")
+    th, w = m.states("theta", "omega")
+    (g,) = m.parameters(("g", 9.81))
+    return m, th, w, g
+
+
+def test_an_unknown_symbol_is_named():
+    m, th, w, g = _base()
+    with pytest.raises(sy.ModelError, match=r"^phase 'roll', domega/dt: unknown symbol k in"):
+        m.phase("roll", {th: w, w: -sp.Symbol("k") * th})
+    with pytest.raises(sy.ModelError, match=r"^guard 'hit': unknown function f"):
+        m.guard("hit", phase="roll", expr=sp.Function("f")(th))
+
+
+def test_guards_must_be_watched_and_target_phases_exist():
+    m, th, w, g = _base()
+    m.phase("roll", {th: w, w: -g * th})
+    m.guard("hit", phase="fly", expr=th)
+    with pytest.raises(sy.ModelError, match=r"^guard 'hit': no phase 'fly' watches it"):
+        m.check()
+    m, th, w, g = _base()
+    m.phase("roll", {th: w, w: -g * th})
+    m.guard("hit", phase=[], expr=th)
+    with pytest.raises(sy.ModelError, match=r"^guard 'hit': no phase watches it"):
+        m.build()
+    m, th, w, g = _base()
+    m.phase("roll", {th: w, w: -g * th})
+    m.guard("hit", phase="roll", to="fly", expr=th)
+    with pytest.raises(sy.ModelError, match=r"^guard 'hit': the target phase 'fly' does not exist"):
+        m.build()
+
+
+def test_resets_of_the_wrong_size_or_naming_a_non_state():
+    m, th, w, g = _base()
+    with pytest.raises(sy.ModelError, match=r"^guard 'hit': the reset has 1 entries, the model has 2 states"):
+        m.guard("hit", phase="roll", expr=th, reset=[-w])
+    with pytest.raises(sy.ModelError, match=r"^guard 'hit2', reset: 'g' is a physical parameter"):
+        m.guard("hit2", phase="roll", expr=th, reset={g: 1.0})
+    with pytest.raises(sy.ModelError, match=r"^guard 'hit3', reset: 'q' is not a state or an internal slot"):
+        m.guard("hit3", phase="roll", expr=th, reset={sp.Symbol("q"): 1.0})
+
+
+def test_a_section_that_cannot_be_lifted():
+    m, th, w, g = _base()
+    with pytest.raises(sy.ModelError, match=r"^section 'after_hit' cannot be lifted: the lift gives no value for "
+                                            r"theta"):
+        m.section("after_hit", after="hit", coordinates=[w], lift={w: w})
+    with pytest.raises(sy.ModelError, match=r"^section 'after_hit': the lift of theta uses the state omega"):
+        m.section("after_hit", after="hit", coordinates=[("speed", w ** 2)], lift={th: w, w: sp.Symbol("speed")})
+
+
+def test_a_missing_compiler_says_what_to_install(cache, monkeypatch):
+    monkeypatch.setenv("CXX", "/nonexistent/c++")
+    with pytest.raises(sy.CompilerNotFoundError, match=r"scripts/setup.sh.*apt-get install g\+\+ cmake"):
+        wheel("NoCompiler").build()
+
+
+class Broken(sp.Function):
+    """A user function whose C++ names a function that does not exist."""
+
+    def _cxxcode(self, printer):
+        return f"no_such_function({printer._print(self.args[0])})"
+
+    def fdiff(self, argindex=1):
+        return sp.cos(self.args[0])
+
+
+def test_a_compile_failure_shows_the_first_error_and_the_generated_file(cache):
+    m = wheel("BrokenWheel")
+    th, w = m._states[0][0], m._states[1][0]
+    m._phases.clear()
+    m.phase("roll", {th: w, w: Broken(th)})
+    with pytest.raises(sy.CompileError, match=r"no_such_function") as e:
+        m.build()
+    assert e.value.source.endswith("BrokenWheel.cpp") and Path(e.value.source).is_file()
+    assert "error" in e.value.first_error and str(e.value.source) in str(e.value)
