@@ -111,9 +111,11 @@ def test_the_generic_workflows_run_it_unchanged(Wheel):
     assert abs(g.eigenvalues[0] - 0.5) <= 1e-9 and g.nontrivial_spectral_radius < 1
     # the declared energy at the lifted state (theta = gamma - alpha), per unit mass
     assert abs(g.energy - (w0 ** 2 / 2 + 9.81 * np.cos(0.08 - np.pi / 8))) <= 1e-10
-    Z1, status = sm.ReturnMap(model, **ACCURATE).batch(np.array([[0.5], [1.0], [-0.5]]))
-    assert list(status) == [0, 0, 1]     # a wheel started backwards stalls at once: "fell"
-    assert abs(Z1[1, 0] - np.cos(np.pi / 4) * np.sqrt(1 + closed_form(**PARAMETERS[0])[1])) <= 1e-11
+    # 1.5 rolls; 0.9 stalls before the top (0.9^2 < 2 g (1 - cos(alpha - gamma)) = 0.952) and
+    # rolls back: "fell", as does a wheel started backwards
+    Z1, status = sm.ReturnMap(model, **ACCURATE).batch(np.array([[1.5], [0.9], [-0.5]]))
+    assert [sm.STATUS[int(s)] for s in status] == ["ok", "fell", "fell"]
+    assert abs(Z1[0, 0] - np.cos(np.pi / 4) * np.sqrt(1.5 ** 2 + closed_form(**PARAMETERS[0])[1])) <= 1e-11
 
 
 def test_check_derivatives_passes_and_finds_a_wrong_jacobian(Wheel, monkeypatch):
