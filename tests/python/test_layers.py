@@ -43,7 +43,8 @@ def _imports(path):
 
 def test_the_package_has_its_rooms():
     rooms = {p.name for p in ROOT.iterdir() if p.is_dir() and (p / "__init__.py").exists()}
-    assert rooms == {"_util", "maps", "policies", "models", "gaits", "analysis", "control", "sweep", "studies"}
+    assert rooms == {"_util", "maps", "policies", "models", "symbolic", "gaits", "analysis", "control", "sweep",
+                     "studies"}
 
 
 @pytest.mark.parametrize("path", FILES, ids=_name)

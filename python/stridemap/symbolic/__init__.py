@@ -106,6 +106,12 @@ fields, guard gradients, resets, energy, lifts and projections, and the return m
 ``DP`` and ``dP/dalpha``): the derivative factory of docs/adding_a_model.md, for any
 model, generated or not.
 """
+try:
+    import sympy as _sympy  # noqa: F401
+except ImportError:  # pragma: no cover - the extra is not installed
+    raise ImportError("stridemap.symbolic needs SymPy and pybind11's headers: pip install 'stridemap[symbolic]'") \
+        from None
+
 from .errors import CompileError, CompilerNotFoundError, DerivativeError, ModelError
 from .build import cache_dir
 from .builder import STATUSES, ModelBuilder

@@ -15,6 +15,7 @@ from sympy.core.function import AppliedUndef
 
 from . import build as _build
 from . import codegen
+from ._cxx import STATUSES, printable
 from .errors import ModelError
 from ..maps.traits import register
 from .model import model_class, model_traits
@@ -23,8 +24,8 @@ __all__ = ["ModelBuilder", "STATUSES"]
 
 _HERE = Path(__file__).resolve().parent
 #: The generator's own source: a change of the generator is a new cache key.
-_GENERATOR = "\n".join((_HERE / f).read_text() for f in ("builder.py", "codegen.py", "generated_model.hpp",
-                                                         "host.cpp", "probe.hpp", "model.py"))
+_GENERATOR = "\n".join((_HERE / f).read_text() for f in ("builder.py", "codegen.py", "_cxx.py", "model.py",
+                                                         "generated_model.hpp", "host.cpp", "probe.hpp"))
 #: The classes built in this process, by definition key.
 _CLASSES = {}
 
@@ -45,10 +46,6 @@ def _class_of(definition, verbose=False):
         cls = b._build(key, definition, verbose)
     return cls
 
-#: The statuses a failure guard or a phase timeout may carry: name -> C++ enumerator.
-STATUSES = {"fell": "kFell", "no_touchdown": "kNoTouchdown", "no_liftoff": "kNoLiftoff",
-            "integrator_failure": "kIntegratorFailure", "invalid_state": "kInvalidState",
-            "section_not_reached": "kSectionNotReached", "constraint_violated": "kConstraintViolated"}
 _ALIASES = {"fall": "fell"}
 _IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 #: C++ keywords and names of the generated code, which a model's class name must not be.
@@ -192,7 +189,7 @@ class ModelBuilder:
             raise ModelError(f"{piece}: unknown function {', '.join(undef)} in {e}")
         e = e.xreplace({s: known[s.name] for s in e.free_symbols if known[s.name] is not s})
         try:
-            codegen.printable(e)
+            printable(e)
         except Exception as err:  # sympy's PrintMethodNotImplementedError and kin
             raise ModelError(f"{piece}: {e} has no C++ form ({str(err).splitlines()[0]})") from None
         return e

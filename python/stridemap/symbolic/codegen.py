@@ -11,106 +11,10 @@ share their common subexpressions (``sympy.cse``). In the generated code the sta
 from pathlib import Path
 
 import sympy as sp
-from sympy.printing.cxx import CXX17CodePrinter
+
+from ._cxx import _block, _doc, _jac_block, _Model, _status, _vec
 
 __all__ = ["generate"]
-
-
-class _Printer(CXX17CodePrinter):
-    """C++17 with small integer powers as products, square roots as std::sqrt and
-    integers as doubles (std::min(1.0, x), not std::min(1, x))."""
-
-    def _print_Integer(self, expr):
-        return f"{int(expr)}.0"
-
-    def _print_Pow(self, expr):
-        b, e = expr.base, expr.exp
-        if e.is_Integer and 1 <= abs(int(e)) <= 4:
-            base = self.parenthesize(b, 100)
-            prod = "*".join([base] * abs(int(e)))
-            return f"({prod})" if e > 0 else f"(1.0/({prod}))"
-        if e == sp.Rational(1, 2):
-            return f"std::sqrt({self._print(b)})"
-        if e == -sp.Rational(1, 2):
-            return f"(1.0/std::sqrt({self._print(b)}))"
-        return super()._print_Pow(expr)
-
-    def _print_Piecewise(self, expr):
-        out = self._print(expr.args[-1].expr) if expr.args[-1].cond == sp.true else "NAN"
-        for e, c in reversed(expr.args[:-1] if expr.args[-1].cond == sp.true else expr.args):
-            out = f"(({self._print(c)}) ? ({self._print(e)}) : ({out}))"
-        return out
-
-
-_PR = _Printer()
-
-
-def _c(e):
-    return _PR.doprint(e)
-
-
-def printable(e):
-    """Raises sympy's PrintMethodNotImplementedError if ``e`` has no C++ form."""
-    _PR.doprint(e)
-
-
-def _vec(prefix, n):
-    return [sp.Symbol(f"{prefix}[{i}]", real=True) for i in range(n)]
-
-
-def _block(assignments, indent="    "):
-    """C++ statements for ``[(lhs, expr), ...]`` with their common subexpressions first."""
-    if not assignments:
-        return ""
-    temps, reduced = sp.cse([e for _, e in assignments], symbols=sp.numbered_symbols("t"), optimizations="basic")
-    lines = [f"{indent}const double {t} = {_c(e)};" for t, e in temps]
-    lines += [f"{indent}{lhs} = {_c(e)};" for (lhs, _), e in zip(assignments, reduced)]
-    return "\n".join(lines)
-
-
-def _doc(text, prefix="/// "):
-    return "\n".join(prefix + line for line in str(text).replace("*/", "* /").splitlines())
-
-
-class _Model:
-    """The builder's pieces over the code symbols x, p, z."""
-
-    def __init__(self, b):
-        self.b = b
-        self.nx, self.nphys, self.nint = len(b._states), len(b._params), len(b._internal)
-        self.np = self.nphys + self.nint
-        self.x, self.p = _vec("x", self.nx), _vec("p", self.np)
-        self.sx = [s for s, _ in b._states]
-        self.sp = [s for s, *_ in b._params] + [s for s, _ in b._internal]
-        self.sub = dict(zip(self.sx, self.x)) | dict(zip(self.sp, self.p))
-        self.state_index = {s.name: i for i, s in enumerate(self.sx)}
-        self.p_index = {s.name: j for j, s in enumerate(self.sp)}
-        self.phases = [ph["name"] for ph in b._phases]
-        self.guards = [g["name"] for g in b._guards]
-
-    def e(self, expr, extra=None):
-        return sp.sympify(expr).xreplace(self.sub | (extra or {}))
-
-    def reset_full(self, g):
-        """(x+, p+) of a guard as lists over the code symbols."""
-        xp, pp = list(self.x), list(self.p)
-        for k, e in g["reset"].items():
-            if k in self.state_index:
-                xp[self.state_index[k]] = self.e(e)
-            else:
-                pp[self.p_index[k]] = self.e(e)
-        return xp, pp
-
-
-def _jac_block(M, name, rows, cols, allx):
-    """Assignments name(i, j) = d rows_i / d cols_j for the non-zero entries."""
-    out = []
-    for i, r in enumerate(rows):
-        for j, c in enumerate(cols):
-            d = sp.diff(r, c)
-            if d != 0:
-                out.append((f"{name}({i}, {j})", d))
-    return out
 
 
 def _field_phase(m, ph, idx):
@@ -215,11 +119,6 @@ class {cls} final : public Phase {{
   int kinematic_rows() const override {{ return {kr}; }}
 }};
 """
-
-
-def _status(name):
-    from .builder import STATUSES
-    return STATUSES[name]
 
 
 def _guard(m, g, idx):
