@@ -312,3 +312,39 @@ def test_a_compile_failure_shows_the_first_error_and_the_generated_file(cache):
         m.build()
     assert e.value.source.endswith("BrokenWheel.cpp") and Path(e.value.source).is_file()
     assert "error" in e.value.first_error and str(e.value.source) in str(e.value)
+
+
+def test_a_mechanical_phase_solves_its_mass_matrix(cache):
+    """A pendulum (mass m, length l) hanging from a cart (mass M) on a frictionless rail,
+    given as M(q) qdd = forces: z = (xd, phid) each time the pendulum swings down through
+    the vertical, after having swung up through it once (an internal slot set by a reset,
+    read by the section's ``when``). The horizontal momentum (M + m) xd + m l cos(phi) phid
+    and the energy are conserved and, at phi = 0, fix (xd, phid) (the other root has
+    phid > 0, swinging up), so every state is a fixed point: P(z) = z."""
+    b = sy.ModelBuilder("CartPendulum")
+    x, phi, xd, phid = b.states(("x", "m"), ("phi", "rad"), ("xd", "m/s"), ("phid", "rad/s"))
+    M, m, l, g = b.parameters(("M", 2.0, "kg", "positive"), ("m", 0.5, "kg", "positive"),
+                              ("l", 0.7, "m", "positive"), ("g", 9.81, "m/s^2", "positive"))
+    (half,) = b.internal(("half", 0.0))
+    c, s = sp.cos(phi), sp.sin(phi)
+    b.mechanical_phase("swing", q=[x, phi], qd=[xd, phid], M=[[M + m, m * l * c], [m * l * c, m * l ** 2]],
+                       forces=[m * l * s * phid ** 2, -m * g * l * s])
+    b.guard("up", phase="swing", expr=phi, direction=+1, reset={half: 1})
+    b.guard("down", phase="swing", expr=phi, direction=-1)
+    b.section("bottom", after="down", coordinates=[xd, phid], lift={x: 0, phi: 0, xd: xd, phid: phid, half: 0},
+              when=half - sp.Rational(1, 2))
+    b.energy((M + m) * xd ** 2 / 2 + m * l * c * xd * phid + m * l ** 2 * phid ** 2 / 2 - m * g * l * c)
+    b.traits(forward_speed="xd", trivial_eigenvalues=(1.0, 1.0))
+    Cart = b.build()
+    model = Cart()
+    P = sm.ReturnMap(model, **ACCURATE)
+    for z in ([0.3, -2.0], [-0.1, -1.2]):
+        st = P.evaluate(z)
+        # the invariants hold the state to the integration error, ~1e-12 per stride
+        assert np.max(np.abs(st.z - z)) <= 1e-10
+        # "down" at t = 0 (the start, refused by ``when``: half = 0), "up", then "down" ends it
+        assert [e["guard"] for e in st.events] == ["down", "up", "down"] and st.events[0]["time"] == 0.0
+    rep = sy.check_derivatives(model, {"swing": [(0.1, 0.4, 0.3, -1.0), ((0.0, -0.3, -0.2, 2.0),
+                                                                          np.r_[model.parameter_values, 1.0])]},
+                               sections={"bottom": [[0.3, -2.0]]})
+    assert "phase 'swing': df/dp" in rep and "guard 'up': reset Jacobian" in rep
