@@ -13,6 +13,7 @@ cos(2 alpha) omega* / sqrt(omega*^2 + c) = cos^2(2 alpha).
 One cache directory per test session (a temporary one); the first build compiles the
 package's pybind11 module and the wheel, each later model its own code only.
 """
+import functools
 import json
 import os
 import pickle
@@ -348,3 +349,20 @@ def test_a_mechanical_phase_solves_its_mass_matrix(cache):
                                                                           np.r_[model.parameter_values, 1.0])]},
                                sections={"bottom": [[0.3, -2.0]]})
     assert "phase 'swing': df/dp" in rep and "guard 'up': reset Jacobian" in rep
+
+
+def _fixed_speed(P, gamma):
+    a = P.alpha.copy()
+    a[P.alpha_names.index("gamma")] = gamma
+    return dict(omega=sm.fixed_point(P, [1.2], alpha=a, tol=1e-12).z[0])
+
+
+def test_a_sweep_on_dask_workers_rebuilds_the_model_from_its_pickle(Wheel, cache):
+    distributed = pytest.importorskip("distributed")
+    P = sm.ReturnMap(Wheel(), **ACCURATE)
+    gammas = np.array([0.08, 0.1])
+    with distributed.Client(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as client:
+        ds = sm.sweep.run(functools.partial(_fixed_speed, P), dict(gamma=gammas), client=client, progress=False)
+    assert list(ds["status"].values) == [0, 0]
+    for w, gm in zip(ds["omega"].values, gammas):
+        assert abs(w - closed_form(1.0, np.pi / 8, gm, 9.81)[0]) <= 1e-10
