@@ -220,6 +220,8 @@ def test_pickling_rebuilds_the_model_from_its_definition(Wheel):
     P, P2 = sm.ReturnMap(model, **ACCURATE), sm.ReturnMap(m2, **ACCURATE)
     assert P(z).tobytes() == P2(z).tobytes()
     assert pickle.loads(pickle.dumps(P))(z).tobytes() == P(z).tobytes()
+    d = Wheel.definition["model"]
+    assert sy.ModelBuilder.from_definition(d).definition() == d
 
 
 def test_parameters_are_checked(Wheel):
@@ -349,6 +351,9 @@ def test_a_mechanical_phase_solves_its_mass_matrix(cache):
                                                                           np.r_[model.parameter_values, 1.0])]},
                                sections={"bottom": [[0.3, -2.0]]})
     assert "phase 'swing': df/dp" in rep and "guard 'up': reset Jacobian" in rep
+    # what an instance pickles reads back as the same definition (a worker's rebuild)
+    d = Cart.definition["model"]
+    assert sy.ModelBuilder.from_definition(d).definition() == d
 
 
 def _fixed_speed(P, gamma):

@@ -80,7 +80,10 @@ The declarations (each raises :class:`ModelError` naming the piece at once, or a
 - ``build(*, verbose=False)``: the model class, a subclass of ``GeneratedModel`` (a
   ``stridemap.models.HybridSystem``). Its constructor takes the parameters by name or
   position (the declared defaults); its instances pickle as their definition and parameter
-  values (a Dask worker rebuilds the class from its cache, or compiles it once).
+  values (a Dask worker rebuilds the class from its cache, or compiles it once; the
+  traits' callables must pickle: module-level functions, or any callable under
+  cloudpickle, which Dask uses). A second ``build()`` of an unchanged definition in one
+  process returns the same class, its traits replaced by the new builder's.
   ``cls.source_dir`` is the directory of the generated C++ (``<name>.hpp``,
   ``<name>.cpp``), laid out as the hand-written hopper of docs/adding_a_model.md, and of
   its shared library ``cls.library``. One pybind11 module, compiled once per toolchain and
