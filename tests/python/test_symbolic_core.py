@@ -290,6 +290,17 @@ def test_a_section_that_cannot_be_lifted():
         m.section("after_hit", after="hit", coordinates=[("speed", w ** 2)], lift={th: w, w: sp.Symbol("speed")})
 
 
+def test_a_lift_whose_state_is_not_on_its_coordinates():
+    m, th, w, g = _base()
+    m.phase("roll", {th: w, w: -g * sp.sin(th)})
+    m.guard("hit", phase="roll", expr=th, reset={th: -th})
+    m.section("after_hit", after="hit", coordinates=[("energy", w ** 2 / 2 - g * sp.cos(th))],
+              lift={th: 0, w: sp.sqrt(sp.Symbol("energy") + g)})       # should be sqrt(2 (energy + g))
+    with pytest.raises(sy.ModelError, match=r"^section 'after_hit': the coordinates of the lifted state are not z: "
+                                            r"coordinate energy"):
+        m.check()
+
+
 def test_a_missing_compiler_says_what_to_install(cache, monkeypatch):
     monkeypatch.setenv("CXX", "/nonexistent/c++")
     with pytest.raises(sy.CompilerNotFoundError, match=r"scripts/setup.sh.*apt-get install g\+\+ cmake"):

@@ -375,6 +375,8 @@ class ModelBuilder:
             if g is None or g["status"]:
                 raise ModelError(f"{piece}: 'after' must name a transition guard, got {s['after']!r} "
                                  f"(guards: {', '.join(n for n, x in guards.items() if not x['status'])})")
+        for s in self._sections:
+            self._check_lift(s)
         if isinstance(self._energy, dict):
             for ph in self._energy:
                 if ph not in phases:
@@ -412,6 +414,20 @@ class ModelBuilder:
         cls = model_class(self, host, lib, factory, definition, _rebuild)
         _CLASSES[key] = cls
         return cls
+
+    def _check_lift(self, s):
+        """The coordinates of the lifted state are z (at a sample z and the defaults)."""
+        vals = {q: sp.Float(v) for q, v, *_ in self._params} | {q: sp.Float(v) for q, v in self._internal}
+        zs = {sp.Symbol(cn, real=True): sp.Float(0.7 + 0.1 * k) for k, (cn, _) in enumerate(s["coordinates"])}
+        sym = self._symbols()
+        lifted = {sym[k]: e.xreplace(zs).xreplace(vals) for k, e in s["lift"].items()}
+        at = {**vals, **lifted}
+        for (cn, e), zk in zip(s["coordinates"], zs.values()):
+            v = sp.N(e.xreplace(at))
+            if v.is_real and v.is_finite and abs(float(v) - float(zk)) > 1e-9 * (1 + abs(float(zk))):
+                raise ModelError(f"section '{s['name']}': the coordinates of the lifted state are not z: coordinate "
+                                 f"{cn} = {e} is {float(v):.6g} at the lift of z = "
+                                 f"{[float(x) for x in zs.values()]} (default parameters)")
 
     def target(self, guard, phase):
         """The phase a guard enters when it fires from ``phase``."""
