@@ -119,6 +119,26 @@ def test_the_generic_workflows_run_it_unchanged(Wheel):
     assert abs(Z1[0, 0] - np.cos(np.pi / 4) * np.sqrt(1.5 ** 2 + closed_form(**PARAMETERS[0])[1])) <= 1e-11
 
 
+def _speed_error(P, x):
+    a = P.alpha.copy()
+    a[P.alpha_names.index("gamma")] = x[0]
+    return (sm.fixed_point(P, [1.2], alpha=a, tol=1e-12).z[0] - 1.2) ** 2
+
+
+def test_control_tuning_and_basins_run_it_unchanged(Wheel):
+    P = sm.ReturnMap(Wheel(), **ACCURATE)
+    w0, _ = closed_form(**PARAMETERS[0])
+    # stride-to-stride control of the slope: the LQR gain of the 1-D map, its closed loop
+    # iterated from a few speeds back to the gait
+    lqr = sm.StrideLqr(P, [w0], inputs=["gamma"])
+    conv, status, strides, Z = sm.basin.sampling.iterate(sm.maps.ClosedLoop(lqr), np.array([[1.2], [1.5], [1.0]]))
+    assert conv.all() and (status == 0).all()
+    # the slope whose rolling speed is 1.2 rad/s: sin(gamma) = 1.2^2 / (4 g sin(alpha)) (cot(pi/4) = 1)
+    r = sm.tune(functools.partial(_speed_error, P), [0.08], [(0.05, 0.2)])
+    # BOBYQA stops at xtol = 1e-8 (relative) on a quadratic objective: 1e-6 is a wide margin
+    assert abs(r.x[0] - np.arcsin(1.2 ** 2 / (4 * 9.81 * np.sin(np.pi / 8)))) <= 1e-6
+
+
 def test_check_derivatives_passes_and_finds_a_wrong_jacobian(Wheel, monkeypatch):
     model = Wheel(l=0.9, gamma=0.1)
     rep = sy.check_derivatives(model, {"roll": [(0.1, 1.0), (-0.2, 0.5)]}, sections={"collision": [[1.0], [1.3]]})
