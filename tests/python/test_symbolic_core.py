@@ -266,6 +266,8 @@ def _base():
 
 
 def test_an_unknown_symbol_is_named():
+    with pytest.raises(sy.ModelError, match=r"^name: expected a C\+\+ identifier .* got 'class'"):
+        sy.ModelBuilder("class")
     m, th, w, g = _base()
     with pytest.raises(sy.ModelError, match=r"^phase 'roll', domega/dt: unknown symbol k in"):
         m.phase("roll", {th: w, w: -sp.Symbol("k") * th})

@@ -4,7 +4,16 @@ subexpressions, and the model's pieces over those symbols."""
 import sympy as sp
 from sympy.printing.cxx import CXX17CodePrinter
 
-__all__ = ["STATUSES", "printable"]
+__all__ = ["RESERVED", "STATUSES", "printable"]
+
+#: C++ keywords and names of the generated code, which a model's class name must not be.
+RESERVED = set("""alignas alignof and and_eq asm auto bitand bitor bool break case catch char char16_t char32_t
+class compl const constexpr const_cast continue decltype default delete do double dynamic_cast else enum explicit
+export extern false float for friend goto if inline int long mutable namespace new noexcept not not_eq nullptr
+operator or or_eq private protected public register reinterpret_cast return short signed sizeof static
+static_assert static_cast struct switch template this thread_local throw true try typedef typeid typename union
+unsigned using virtual void volatile wchar_t while xor xor_eq HybridSystem Phase Guard Section Vec Mat CRef VRef
+MRef GeneratedModel""".split())
 
 #: The statuses a failure guard or a phase timeout may carry: name -> C++ enumerator.
 STATUSES = {"fell": "kFell", "no_touchdown": "kNoTouchdown", "no_liftoff": "kNoLiftoff",

@@ -15,7 +15,7 @@ from sympy.core.function import AppliedUndef
 
 from . import build as _build
 from . import codegen
-from ._cxx import STATUSES, printable
+from ._cxx import RESERVED, STATUSES, printable
 from .errors import ModelError
 from ..maps.traits import register
 from .model import model_class, model_traits
@@ -48,14 +48,7 @@ def _class_of(definition, verbose=False):
 
 _ALIASES = {"fall": "fell"}
 _IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
-#: C++ keywords and names of the generated code, which a model's class name must not be.
-_RESERVED = set("""alignas alignof and and_eq asm auto bitand bitor bool break case catch char char16_t char32_t
-class compl const constexpr const_cast continue decltype default delete do double dynamic_cast else enum explicit
-export extern false float for friend goto if inline int long mutable namespace new noexcept not not_eq nullptr
-operator or or_eq private protected public register reinterpret_cast return short signed sizeof static
-static_assert static_cast struct switch template this thread_local throw true try typedef typeid typename union
-unsigned using virtual void volatile wchar_t while xor xor_eq HybridSystem Phase Guard Section Vec Mat CRef VRef
-MRef GeneratedModel""".split())
+
 
 
 def _status(piece, status):
@@ -98,7 +91,7 @@ class ModelBuilder:
     """A symbolic hybrid model, declared piece by piece (see :mod:`stridemap.symbolic`)."""
 
     def __init__(self, name, doc=""):
-        if not isinstance(name, str) or not _IDENT.match(name) or name in _RESERVED or name.startswith("Phase") \
+        if not isinstance(name, str) or not _IDENT.match(name) or name in RESERVED or name.startswith("Phase") \
                 or name.startswith("Guard") or name.startswith("Section"):
             raise ModelError(f"name: expected a C++ identifier for the class name (not a keyword, nor Phase*, "
                              f"Guard*, Section*), got {name!r}")

@@ -394,6 +394,23 @@ def generate(builder, namespace, factory):
                        for j, (s, v, u, r) in enumerate(b._params))
     slots = "\n".join(f"///  - p[{m.nphys + k}] {s.name} (internal, default {v!r})"
                       for k, (s, v) in enumerate(b._internal))
+    summary = []
+    for ph in b._phases:
+        if ph["kind"] == "field":
+            summary.append(f"///  - phase {ph['name']}: " + "; ".join(f"d{q.name}/dt = {e}"
+                                                                       for q, e in zip(m.sx, ph["field"])))
+        else:
+            summary.append(f"///  - phase {ph['name']}: M(q) qdd = forces, q = ({', '.join(ph['q'])})")
+    for g in b._guards:
+        what = f"failure ({g['status']})" if g["status"] else "guard"
+        reset = "; reset " + ", ".join(f"{k}+ = {e}" for k, e in g["reset"].items()) if g["reset"] else ""
+        summary.append(f"///  - {what} {g['name']} in {', '.join(g['phases'])}: h = {g['expr']} "
+                       f"(fires {dict([(-1, 'decreasing'), (0, 'either way'), (1, 'increasing')])[g['direction']]})"
+                       f"{reset}")
+    for sec in b._sections:
+        summary.append(f"///  - section {sec['name']} after {sec['after']}: z = ("
+                       + ", ".join(cn for cn, _ in sec["coordinates"]) + ")")
+    slots += "\n///\n/// Phases, guards and sections:\n" + "\n".join(summary) if summary else ""
     args = "const Vec& values"
     hpp = f"""#pragma once
 /// @file
@@ -447,8 +464,7 @@ namespace {{
 {name}::{name}({args}) {{
   set_states({{{names(s.name for s, _ in b._states)}}});
   set_parameters({{{names(s.name for s, *_ in b._params)}}}, values, {{{names(u for _, _, u, _ in b._params)}}});
-  Vec d({m.nint});
-{'  d << ' + ', '.join(repr(v) for _, v in b._internal) + ';' if m.nint else ''}
+  Vec d({m.nint});{chr(10) + '  d << ' + ', '.join(repr(v) for _, v in b._internal) + ';' if m.nint else ''}
   set_internal({{{names(s.name for s, _ in b._internal)}}}, d);
   check_parameters(parameters());
 {chr(10).join(f'  add_guard(std::make_unique<Guard{i}>());' for i in range(len(b._guards)))}
