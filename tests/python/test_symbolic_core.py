@@ -404,3 +404,40 @@ def test_a_sweep_on_dask_workers_rebuilds_the_model_from_its_pickle(Wheel, cache
     assert list(ds["status"].values) == [0, 0]
     for w, gm in zip(ds["omega"].values, gammas):
         assert abs(w - closed_form(1.0, np.pi / 8, gm, 9.81)[0]) <= 1e-10
+
+
+def test_a_multi_phase_model_matches_the_hand_written_slip(cache):
+    """Two phases, a touchdown reset writing internal slots, a marker (apex) ending the
+    section when a slot says a stance happened, a failure watched in both phases and a
+    lift domain: the SLIP as a user declares it, against the built-in C++ SLIP."""
+    b = sy.ModelBuilder("SymbolicSLIP")
+    x, y, xd, yd = b.states(("x", "m"), ("y", "m"), ("xd", "m/s"), ("yd", "m/s"))
+    m, k, l0, g = b.parameters(("mass", 80.0, "kg", "positive"), ("stiffness", 2e4, "N/m", "positive"),
+                               ("leg_length", 1.0, "m", "positive"), ("gravity", 9.81, "m/s^2", "positive"))
+    td, toe, had = b.internal(("touchdown_angle", 0.0), ("toe_x", 0.0), ("had_stance", 0.0))
+    b.phase("flight", {x: xd, y: yd, xd: 0, yd: -g}, timeout="no_touchdown")
+    leg = sp.sqrt((x - toe) ** 2 + y ** 2)
+    F = k * (l0 - leg)
+    b.phase("stance", {x: xd, y: yd, xd: F * (x - toe) / (m * leg), yd: F * y / (m * leg) - g}, timeout="no_liftoff")
+    b.guard("touchdown", phase="flight", to="stance", expr=y - l0 * sp.cos(td), reset={toe: x + l0 * sp.sin(td), had: 1})
+    b.guard("liftoff", phase="stance", to="flight", expr=l0 - leg)
+    b.guard("apex", phase="flight", expr=yd)
+    b.failure("fall", phase=["flight", "stance"], expr=y, status="fell")
+    b.section("apex", after="apex", coordinates=[y, xd], lift={x: 0, y: y, xd: xd, yd: 0, toe: 0, had: 0},
+              when=had - sp.Rational(1, 2), domain=[y])
+    b.traits(forward_speed="xd", gait_parameters=("touchdown_angle",), nominal_phases=[("flight", "stance")])
+    model = b.build()()
+    policy = sm.policies.FixedTouchdown(angle=0.3)       # the default policy of touchdown_* slots, too
+    assert model.traits.policy((0.3,)).build is not None
+    P = sm.ReturnMap(model, policy, **ACCURATE)
+    P0 = sm.ReturnMap(sm.models.SLIP(), policy, **ACCURATE)
+    for z in ([1.0, 3.0], [1.1, 2.5]):
+        z1, J, Ja = P.parameter_jacobian(z)
+        r1, RJ, RJa = P0.parameter_jacobian(z)
+        # the same equations integrated by the same method at 1e-12: they agree to rounding
+        assert np.max(np.abs(z1 - r1)) <= 1e-12
+        assert np.max(np.abs(J - RJ)) <= 1e-10 and np.max(np.abs(Ja - RJa)) <= 1e-10
+        events = [e["guard"] for e in P.evaluate(z).events]
+        assert events == [e["guard"] for e in P0.evaluate(z).events] and events[-3:] == ["touchdown", "liftoff", "apex"]
+    with pytest.raises(sm.InvalidStateError, match=r"section 'apex': z is outside the domain \(y > 0\)"):
+        P([-0.1, 3.0])
