@@ -3,11 +3,11 @@
 A model is declared with a :class:`ModelBuilder` (states, parameters, internal slots,
 phases, guards with their resets, failure guards, sections, traits); :meth:`ModelBuilder.build`
 generates a C++ ``HybridSystem`` subclass with every Jacobian the core needs (by
-``sympy.diff``, common subexpressions eliminated), compiles it with its pybind11 module
-against the installed headers and core library (``stridemap.cmake_dir()``), caches the
-module, registers the traits and returns an ordinary model class: ``ReturnMap``,
-``fixed_point``, ``find_gait``, ``continue_family``, ``sweep``, ``tune`` and ``basin`` use it
-as they use the built-in models. The rimless wheel (McGeer 1990; Tedrake, *Underactuated
+``sympy.diff``, common subexpressions eliminated), compiles it into a shared library
+against the installed headers and core library (``stridemap.cmake_dir()``), caches it,
+registers the traits and returns an ordinary model class: ``ReturnMap``, ``fixed_point``,
+``find_gait(s)``, ``StrideLqr``, ``tune``, the basin estimates and ``sweep`` (on Dask
+workers too) use it as they use the built-in models. The rimless wheel (McGeer 1990; Tedrake, *Underactuated
 Robotics*): a point mass at the hub of spokes of length ``l``, ``2 alpha`` apart, rolling
 down a slope ``gamma``; ``theta`` is the stance spoke's angle from the vertical, positive
 downhill, ``omega`` its rate; the next spoke lands at ``theta = gamma + alpha`` and the
@@ -65,12 +65,14 @@ The declarations (each raises :class:`ModelError` naming the piece at once, or a
   stride with that status (``FallError``, ...).
 - ``section(name, *, after, coordinates, lift, when=None, domain=())``: the state just
   after the guard ``after`` fires (after its reset): a stride starts in its target phase
-  and ends at its next firing. ``coordinates`` are state symbols or ``(name, expr)``
+  (from the first phase watching it) and ends at its next firing, before its reset (the
+  projection is the coordinates of the reset state). ``coordinates`` are state symbols or ``(name, expr)``
   pairs; ``lift`` a dict giving every state (and any internal slot) from the coordinate
   symbols (a state symbol, or ``sympy.Symbol(name)`` for a pair) and the parameters;
   ``when`` an expression that must be > 0 for a firing to end the stride (a hopper's
   "after a stance"); ``domain`` expressions of z that must be > 0 for the lift
-  (otherwise ``InvalidStateError`` naming the expression).
+  (otherwise ``InvalidStateError`` naming the expression). ``build()`` checks that the
+  coordinates of the lifted state are z (at a sample z and the default parameters).
 - ``energy(expr)`` or ``energy({phase: expr})``: the model's energy (with its gradient).
 - ``traits(**fields)``: the fields of :class:`stridemap.maps.traits.ModelTraits`; by
   default ``default_section`` is the first section, ``forward_speed`` its first
@@ -94,11 +96,12 @@ The declarations (each raises :class:`ModelError` naming the piece at once, or a
 The cache: ``$STRIDEMAP_CACHE_DIR``, else ``$XDG_CACHE_HOME/stridemap``, else
 ``~/.cache/stridemap`` (:func:`cache_dir`); one directory per key, the hash of the
 generated source, the compiler (its path and ``--version``), the flags, the stridemap and
-pybind11 versions and the Python ABI. A later process loads the compiled module without generating
-or compiling (a definition's key is remembered beside it); an edited expression is a new
-key. Concurrent builds of one key are safe (a lock file; the build moved into place by
+pybind11 versions and the Python ABI. A later process loads the compiled library without
+generating or compiling (a definition's key is remembered beside it, with the compiler it
+was built by); an edited expression is a new key. Concurrent builds of one key are safe (a lock file; the build moved into place by
 an atomic rename). The compiler is ``$CXX`` or ``c++``/``g++``/``clang++`` on the
-``PATH``; without one, :class:`CompilerNotFoundError` says what to install
+``PATH`` (``$CXXFLAGS`` is added to its flags); without one,
+:class:`CompilerNotFoundError` says what to install
 (``scripts/setup.sh``, or ``apt-get install g++ cmake``). A failed compile raises
 :class:`CompileError` with the compiler's first error and the generated file.
 ``STRIDEMAP_SYMBOLIC_NO_COMPILE=1`` makes any compile a :class:`CompileError` (a
