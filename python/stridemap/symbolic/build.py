@@ -1,16 +1,21 @@
 """Compiling generated models and caching them.
 
-The cache (:func:`cache_dir`) holds one directory per key: ``symbolic/<key>/`` with the
-generated sources, the compiled module and its build log. The key hashes the generated
-sources, the compiler (its resolved path and ``--version``), the flags, the stridemap and
-pybind11 versions and the Python ABI; ``symbolic/index/<definition key>.json`` remembers
-the key of a definition, so a later process loads the module without generating its
-sources. A compiler's ``--version`` is remembered by its path, size and modification
-time (``symbolic/compilers.json``): a cached load starts no process.
+The cache (:func:`cache_dir`) holds, under ``symbolic/``, one directory per compiled
+artifact: ``<key>/`` for a model (its generated sources, its shared library
+``lib<name>_<hash>.so`` and its build log) and ``host-<key>/`` for the package's pybind11
+module (``host.cpp``: ``GeneratedModel`` and the derivative probes), compiled once per
+toolchain. A model's key hashes its generated sources, the compiler (its resolved path
+and ``--version``), the flags, the stridemap and pybind11 versions and the Python ABI;
+``index/<definition key>.json`` remembers the key of a definition (and the compiler it was
+built by), so a later process loads the library without generating its sources. A
+compiler's ``--version`` is remembered by its path, size and modification time
+(``compilers.json``): a cached load starts no process.
 
-A build takes the key's lock file (``fcntl.flock``), compiles in a private directory
-and renames it into place: concurrent builds of one key compile it once, and a reader
-never sees a half-written directory.
+A build takes each key's lock file (``fcntl.flock``), compiles the translation units of
+everything missing in parallel (one compiler process each: a model and, the first time,
+the host module), links in a private directory and renames it into place: concurrent
+builds of one key compile it once, and a reader never sees a half-written directory. A
+failed build is kept in ``failed/<key>/`` for its log and sources.
 """
 import hashlib
 import importlib.machinery
@@ -35,7 +40,7 @@ import pybind11
 
 from .errors import CompileError, CompilerNotFoundError
 
-__all__ = ["cache_dir", "compiler", "load_or_build", "NO_COMPILE"]
+__all__ = ["cache_dir", "compiler", "definition_key", "host", "load_or_build", "NO_COMPILE", "COMPILED"]
 
 #: Set to "1", any compile raises CompileError (a process that must load from the cache).
 NO_COMPILE = "STRIDEMAP_SYMBOLIC_NO_COMPILE"
