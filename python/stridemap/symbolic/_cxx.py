@@ -34,6 +34,10 @@ class _Printer(CXX17CodePrinter):
             base = self.parenthesize(b, 100)
             prod = "*".join([base] * abs(int(e)))
             return f"({prod})" if e > 0 else f"(1.0/({prod}))"
+        if e.is_Rational and e.q == 2 and 3 <= abs(e.p) <= 7:       # b^(n/2) = b^k sqrt(b)
+            base = self.parenthesize(b, 100)
+            prod = "*".join([base] * (abs(int(e.p)) // 2) + [f"std::sqrt({self._print(b)})"])
+            return f"({prod})" if e > 0 else f"(1.0/({prod}))"
         if e == sp.Rational(1, 2):
             return f"std::sqrt({self._print(b)})"
         if e == -sp.Rational(1, 2):
