@@ -120,9 +120,10 @@ def gait(CompassGait, slope_deg, z0):
     sw = 2 * math.radians(slope_deg) - st
     eig = np.linalg.eigvals(fp.jacobian)
     eig = eig[np.argsort(-np.abs(eig))]
+    par = dict(zip(model.parameter_names, model.parameter_values))
     return {"slope_deg": slope_deg, "gamma": math.radians(slope_deg),
             "fixed_point": {"theta_st": st, "theta_sw": sw, "theta_st_dot": dst, "theta_sw_dot": dsw},
-            "period": fp.period, "step_length": 2 * (model.a + model.b) * math.sin((sw - st) / 2),
+            "period": fp.period, "step_length": 2 * (par["a"] + par["b"]) * math.sin((sw - st) / 2),
             "eigenvalues": [{"re": float(e.real), "im": float(e.imag)} for e in eig],
             "spectral_radius": float(np.max(np.abs(eig))), "residual": fp.residual, "z": list(fp.z)}
 # ----------------------------------------------------------------------------------------------

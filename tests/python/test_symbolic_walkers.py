@@ -45,7 +45,7 @@ import sys
 import numpy as np
 import pytest
 from scipy.integrate import quad, solve_ivp
-from scipy.optimize import root
+from scipy.optimize import brentq, root
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 QUICK = os.environ.get("STRIDEMAP_QUICK", "") not in ("", "0")
@@ -81,9 +81,11 @@ def rimless_period(omega_plus, l, alpha, gamma, g):
 
 
 #: Three rimless wheels: (l, alpha, gamma, g); the first is Tedrake's picture (8 spokes).
+#: Each rolls: omega*^2 > 2 (g/l)(1 - cos(gamma - alpha)), the wheel passes over the top
+#: (Tedrake; else it rocks back and comes to rest).
 RIMLESS_CASES = [
     (1.0, math.pi / 8, 0.08, 9.81),
-    (0.8, math.pi / 6, 0.12, 9.81),
+    (0.8, math.pi / 6, 0.25, 9.81),
     (1.3, math.pi / 10, 0.04, 9.81),
 ]
 
@@ -243,7 +245,7 @@ def cg_stride_map(z, gamma, p=CG, **kw):
 
 
 #: A starting guess of the period-one gait at 3 degrees (post-impact state, our order).
-CG_GUESS_3DEG = np.array([-0.32, -0.38, -1.1])
+CG_GUESS_3DEG = np.array([-0.2187, 1.0918, 0.3772])
 
 
 def cg_fixed_point(gamma, guess, p=CG, period=1):
@@ -255,7 +257,8 @@ def cg_fixed_point(gamma, guess, p=CG, period=1):
             z = cg_stride_map(z, gamma, p)
         return z
     sol = root(lambda z: P(z) - z, guess, method="hybr", options={"xtol": 1e-13})
-    if not sol.success or np.max(np.abs(P(sol.x) - sol.x)) > 1e-10:
+    # hybr may report slow progress once at the integration's noise floor: the residual decides.
+    if np.max(np.abs(P(sol.x) - sol.x)) > 1e-10:
         raise CompassGaitFell(f"no fixed point near {guess}: {sol.message}")
     z = sol.x
     h = 1e-6  # central differences: truncation ~h^2 |P'''| ~ 1e-12, rounding ~1e-12/h ~ 1e-6
@@ -269,3 +272,130 @@ def cg_fixed_point(gamma, guess, p=CG, period=1):
     eig = np.linalg.eigvals(J)
     return {"z": z, "x": cg_lift(z, gamma), "times": times, "step_lengths": lengths,
             "jacobian": J, "eigenvalues": eig[np.argsort(-np.abs(eig))]}
+
+
+def cg_period_doubling_slope(lo_deg=4.25, hi_deg=4.5, guess=(-0.231, 1.1486, 0.1747)):
+    """The slope (deg) where the reference's most negative real eigenvalue crosses -1,
+    by brentq on [lo_deg, hi_deg] (each evaluation a fixed-point solve, warm-started)."""
+    z = [np.array(guess)]
+
+    def lam_plus_one(deg):
+        fp = cg_fixed_point(math.radians(deg), z[0])
+        z[0] = fp["z"]
+        e = fp["eigenvalues"]
+        return float(e[np.abs(e.imag) < 1e-9].real.min()) + 1.0
+    return brentq(lam_plus_one, lo_deg, hi_deg, xtol=1e-7)
+
+
+def _rimless_step_scipy(omega_plus, l, alpha, gamma, g):
+    """One rimless-wheel step integrated with scipy (for the closed forms' own check)."""
+    land = _event(lambda _t, x: x[0] - (gamma + alpha), +1)
+    sol = solve_ivp(lambda _t, x: [x[1], g / l * math.sin(x[0])], (0.0, 10.0), [gamma - alpha, omega_plus],
+                    method="DOP853", rtol=1e-13, atol=1e-13, events=land)
+    return math.cos(2 * alpha) * sol.y_events[0][0][1], sol.t_events[0][0]
+
+
+# =============================================================================================
+# The references' own checks (no stridemap involved)
+# =============================================================================================
+
+
+@pytest.mark.parametrize("l, alpha, gamma, g", RIMLESS_CASES)
+def test_rimless_closed_forms_against_a_scipy_step(l, alpha, gamma, g):
+    w = rimless_fixed_point(l, alpha, gamma, g)
+    assert w ** 2 > 2 * g / l * (1 - math.cos(gamma - alpha))  # it rolls
+    # omega* is a fixed point of the speed map (the algebra of the closed form): rounding only.
+    assert rimless_speed_map(w, l, alpha, gamma, g) == pytest.approx(w, abs=1e-14)
+    # A step integrated at rtol = atol = 1e-13 reproduces the speed map and the quadrature period
+    # (quad at epsrel 1e-13); 1e-10 leaves three orders for the event location.
+    for omega in (w, 1.3 * w):
+        w_next, T = _rimless_step_scipy(omega, l, alpha, gamma, g)
+        assert w_next == pytest.approx(rimless_speed_map(omega, l, alpha, gamma, g), abs=1e-10)
+        assert T == pytest.approx(rimless_period(omega, l, alpha, gamma, g), abs=1e-10)
+    # The multiplier: the closed-form derivative at omega* is cos(2 alpha)^2; central
+    # differences of the closed-form map (h = 1e-5: error ~h^2 ~ 1e-10).
+    d = rimless_speed_map_derivative(w, l, alpha, gamma, g)
+    assert d == pytest.approx(math.cos(2 * alpha) ** 2, abs=1e-14)
+    h = 1e-5
+    fd = (rimless_speed_map(w + h, l, alpha, gamma, g) - rimless_speed_map(w - h, l, alpha, gamma, g)) / (2 * h)
+    assert fd == pytest.approx(d, abs=1e-9)
+
+
+def test_reference_compass_gait_conserves_energy_between_impacts():
+    gamma = math.radians(3.0)
+    x0 = cg_lift(CG_GUESS_3DEG, gamma)
+    _, _, x_pre, sol = cg_step(x0, gamma, dense=True)
+    E0 = cg_energy(x0, CG)
+    # DOP853 at rtol = atol = 1e-12 over one step: the energy (~150 J) drifts ~1e-10 J.
+    for t in np.linspace(0.0, sol.t[-1], 7):
+        assert cg_energy(sol.sol(t), CG) == pytest.approx(E0, abs=1e-8)
+    assert cg_energy(x_pre, CG) == pytest.approx(E0, abs=1e-8)
+
+
+def test_reference_impact_two_derivations_agree_and_dissipate():
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        st = rng.uniform(0.05, 0.4)
+        x = np.array([st, 2 * 0.05 - st, *rng.normal(size=2)])
+        a, b = cg_impact(x, CG), cg_impact_floating_base(x, CG)
+        # Two linear solves of well-conditioned 2 x 2 / 4 x 4 systems: rounding only.
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
+        # A plastic impact loses kinetic energy (g = 0 in cg_energy leaves the kinetic
+        # part), and the new state is on the heel-strike surface.
+        kinetic = dict(CG, g=0.0)
+        assert cg_energy(a, kinetic) < cg_energy(x, kinetic)
+        assert a[0] + a[1] == pytest.approx(x[0] + x[1], abs=1e-15)
+
+
+def test_reference_compass_gait_reproduces_goswami_3deg():
+    """Goswami et al. (1998) give the stable 3 deg gait of this walker (g = 9.8 there) as
+    (theta_ns, theta_s, theta_ns', theta_s') = (0.3234, -0.2187, -0.3772, -1.0918) just
+    after heel strike, with their angles counted the other way round (their heel strike is
+    theta_ns + theta_s = -2 gamma): ours (-0.2187, 0.3234, 1.0918, 0.3772)."""
+    p = dict(CG, g=9.8)
+    fp = cg_fixed_point(math.radians(3.0), CG_GUESS_3DEG, p)
+    # The published values have four decimals: half a unit of the last one.
+    np.testing.assert_allclose(fp["x"], [-0.2187, 0.3234, 1.0918, 0.3772], rtol=0, atol=0.5e-4)
+    # A stable period-one gait.
+    assert np.max(np.abs(fp["eigenvalues"])) < 1.0
+
+
+# =============================================================================================
+# The derivation in examples/compass_gait.py (sympy only: no compiler involved)
+# =============================================================================================
+
+
+def _load_example(name):
+    import importlib.util
+    spec = importlib.util.spec_from_file_location(f"example_{name}", ROOT / "examples" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture(scope="module")
+def compass_example():
+    return _load_example("compass_gait")
+
+
+@pytest.fixture(scope="module")
+def rimless_example():
+    return _load_example("rimless_wheel")
+
+
+def test_example_mechanics_equal_the_reference(compass_example):
+    import sympy as sp
+    S = sp.symbols("st sw dst dsw m_h m a b g")
+    M, forces, impact = compass_example.walker_mechanics(*S)
+    f_M, f_F = sp.lambdify(S, M), sp.lambdify(S, forces)
+    f_I = sp.lambdify(S, [impact[s] for s in S[:4]])
+    rng = np.random.default_rng(3)
+    p = dict(m_h=7.0, m=3.0, a=0.4, b=0.55, g=9.81)  # unequal a, b: every term shows
+    for _ in range(10):
+        x = rng.normal(size=4)
+        args = (*x, p["m_h"], p["m"], p["a"], p["b"], p["g"])
+        M_ref, bias = cg_mass_and_bias(x[:2], x[2:], p)
+        # The same closed forms evaluated in two orders: rounding of O(100) terms.
+        np.testing.assert_allclose(np.array(f_M(*args), float), M_ref, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(np.array(f_F(*args), float).ravel(), -bias, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(np.array(f_I(*args), float), cg_impact(x, p), rtol=0, atol=1e-12)
