@@ -35,6 +35,7 @@ z = (theta_st, theta_st', theta_sw') with theta_sw = 2 gamma - theta_st. The int
 angle is theta_sw - theta_st just after the impact and the step length 2 l sin((theta_sw -
 theta_st) / 2) (the chord between the two feet).
 """
+import importlib.util
 import json
 import math
 import os
@@ -44,8 +45,11 @@ import sys
 
 import numpy as np
 import pytest
+import sympy as sp
 from scipy.integrate import quad, solve_ivp
 from scipy.optimize import brentq, root
+
+import stridemap as sm
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 QUICK = os.environ.get("STRIDEMAP_QUICK", "") not in ("", "0")
@@ -366,7 +370,6 @@ def test_reference_compass_gait_reproduces_goswami_3deg():
 
 
 def _load_example(name):
-    import importlib.util
     spec = importlib.util.spec_from_file_location(f"example_{name}", ROOT / "examples" / f"{name}.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
@@ -384,7 +387,6 @@ def rimless_example():
 
 
 def test_example_mechanics_equal_the_reference(compass_example):
-    import sympy as sp
     S = sp.symbols("st sw dst dsw m_h m a b g")
     M, forces, impact = compass_example.walker_mechanics(*S)
     f_M, f_F = sp.lambdify(S, M), sp.lambdify(S, forces)
@@ -399,3 +401,196 @@ def test_example_mechanics_equal_the_reference(compass_example):
         np.testing.assert_allclose(np.array(f_M(*args), float), M_ref, rtol=0, atol=1e-12)
         np.testing.assert_allclose(np.array(f_F(*args), float).ravel(), -bias, rtol=0, atol=1e-12)
         np.testing.assert_allclose(np.array(f_I(*args), float), cg_impact(x, p), rtol=0, atol=1e-12)
+
+
+# =============================================================================================
+# The generated models (stridemap.symbolic: generated C++, compiled or loaded from the cache)
+# =============================================================================================
+
+
+def _symbolic():
+    return pytest.importorskip("stridemap.symbolic", reason="stridemap.symbolic not available")
+
+
+@pytest.fixture(scope="module")
+def RimlessWheel(rimless_example):
+    _symbolic()
+    return rimless_example.rimless_wheel_model()
+
+
+@pytest.fixture(scope="module")
+def CompassGait(compass_example):
+    _symbolic()
+    return compass_example.compass_gait_model()
+
+
+def _gait_3deg(CompassGait, slope_deg=3.0, z0=CG_GUESS_3DEG):
+    model = CompassGait(gamma=math.radians(slope_deg))
+    P = sm.ReturnMap(model, section="heel_strike", rtol=1e-12, atol=1e-12)
+    return model, P, sm.fixed_point(P, z0, tol=1e-11)
+
+
+@pytest.mark.parametrize("l, alpha, gamma, g", RIMLESS_CASES)
+def test_rimless_wheel_fixed_point_is_the_closed_form(RimlessWheel, rimless_example, l, alpha, gamma, g):
+    r = rimless_example.rolling_gait(RimlessWheel, l=l, alpha=alpha, gamma=gamma, g=g)
+    # The stride integrates at rtol = atol = 1e-12 and the fixed point is solved to 1e-12;
+    # the map contracts (multiplier cos(2 alpha)^2 < 1), so the error of omega* is
+    # ~1e-12 / (1 - cos(2 alpha)^2) <= 1e-11: 1e-10 is the issue's target with a margin.
+    assert r["omega"] == pytest.approx(rimless_fixed_point(l, alpha, gamma, g), abs=1e-10)
+    # The multiplier: the library's variational equations (and saltation at the collision)
+    # against d omega_{n+1} / d omega_n of the closed-form speed map; integration error ~1e-10.
+    assert r["multiplier"] == pytest.approx(rimless_speed_map_derivative(r["omega"], l, alpha, gamma, g), abs=1e-8)
+    # The period against the quadrature of the energy integral (quad at epsrel 1e-13).
+    assert r["period"] == pytest.approx(rimless_period(r["omega"], l, alpha, gamma, g), abs=1e-9)
+
+
+def test_rimless_wheel_example_runs(tmp_path):
+    _symbolic()
+    out = _run_example("rimless_wheel.py", "--json", cwd=tmp_path)
+    rows = json.loads(out)["gaits"]
+    assert len(rows) == 3
+    for r in rows:
+        # The example prints the library's omega* beside the closed form (same bound as above).
+        assert r["omega"] == pytest.approx(r["closed_form_omega"], abs=1e-10)
+        assert r["multiplier"] == pytest.approx(r["closed_form_multiplier"], abs=1e-8)
+
+
+def test_compass_gait_vector_field_equals_the_reference(CompassGait):
+    model = CompassGait(gamma=math.radians(3.0))
+    p = model.initial_p()
+    rng = np.random.default_rng(11)
+    for name in ("legs_behind", "legs_ahead"):
+        for _ in range(5):
+            x = rng.normal(size=4)
+            # Generated C++ against the hand-written Goswami matrices: rounding of a 2 x 2 solve.
+            np.testing.assert_allclose(model.vector_field(model.phase_index(name), x, p), cg_rhs(0.0, x, CG),
+                                       rtol=0, atol=1e-12)
+
+
+def test_compass_gait_3deg_against_the_scipy_stride(CompassGait):
+    _, P, fp = _gait_3deg(CompassGait)
+    ref = cg_fixed_point(math.radians(3.0), CG_GUESS_3DEG)
+    # Both strides integrate at rtol = atol = 1e-12 (DOP853 each), both fixed points are
+    # solved to <= 1e-11; the fixed point's error is amplified by |(I - DP)^-1| ~ 2.5: 1e-8
+    # leaves two orders over that noise.
+    np.testing.assert_allclose(fp.z, ref["z"], rtol=0, atol=1e-8)
+    assert fp.period == pytest.approx(ref["times"][0], abs=1e-9)
+    # Eigenvalues: the library's exact DP (variational equations and saltation) against
+    # central differences of the scipy map (h = 1e-6: rounding 1e-12 / 1e-6 = 1e-6 per entry).
+    ev = np.linalg.eigvals(fp.jacobian)
+    ev = ev[np.argsort(-np.abs(ev))]
+    for e in ref["eigenvalues"]:
+        assert np.min(np.abs(ev - e)) < 1e-5, (ev, ref["eigenvalues"])
+    # A stable period-one gait (Goswami et al. 1998 at 3 deg).
+    assert np.max(np.abs(ev)) < 1.0
+
+
+def test_compass_gait_derivatives_pass_the_factory(CompassGait):
+    sy = _symbolic()
+    model, P, fp = _gait_3deg(CompassGait)
+    # The derivative factory of the core (central differences of every vector field, guard,
+    # reset, lift, energy and the return map's DP and dP/dalpha) at the gait and off it.
+    report = sy.check_derivatives(model, z=[fp.z, fp.z + np.array([0.01, -0.02, 0.03])])
+    assert report.ok, report
+
+
+def _run_example(script, *args, cwd):
+    env = dict(os.environ, MPLBACKEND="Agg")
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(ROOT / "python"), env.get("PYTHONPATH", "")) if p)
+    run = subprocess.run([sys.executable, str(ROOT / "examples" / script), *args], capture_output=True,
+                         text=True, cwd=cwd, env=env, timeout=600)
+    assert run.returncode == 0, run.stdout + run.stderr
+    return run.stdout
+
+
+def test_compass_gait_example_json_matches_the_reference(tmp_path):
+    _symbolic()
+    out = json.loads(_run_example("compass_gait.py", "--json", cwd=tmp_path))
+    assert set(out["conventions"]) >= {"theta_st", "theta_sw", "theta_st_dot", "theta_sw_dot"}
+    gaits = {g["slope_deg"]: g for g in out["gaits"]}
+    assert sorted(gaits) == [1.0, 3.0, 5.0]
+    refs = {}
+    for path in ((3.0, 2.0, 1.0), (3.0, 4.0, 5.0)):  # the reference walks the slopes from 3 deg
+        z = CG_GUESS_3DEG
+        for deg in path:
+            refs[deg] = cg_fixed_point(math.radians(deg), z)
+            z = refs[deg]["z"]
+    for deg, g in gaits.items():
+        ref = refs[deg]
+        fp = g["fixed_point"]
+        x = [fp["theta_st"], fp["theta_sw"], fp["theta_st_dot"], fp["theta_sw_dot"]]
+        # Tolerances as in test_compass_gait_3deg_against_the_scipy_stride (JSON keeps 17 digits).
+        np.testing.assert_allclose(x, ref["x"], rtol=0, atol=1e-8)
+        assert g["period"] == pytest.approx(ref["times"][0], abs=1e-9)
+        assert g["step_length"] == pytest.approx(ref["step_lengths"][0], abs=1e-8)
+        ev = np.array([e["re"] + 1j * e["im"] for e in g["eigenvalues"]])
+        for e in ref["eigenvalues"]:
+            assert np.min(np.abs(ev - e)) < 1e-5
+        assert g["spectral_radius"] == pytest.approx(np.max(np.abs(ev)), abs=1e-15)
+    # Stable at 1 and 3 deg, past the period doubling at 5 deg (an eigenvalue below -1).
+    assert gaits[1.0]["spectral_radius"] < 1 and gaits[3.0]["spectral_radius"] < 1
+    assert min(e["re"] for e in gaits[5.0]["eigenvalues"] if abs(e["im"]) < 1e-12) < -1
+
+
+def _library_period_doubling(CompassGait, lo=3.0, hi=6.0, step=0.25):
+    """A loop of fixed-point solves in the slope (each from the last), then brentq on the
+    slope where the most negative real eigenvalue of the exact DP crosses -1."""
+    z = np.array(CG_GUESS_3DEG)
+
+    def smallest_real_plus_one(deg, z0):
+        _, _, fp = _gait_3deg(CompassGait, deg, z0)
+        e = np.linalg.eigvals(fp.jacobian)
+        real = e[np.abs(e.imag) < 1e-12].real
+        return (real.min() + 1.0 if real.size else 1.0), fp.z
+
+    previous = None
+    for deg in np.arange(lo, hi + 1e-9, step):
+        f, z = smallest_real_plus_one(deg, z)
+        if previous is not None and previous[1] > 0 >= f:
+            z_lo = previous[2]
+            state = {"z": z_lo}
+
+            def f_of(d):
+                v, state["z"] = smallest_real_plus_one(d, state["z"])
+                return v
+            return brentq(f_of, previous[0], deg, xtol=1e-7)
+        previous = (deg, f, z)
+    raise AssertionError("no eigenvalue crossed -1 on the slopes scanned")
+
+
+def _period_two_newton(P, z, steps=300, tol=1e-12):
+    """The period-2 orbit reached by iterating the stride map (it attracts just past the
+    flip), polished by Newton on P(P(z)) - z with the library's exact Jacobians."""
+    for _ in range(steps):
+        z = P(z)
+    for _ in range(20):
+        z1, J0 = P.jacobian(z)
+        z2, J1 = P.jacobian(z1)
+        r = z2 - z
+        if np.max(np.abs(r)) < tol:
+            break
+        z = z - np.linalg.solve(J1 @ J0 - np.eye(len(z)), r)
+    return z, z1, J1 @ J0
+
+
+def test_compass_gait_period_doubling_and_the_period_two_gait(CompassGait):
+    slope = _library_period_doubling(CompassGait)
+    ref = cg_period_doubling_slope()
+    # Both crossings are located to 1e-7 deg; the eigenvalue moves ~1 per deg there and
+    # the reference's central-difference eigenvalue is good to ~1e-6: 1e-4 deg.
+    assert slope == pytest.approx(ref, abs=1e-4)
+    # Past the flip the period-one gait is unstable and a period-two gait (a long and a
+    # short step alternating) attracts.
+    deg = 4.6
+    model = CompassGait(gamma=math.radians(deg))
+    P = sm.ReturnMap(model, section="heel_strike", rtol=1e-12, atol=1e-12)
+    z_one = sm.fixed_point(P, CG_GUESS_3DEG, tol=1e-11).z
+    z0, z1, J2 = _period_two_newton(P, z_one + 1e-3)
+    assert np.max(np.abs(z0 - z1)) > 1e-2  # two distinct post-impact states
+    assert np.max(np.abs(np.linalg.eigvals(J2))) < 1.0
+    # Against the scipy reference's period-two fixed point (tolerances of the 3 deg test).
+    ref2 = cg_fixed_point(math.radians(deg), z0, period=2)
+    np.testing.assert_allclose(ref2["z"], z0, rtol=0, atol=1e-8)
+    ev = np.linalg.eigvals(J2)
+    for e in ref2["eigenvalues"]:
+        assert np.min(np.abs(ev - e)) < 1e-5
