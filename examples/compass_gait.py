@@ -59,8 +59,8 @@ CONVENTIONS = {
 
 # --- the model, as a user writes it -----------------------------------------------------------
 def walker_mechanics(st, sw, dst, dsw, m_h, m, a, b, g):
-    """M(q), the generalised forces (Lagrange's equations M q'' = forces) and the heel-strike
-    reset of the rates, derived from the three point masses."""
+    """M(q), the generalised forces (Lagrange's equations M q'' = forces), the heel-strike reset
+    and the energy, derived from the three point masses."""
     q, u, l = sp.Matrix([st, sw]), sp.Matrix([dst, dsw]), a + b
     unit = lambda th: sp.Matrix([sp.sin(th), sp.cos(th)])  # foot-to-hip direction
     cross = lambda r, v: r[0] * v[1] - r[1] * v[0]
@@ -84,7 +84,7 @@ def walker_mechanics(st, sw, dst, dsw, m_h, m, a, b, g):
             m * cross(post[2][1] - hip_post, post[2][2]) - m * cross(pts[0][1] - hip, pts[0][2])]
     A, rhs = sp.linear_eq_to_matrix([sp.trigsimp(sp.expand(e)) for e in laws], list(up))
     sol = A.LUsolve(rhs).applyfunc(sp.factor)
-    return M, forces, {st: sw, sw: st, dst: sol[0], dsw: sol[1]}
+    return M, forces, {st: sw, sw: st, dst: sol[0], dsw: sol[1]}, T + V
 
 
 def compass_gait_model():
@@ -94,7 +94,7 @@ def compass_gait_model():
     m_h, m, a, b, gamma, g = mb.parameters(
         ("m_h", 10.0, "kg", "positive"), ("m", 5.0, "kg", "positive"), ("a", 0.5, "m", "positive"),
         ("b", 0.5, "m", "positive"), ("gamma", sp.pi / 60, "rad", (-0.5, 0.5)), ("g", 9.81, "m/s^2", "positive"))
-    M, forces, impact = walker_mechanics(st, sw, dst, dsw, m_h, m, a, b, g)
+    M, forces, impact, energy = walker_mechanics(st, sw, dst, dsw, m_h, m, a, b, g)
     for phase in ("legs_behind", "legs_ahead"):
         mb.mechanical_phase(phase, q=[st, sw], M=M, forces=forces)
     mb.guard("legs_pass", phase="legs_behind", to="legs_ahead", expr=sw - st, direction=-1)
@@ -103,9 +103,7 @@ def compass_gait_model():
     mb.failure("fell", phase=["legs_behind", "legs_ahead"], expr=sp.cos(st), direction=-1, status="fell")
     mb.section("heel_strike", after="heel_strike", coordinates=[st, dst, dsw],
                lift={st: st, sw: 2 * gamma - st, dst: dst, dsw: dsw})
-    l = a + b
-    mb.energy(((m_h + m) * l ** 2 + m * a ** 2) * dst ** 2 / 2 + m * b ** 2 * dsw ** 2 / 2
-              - m * l * b * sp.cos(st - sw) * dst * dsw + g * ((m_h * l + m * a + m * l) * sp.cos(st) - m * b * sp.cos(sw)))
+    mb.energy(energy)
     mb.traits(forward_speed="theta_st_dot", nominal_phases=[("legs_behind", "legs_ahead")], trivial_eigenvalues=(),
               seeds=[(SEED_3DEG[1], (), SEED_3DEG, (10.0, 5.0, 0.5, 0.5, math.pi / 60, 9.81))])
     return mb.build()

@@ -388,8 +388,8 @@ def rimless_example():
 
 def test_example_mechanics_equal_the_reference(compass_example):
     S = sp.symbols("st sw dst dsw m_h m a b g")
-    M, forces, impact = compass_example.walker_mechanics(*S)
-    f_M, f_F = sp.lambdify(S, M), sp.lambdify(S, forces)
+    M, forces, impact, energy = compass_example.walker_mechanics(*S)
+    f_M, f_F, f_E = sp.lambdify(S, M), sp.lambdify(S, forces), sp.lambdify(S, energy)
     f_I = sp.lambdify(S, [impact[s] for s in S[:4]])
     rng = np.random.default_rng(3)
     p = dict(m_h=7.0, m=3.0, a=0.4, b=0.55, g=9.81)  # unequal a, b: every term shows
@@ -401,6 +401,7 @@ def test_example_mechanics_equal_the_reference(compass_example):
         np.testing.assert_allclose(np.array(f_M(*args), float), M_ref, rtol=0, atol=1e-12)
         np.testing.assert_allclose(np.array(f_F(*args), float).ravel(), -bias, rtol=0, atol=1e-12)
         np.testing.assert_allclose(np.array(f_I(*args), float), cg_impact(x, p), rtol=0, atol=1e-12)
+        assert f_E(*args) == pytest.approx(cg_energy(x, p), abs=1e-12)
 
 
 # =============================================================================================
