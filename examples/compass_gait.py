@@ -96,7 +96,7 @@ def compass_gait_model():
         ("b", 0.5, "m", "positive"), ("gamma", sp.pi / 60, "rad", (-0.5, 0.5)), ("g", 9.81, "m/s^2", "positive"))
     M, forces, impact, energy = walker_mechanics(st, sw, dst, dsw, m_h, m, a, b, g)
     for phase in ("legs_behind", "legs_ahead"):
-        mb.mechanical_phase(phase, q=[st, sw], M=M, forces=forces)
+        mb.mechanical_phase(phase, q=[st, sw], qd=[dst, dsw], M=M, forces=forces)
     mb.guard("legs_pass", phase="legs_behind", to="legs_ahead", expr=sw - st, direction=-1)
     mb.guard("heel_strike", phase="legs_ahead", to="legs_behind", expr=2 * gamma - st - sw, direction=-1,
              reset=impact)
