@@ -488,13 +488,22 @@ def test_compass_gait_3deg_against_the_scipy_stride(CompassGait):
 
 def test_compass_gait_derivatives_pass_the_factory(CompassGait):
     sy = _symbolic()
-    if not hasattr(sy, "check_derivatives"):
-        pytest.skip("stridemap.symbolic.check_derivatives not available")
     model, P, fp = _gait_3deg(CompassGait)
-    # The derivative factory of the core (central differences of every vector field, guard,
-    # reset, lift, energy and the return map's DP and dP/dalpha) at the gait and off it.
-    report = sy.check_derivatives(model, z=[fp.z, fp.z + np.array([0.01, -0.02, 0.03])])
-    assert report.ok, report
+    gamma = math.radians(3.0)
+    x_post = cg_lift(fp.z, gamma)
+    x_pre = cg_step(x_post, gamma)[2]
+    rng = np.random.default_rng(5)
+    off = [x + 0.05 * rng.normal(size=4) for x in (x_post, x_pre)]
+    # The derivative factory (central differences, its default bounds: see check_derivatives):
+    # vector fields, energy, guard gradients and rates, the heel-strike reset, the lift and
+    # projection, and the return map's DP and dP/dalpha, at the gait and off it. It raises
+    # DerivativeError naming the first piece out of bounds.
+    report = sy.check_derivatives(model, {"legs_behind": [x_post, off[0]], "legs_ahead": [x_pre, off[1]]},
+                                  sections={"heel_strike": [fp.z, fp.z + np.array([0.01, -0.02, 0.03])]})
+    checked = " ".join(report)
+    for piece in ("legs_behind", "legs_ahead", "heel_strike", "legs_pass", "fell"):
+        assert piece in checked, sorted(report)
+    assert all(err <= bound for err, bound in report.values())
 
 
 def _run_example(script, *args, cwd):
