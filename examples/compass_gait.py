@@ -57,7 +57,7 @@ CONVENTIONS = {
 }
 
 
-# --- the model, as a user writes it -----------------------------------------------------------
+# --- the model, as a user writes it (40 lines from nothing to the gait and its eigenvalues) -----
 def walker_mechanics(st, sw, dst, dsw, m_h, m, a, b, g):
     """M(q), the generalised forces (Lagrange's equations M q'' = forces), the heel-strike reset
     and the energy, derived from the three point masses."""
@@ -71,19 +71,16 @@ def walker_mechanics(st, sw, dst, dsw, m_h, m, a, b, g):
         return [(mi, ri, ri.jacobian(q) * u) for mi, ri in r], hip - l * unit(q[1])
 
     pts, foot = masses(q, u)
-    T = sum(mi * v.dot(v) / 2 for mi, _, v in pts)
-    V = sum(mi * g * r[1] for mi, r, _ in pts)
+    T, V = sum(mi * v.dot(v) / 2 for mi, _, v in pts), sum(mi * g * r[1] for mi, r, _ in pts)
     M = sp.hessian(T, u).applyfunc(sp.trigsimp)
     forces = (sp.Matrix([T - V]).jacobian(q).T - (M * u).jacobian(q) * u).applyfunc(sp.trigsimp)
     # Heel strike: q+ = (theta_sw, theta_st); the rates u+ conserve the angular momentum of all
     # about the landing foot and of the leaving leg (stance leg before, swing leg after) about the hip.
     up = sp.Matrix(sp.symbols("u_st u_sw"))
     post, _ = masses(sp.Matrix([sw, st]), up)
-    hip, hip_post = pts[1][1], post[1][1]
     laws = [sum(mi * cross(r, v) for mi, r, v in post) - sum(mi * cross(r - foot, v) for mi, r, v in pts),
-            m * cross(post[2][1] - hip_post, post[2][2]) - m * cross(pts[0][1] - hip, pts[0][2])]
-    A, rhs = sp.linear_eq_to_matrix([sp.trigsimp(sp.expand(e)) for e in laws], list(up))
-    sol = A.LUsolve(rhs).applyfunc(sp.factor)
+            m * cross(post[2][1] - post[1][1], post[2][2]) - m * cross(pts[0][1] - pts[1][1], pts[0][2])]
+    sol = sp.Matrix.LUsolve(*sp.linear_eq_to_matrix([sp.trigsimp(sp.expand(e)) for e in laws], list(up)))
     return M, forces, {st: sw, sw: st, dst: sol[0], dsw: sol[1]}, T + V
 
 
@@ -98,25 +95,28 @@ def compass_gait_model():
     for phase in ("legs_behind", "legs_ahead"):
         mb.mechanical_phase(phase, q=[st, sw], qd=[dst, dsw], M=M, forces=forces)
     mb.guard("legs_pass", phase="legs_behind", to="legs_ahead", expr=sw - st, direction=-1)
-    mb.guard("heel_strike", phase="legs_ahead", to="legs_behind", expr=2 * gamma - st - sw, direction=-1,
-             reset=impact)
+    mb.guard("heel_strike", phase="legs_ahead", to="legs_behind", expr=2 * gamma - st - sw, direction=-1, reset=impact)
     mb.failure("fell", phase=["legs_behind", "legs_ahead"], expr=sp.cos(st), direction=-1, status="fell")
     mb.section("heel_strike", after="heel_strike", coordinates=[st, dst, dsw],
                lift={st: st, sw: 2 * gamma - st, dst: dst, dsw: dsw})
     mb.energy(energy)
-    mb.traits(forward_speed="theta_st_dot", nominal_phases=[("legs_behind", "legs_ahead")], trivial_eigenvalues=(),
-              seeds=[(SEED_3DEG[1], (), SEED_3DEG, (10.0, 5.0, 0.5, 0.5, math.pi / 60, 9.81))])
+    mb.traits(forward_speed="theta_st_dot", nominal_phases=[("legs_behind", "legs_ahead")], trivial_eigenvalues=())
     return mb.build()
+
+
+def passive_gait(CompassGait, slope_deg, z0):
+    """The walker at ``slope_deg``, its period-one fixed point from the guess ``z0`` and the eigenvalues."""
+    P = sm.ReturnMap(CompassGait(gamma=math.radians(slope_deg)), section="heel_strike", rtol=1e-12, atol=1e-12)
+    fp = sm.fixed_point(P, z0, tol=1e-11)
+    return P.model, fp, np.linalg.eigvals(fp.jacobian)
+# ----------------------------------------------------------------------------------------------
 
 
 def gait(CompassGait, slope_deg, z0):
     """The period-one gait at ``slope_deg`` from the guess ``z0``: a dict of its numbers."""
-    model = CompassGait(gamma=math.radians(slope_deg))
-    P = sm.ReturnMap(model, section="heel_strike", rtol=1e-12, atol=1e-12)
-    fp = sm.fixed_point(P, z0, tol=1e-11)
+    model, fp, eig = passive_gait(CompassGait, slope_deg, z0)
     st, dst, dsw = fp.z
     sw = 2 * math.radians(slope_deg) - st
-    eig = np.linalg.eigvals(fp.jacobian)
     eig = eig[np.argsort(-np.abs(eig))]
     par = dict(zip(model.parameter_names, model.parameter_values))
     return {"slope_deg": slope_deg, "gamma": math.radians(slope_deg),
@@ -124,7 +124,6 @@ def gait(CompassGait, slope_deg, z0):
             "period": fp.period, "step_length": 2 * (par["a"] + par["b"]) * math.sin((sw - st) / 2),
             "eigenvalues": [{"re": float(e.real), "im": float(e.imag)} for e in eig],
             "spectral_radius": float(np.max(np.abs(eig))), "residual": fp.residual, "z": list(fp.z)}
-# ----------------------------------------------------------------------------------------------
 
 
 def gaits(slopes, step=0.5):

@@ -35,6 +35,7 @@ z = (theta_st, theta_st', theta_sw') with theta_sw = 2 gamma - theta_st. The int
 angle is theta_sw - theta_st just after the impact and the step length 2 l sin((theta_sw -
 theta_st) / 2) (the chord between the two feet).
 """
+import ast
 import importlib.util
 import json
 import math
@@ -384,6 +385,27 @@ def compass_example():
 @pytest.fixture(scope="module")
 def rimless_example():
     return _load_example("rimless_wheel")
+
+
+def _user_code_lines(path):
+    """Lines of the block between "# --- the model, as a user writes it" and the next rule,
+    without blank lines, comments and docstrings."""
+    src = path.read_text()
+    start = src.index("# --- the model, as a user writes it")
+    block = src[start:src.index("# ------------", start + 10)]
+    doc = set()
+    for node in ast.walk(ast.parse(block)):
+        if isinstance(node, ast.FunctionDef) and ast.get_docstring(node):
+            doc.update(range(node.body[0].lineno, node.body[0].end_lineno + 1))
+    return sum(1 for i, line in enumerate(block.splitlines(), 1)
+               if line.strip() and not line.strip().startswith("#") and i not in doc)
+
+
+@pytest.mark.parametrize("script", ["compass_gait.py", "rimless_wheel.py"])
+def test_a_new_model_takes_at_most_40_lines(script):
+    # The issue's target: from nothing to the gait and its eigenvalues in <= 40 lines of user code
+    # (the physics, the declaration, the fixed point); the examples mark that block.
+    assert _user_code_lines(ROOT / "examples" / script) <= 40
 
 
 def test_example_mechanics_equal_the_reference(compass_example):
