@@ -17,7 +17,7 @@ Conventions (written once here and in docs/symbolic_models.md):
   guard is watched only once the step is long enough.
 * Heel strike: the swing foot lands without slip or bounce, the legs switch; the angular
   momentum of the walker about the landing foot and that of the leaving leg about the hip
-  are conserved (Goswami et al., sec. 2.2).
+  are conserved (as in Goswami et al.).
 * The section is the state just after a heel strike, z = (theta_st, theta_st_dot,
   theta_sw_dot), theta_sw = 2 gamma - theta_st; the step length is the chord between the
   feet, 2 l sin((theta_sw - theta_st) / 2), and the period the time of one step.

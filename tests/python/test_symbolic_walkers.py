@@ -85,7 +85,7 @@ def rimless_period(omega_plus, l, alpha, gamma, g):
     return value
 
 
-#: Three rimless wheels: (l, alpha, gamma, g); the first is Tedrake's picture (8 spokes).
+#: Three rimless wheels: (l, alpha, gamma, g): 8, 6 and 10 spokes.
 #: Each rolls: omega*^2 > 2 (g/l)(1 - cos(gamma - alpha)), the wheel passes over the top
 #: (Tedrake; else it rocks back and comes to rest).
 RIMLESS_CASES = [
@@ -98,12 +98,12 @@ RIMLESS_CASES = [
 # Reference 2: an independent scipy stride of the compass gait
 # =============================================================================================
 
-#: Goswami et al.'s walker (mass ratio m_H / m = 2, a = b), Drake's defaults but g = 9.81.
+#: Goswami et al.'s walker (mass ratio m_H / m = 2, a = b), with Drake's g = 9.81.
 CG = dict(m_h=10.0, m=5.0, a=0.5, b=0.5, g=9.81)
 
 
 def cg_mass_and_bias(q, qd, p):
-    """M(q) and the bias C(q, q') q' + G(q) of Goswami et al. (1998, eq. 3), written by hand
+    """M(q) and the bias C(q, q') q' + G(q) of Goswami et al. (1998), written by hand
     in our order q = (theta_st, theta_sw)."""
     m_h, m, a, b, g = p["m_h"], p["m"], p["a"], p["b"], p["g"]
     l = a + b
@@ -154,8 +154,8 @@ def _cross(r, v):
 
 def cg_impact(x, p):
     """Heel strike: the swing foot lands without slip or bounce, the stance foot leaves the
-    ground; the legs switch roles. Two angular momenta are conserved (Goswami et al. 1998,
-    sec. 2.2): of the whole walker about the landing foot (the only impulse acts there),
+    ground; the legs switch roles. Two angular momenta are conserved (Goswami et al. 1998):
+    of the whole walker about the landing foot (the only impulse acts there),
     and of the leaving leg about the hip (the impulse on it passes through the hip).
     Returns the post-impact state (theta_st+, theta_sw+, rates): theta_st+ = theta_sw-,
     theta_sw+ = theta_st-, the rates solving the two linear conservation laws."""
