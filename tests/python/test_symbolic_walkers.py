@@ -353,10 +353,10 @@ def test_reference_impact_two_derivations_agree_and_dissipate():
 
 
 def test_reference_compass_gait_reproduces_goswami_3deg():
-    """Goswami et al. (1998) give the stable 3 deg gait of this walker (g = 9.8 there) as
-    (theta_ns, theta_s, theta_ns', theta_s') = (0.3234, -0.2187, -0.3772, -1.0918) just
-    after heel strike, with their angles counted the other way round (their heel strike is
-    theta_ns + theta_s = -2 gamma): ours (-0.2187, 0.3234, 1.0918, 0.3772)."""
+    """The stable 3 deg gait of this walker as quoted for Goswami et al. (1998) (g = 9.8), to four
+    decimals, just after heel strike: stance angle 0.2187, swing angle 0.3234, stance rate
+    1.0918, swing rate 0.3772 rad, rad/s in magnitude (the signs follow each author's
+    conventions); in ours (-0.2187, 0.3234, 1.0918, 0.3772)."""
     p = dict(CG, g=9.8)
     fp = cg_fixed_point(math.radians(3.0), CG_GUESS_3DEG, p)
     # The published values have four decimals: half a unit of the last one.
