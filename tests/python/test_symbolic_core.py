@@ -119,6 +119,18 @@ def test_the_generic_workflows_run_it_unchanged(Wheel):
     assert abs(Z1[0, 0] - np.cos(np.pi / 4) * np.sqrt(1.5 ** 2 + closed_form(**PARAMETERS[0])[1])) <= 1e-11
 
 
+
+def test_a_simulation_without_a_horizontal_position_keeps_its_angles(Wheel):
+    # simulate joins the state named "x" across strides; the wheel has none, so its
+    # stance angle restarts at gamma - alpha every stride and stays in
+    # [gamma - alpha, gamma + alpha] (the collision's angle), up to the event tolerance
+    model = Wheel()
+    w0, _ = closed_form(**PARAMETERS[0])
+    traj = sm.ReturnMap(model, **ACCURATE).simulate([w0], strides=3, dense_dt=1e-2)
+    th, a, gam = traj.x[:, 0], np.pi / 8, 0.08
+    assert th.min() >= gam - a - 1e-9 and th.max() <= gam + a + 1e-9
+    assert np.sum(np.isclose(th, gam - a, atol=1e-12)) >= 3     # one restart per stride
+
 def _speed_error(P, x):
     a = P.alpha.copy()
     a[P.alpha_names.index("gamma")] = x[0]
@@ -441,3 +453,15 @@ def test_a_multi_phase_model_matches_the_hand_written_slip(cache):
         assert events == [e["guard"] for e in P0.evaluate(z).events] and events[-3:] == ["touchdown", "liftoff", "apex"]
     with pytest.raises(sm.InvalidStateError, match=r"section 'apex': z is outside the domain \(y > 0\)"):
         P([-0.1, 3.0])
+
+
+def test_a_rebuilt_core_changes_the_keys(monkeypatch):
+    # A model library links the core and shares its classes' layout with stridemap._core:
+    # a core rebuilt under the same version number must not load a library built against
+    # another, so the digest of the installed core (library and headers) is in both keys.
+    from stridemap.symbolic import build as b
+    before = (b.definition_key("text", "generator"), b._identity(b._toolchain(), "c++", b.cache_dir()))
+    monkeypatch.setattr(b, "_core_digest", lambda root: "another core")
+    after = (b.definition_key("text", "generator"), b._identity(b._toolchain(), "c++", b.cache_dir()))
+    assert before[0] != after[0]
+    assert before[1]["core"] != after[1]["core"] == "another core"

@@ -263,7 +263,8 @@ class ReturnMap:
     def simulate(self, z0, strides=1, *, dense_dt=1e-3, alpha=None, max_samples=10 ** 6):
         """Dense trajectory over ``strides`` consecutive strides from ``z0`` (for plots).
 
-        The horizontal position is made continuous across strides. Raises a
+        The horizontal position (the state named ``x``, where the model has one) is made
+        continuous across strides; other states are joined as each stride gives them. Raises a
         :class:`~stridemap.StrideError` subclass if a stride fails.
 
         Every sample is kept: one every ``dense_dt`` s (0: none), one at each integrator
@@ -283,6 +284,10 @@ class ReturnMap:
         samples = 0
         ts, xs, phs, events, zs = [], [], [], [], [z.copy()]
         t_off, x_off, x_end = 0.0, 0.0, None
+        # The horizontal position (the state named "x", m) is joined across strides (each
+        # stride's lift restarts it); a model without one (an angle first, like a walker's
+        # stance angle) is joined as its strides give it.
+        ix = list(self.model.state_names).index("x") if "x" in self.model.state_names else None
         for _ in range(int(strides)):
             if samples >= max_samples:
                 raise ValueError(f"max_samples: {strides} strides from z0 need more than "
@@ -299,21 +304,23 @@ class ReturnMap:
             samples += len(t)
             t = np.asarray(t) + t_off
             x = np.array(x)
-            if x_end is not None:
-                x_off = x_end - x[0, 0]
-            x[:, 0] += x_off
+            if x_end is not None and ix is not None:
+                x_off = x_end - x[0, ix]
+            if ix is not None:
+                x[:, ix] += x_off
             ts.append(t)
             xs.append(x)
             phs.append(np.asarray(ph))
             for e in ev.simulation.events:
                 xe = np.array(e.x)
-                xe[0] += x_off
+                if ix is not None:
+                    xe[ix] += x_off
                 events.append(dict(guard=self._guard_names[e.guard], time=e.t + t_off,
                                    **{"from": self._phase_names[e.from_phase]},
                                    to=None if e.to_phase < 0 else self._phase_names[e.to_phase], x=xe,
                                    p=np.array(e.p), x_offset=x_off))
             t_off = t[-1]
-            x_end = x[-1, 0]
+            x_end = x[-1, ix] if ix is not None else None
             z = np.array(ev.z)
             zs.append(z.copy())
         return Trajectory(t=np.concatenate(ts), x=np.vstack(xs), phase=np.concatenate(phs),

@@ -5,7 +5,8 @@ artifact: ``<key>/`` for a model (its generated sources, its shared library
 ``lib<name>_<hash>.so`` and its build log) and ``host-<key>/`` for the package's pybind11
 module (``host.cpp``: ``GeneratedModel`` and the derivative probes), compiled once per
 toolchain. A model's key hashes its generated sources, the compiler (its resolved path
-and ``--version``), the flags, the stridemap and pybind11 versions and the Python ABI;
+and ``--version``), the flags, the stridemap and pybind11 versions, a digest of the
+installed core (library and headers) and the Python ABI;
 ``index/<definition key>.json`` remembers the key of a definition (and the compiler it was
 built by), so a later process loads the library without generating its sources. A
 compiler's ``--version`` is remembered by its path, size and modification time
@@ -113,6 +114,27 @@ def _eigen_include():
                                 "scripts/setup.sh, or `apt-get install libeigen3-dev`")
 
 
+_CORE_DIGESTS = {}
+
+
+def _core_digest(root):
+    """A digest of the installed core (its static library and headers): a model library
+    links the core and shares its classes' layout with stridemap._core, so a rebuilt core
+    (even under the same version number) must not load a library built against another.
+    Memoised per process by the files' sizes and modification times."""
+    files = [root / "lib" / "libstridemap_core.a"] + sorted((root / "include").rglob("*.hpp"))
+    files = [f for f in files if f.is_file()]
+    stamp = tuple((str(f), f.stat().st_size, f.stat().st_mtime_ns) for f in files)
+    if stamp not in _CORE_DIGESTS:
+        h = hashlib.sha256()
+        for f in files:
+            h.update(str(f.relative_to(root)).encode())
+            h.update(b"\0")
+            h.update(f.read_bytes())
+        _CORE_DIGESTS[stamp] = h.hexdigest()
+    return _CORE_DIGESTS[stamp]
+
+
 def _toolchain():
     """What the key hashes besides the sources, and the commands' pieces."""
     root = _PACKAGE.parent
@@ -120,13 +142,13 @@ def _toolchain():
     flags = ["-std=c++17", "-O2", "-DNDEBUG", "-fPIC", "-fvisibility=hidden"]
     return dict(stridemap=getattr(sys.modules.get("stridemap"), "__version__", ""), pybind11=pybind11.__version__,
                 abi=sysconfig.get_config_var("EXT_SUFFIX") or "", python=sys.implementation.cache_tag,
-                flags=flags, include=inc, lib=str(root / "lib" / "libstridemap_core.a"))
+                core=_core_digest(root), flags=flags, include=inc, lib=str(root / "lib" / "libstridemap_core.a"))
 
 
 def _identity(tc, cxx, root):
     return dict(compiler=cxx, version=_compiler_version(cxx, root), **{k: tc[k] for k in
                                                                        ("stridemap", "pybind11", "abi", "python",
-                                                                        "flags")})
+                                                                        "core", "flags")})
 
 
 def _hash(*parts):
@@ -142,7 +164,8 @@ def definition_key(definition_text, generator_text):
     and pybind11 versions and the Python ABI (the compiler is checked at the lookup)."""
     tc = _toolchain()
     return _hash(definition_text, generator_text,
-                 json.dumps({k: tc[k] for k in ("stridemap", "pybind11", "abi", "python", "flags")}, sort_keys=True))
+                 json.dumps({k: tc[k] for k in ("stridemap", "pybind11", "abi", "python", "core", "flags")},
+                            sort_keys=True))
 
 
 def _load(path, module):
