@@ -1,7 +1,7 @@
 """Periodic gaits: fixed points of a return map and the :class:`Gait` they make
-(:mod:`.gait`), their classes by footfall pattern (:mod:`.gait_class`), the search for
-the gaits of a request (:mod:`.search`, with the homotopy of :mod:`.homotopy`), and their
-families by pseudo-arclength continuation (:mod:`.continuation`, :mod:`.arclength`)."""
+(:mod:`stridemap.gaits.gait`), their classes by footfall pattern (:mod:`stridemap.gaits.gait_class`), the search for
+the gaits of a request (:mod:`stridemap.gaits.search`, with the homotopy of :mod:`stridemap.gaits.homotopy`), and their
+families by pseudo-arclength continuation (:mod:`stridemap.gaits.continuation`, :mod:`stridemap.gaits.arclength`)."""
 from .gait import FixedPoint, Gait, MultipleGaitsWarning, fixed_point
 from .gait_class import gait_class
 from .search import GaitSearch, NoGaitError, find_gait, find_gaits

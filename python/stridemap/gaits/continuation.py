@@ -11,7 +11,7 @@ gait parameters (``model.traits.gait_parameters``: ``"touchdown_anterior"``,
 ``"touchdown_posterior"`` for the bounding model) or a physical parameter of the
 model (``"stiffness"``, ...), holding the others.
 
-Method (Keller's pseudo-arclength continuation, :mod:`stridemap._arclength`).
+Method (Keller's pseudo-arclength continuation, :mod:`stridemap.gaits.arclength`).
 Unknowns ``u = (z, a)``: the section state and the free parameter, if any.
 Equations: the fixed-point residual ``P(z, a) - z``, the gait parameters that are
 section coordinates held, and the forward speed held when a gait parameter or a
@@ -140,7 +140,7 @@ class Family:
 
 
 class _Problem:
-    """The equations of the slice (:class:`stridemap._arclength.GaitEquations`) and the
+    """The equations of the slice (:class:`stridemap.gaits.arclength.GaitEquations`) and the
     value of the continuation parameter."""
 
     def __init__(self, gait, parameter, options):

@@ -17,7 +17,7 @@ def touchdown_slots(model):
 
 class FixedTouchdown:
     """Constant touchdown angles (rad, from the vertical, toe ahead positive), written to
-    the model's touchdown slots (:func:`touchdown_slots`), whatever the model.
+    the model's touchdown slots (:func:`stridemap.policies.fixed.touchdown_slots`), whatever the model.
 
     ``FixedTouchdown(angle=0.3)`` for a model with one touchdown slot (the SLIP, the test
     hopper); one keyword per slot ``touchdown_<leg>`` otherwise:

@@ -30,9 +30,9 @@ class TuneResult:
     failures: int = 0        #: trial points where a stride failed (made infeasible)
     max_constraint: float = 0.0   #: max_i c_i(x) at x (0 without constraints; <= 0 is feasible)
     values: np.ndarray = None     #: for :func:`minimax`: each f_k at x
-    #: for a :class:`Scenarios` objective: its training set at x, scenario by scenario
+    #: for a :class:`~stridemap.tuning.Scenarios` objective: its training set at x, scenario by scenario
     training: "ScenarioReport" = None
-    #: for a :class:`Scenarios` objective with a held-out set: that set at x (never seen
+    #: for a :class:`~stridemap.tuning.Scenarios` objective with a held-out set: that set at x (never seen
     #: by the tuner)
     held_out: "ScenarioReport" = None
 
@@ -101,7 +101,7 @@ def tune(objective, x0, bounds, *, algorithm="LN_BOBYQA", gradient=None, max_eva
 
     The objective must return finite real values. A failed stride (``StrideError``) at a
     trial point is infeasible: it gets ``penalty`` (see the module docstring). For a
-    :class:`Scenarios` objective the result carries its training and held-out reports at x.
+    :class:`~stridemap.tuning.Scenarios` objective the result carries its training and held-out reports at x.
     """
     if not callable(objective):
         raise TypeError(f"objective: expected a callable f(x) -> float, got {check.show(objective)}")

@@ -1,7 +1,7 @@
 """Seed 003 (Liu & Poulakakis, bounding of Scout II): the factored return map and Lemma 1
 (:mod:`.factored`), the flight-map determinant (34) (:mod:`.determinant`), the closed
 loops of the touchdown law (32)-(33): root locus, energy-preserving perturbations and the
-robust stride LQR (:mod:`.closed_loop`), and the root locus plot (:mod:`.plotting`).
+robust stride LQR (:mod:`.closed_loop`), and the root locus plot (:mod:`~stridemap.studies.bounding.plotting`).
 The model is :class:`stridemap.models.Bounding`, its controllers are in
 :mod:`stridemap.policies.bounding`."""
 from . import closed_loop, determinant, factored, plotting

@@ -47,7 +47,7 @@ class VppDlqr(StrideLqr):
     fixed point ``z_star``, gain ``K`` from ``sm.dlqr`` with weights ``Q``, ``R``
     (default (4.4)), and the stride law ``alpha[k] = r - K (x[k] - p)``: the generic
     :class:`stridemap.control.stride_lqr.StrideLqr` with the thesis' weights, on a Minitaur under
-    :class:`VirtualPivot`, and with the Minitaur's stride bookkeeping in :meth:`run`.
+    :class:`VirtualPivot`, and with the Minitaur's stride bookkeeping in :meth:`VppDlqr.run`.
     """
 
     def __init__(self, P, z_star, inputs=None, Q=None, R=None):

@@ -1,6 +1,6 @@
 """Seed 000 (Cherouvim & Papadopoulos, pronking with pitch control): speed scenarios of the
 controlled pronk (:mod:`.scenarios`) and the tuning of its pitch feedback, nominal and
-robust (:mod:`.tuning`). The model is :class:`stridemap.models.Pronking`, the controller
+robust (:mod:`~stridemap.studies.pronking.tuning`). The model is :class:`stridemap.models.Pronking`, the controller
 :class:`stridemap.policies.PronkPitchControl`; both are re-exported here."""
 from ...models.pronking import PASSIVE_CHANGES, PRONKING_DEFAULTS, Pronking
 from ...policies.pronking import PronkPitchControl
