@@ -81,7 +81,10 @@ def _title(text, char="="):
 
 def write_api_pages(app):
     """Write docs/api/: an index, a page per public module listing its names (linking
-    each to its canonical page), and a page per public name (public_api.walk)."""
+    each to its canonical page), and a page per public name (public_api.walk). Only for a
+    build of docs/ itself (a test builds other sources with this configuration)."""
+    if Path(app.srcdir).resolve() != HERE:
+        return
     modules, objects, aliases = public_api.walk()
     out = HERE / "api"
     out.mkdir(exist_ok=True)

@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Runs every test: the gtest suite through ctest (optimised, then again under
 # AddressSanitizer and UBSan), the Python tests (pytest, hypothesis), the independent
-# scipy reference, the examples and the notebooks in quick mode (nbmake), after the
-# import-linter contracts of the Python package's rooms (lint-imports). Expects
-# scripts/setup.sh to have run.
+# scipy reference and the examples, after the import-linter contracts of the Python
+# package's rooms (lint-imports); then the documentation build (scripts/docs.sh), which
+# executes the notebooks in quick mode, and the tests of the built site (tests/docs).
+# Expects scripts/setup.sh to have run.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -36,7 +37,13 @@ stage "gtest under ASan + UBSan (build and run)"
 
 export STRIDEMAP_QUICK=1 MPLBACKEND=Agg
 .venv/bin/python -m pytest tests/python tests/reference tests/notebooks tests/stubs \
-  --nbmake notebooks -q -p no:cacheprovider --durations=15
-stage "pytest (with the notebooks)"
+  -q -p no:cacheprovider --durations=15
+stage "pytest"
+
+# The site, warnings as errors; the notebooks run here (once), a failing cell fails it.
+bash scripts/docs.sh
+stage "docs (with the notebooks)"
+.venv/bin/python -m pytest tests/docs -q -p no:cacheprovider
+stage "site tests"
 trap - EXIT
 echo "stage times:${stages} total ${SECONDS} s"

@@ -1,7 +1,8 @@
-"""Every ```python block of the README runs as written, and every claim it prints is
-asserted here, against an independent expectation where there is one (a closed form, an
-invariant, scipy, the seed's tables). Each block is matched to its checks by a line
-that only it contains; a block without checks fails the suite."""
+"""Every ```python block of the README, and of the sections of the documentation pages
+moved out of it (between the marks OPEN and CLOSE below), runs as written, and every claim
+it prints is asserted here, against an independent expectation where there is one (a
+closed form, an invariant, scipy, the seed's tables). Each block is matched to its checks
+by a line that only it contains; a block without checks fails the suite."""
 import math
 import re
 import sys
@@ -21,8 +22,28 @@ if str(Path(__file__).resolve().parents[2]) not in sys.path:  # tests.reference,
     sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 from tests.reference import scipy_models as ref  # noqa: E402
 
-README = Path(__file__).resolve().parents[2] / "README.md"
-BLOCKS = re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
+ROOT = Path(__file__).resolve().parents[2]
+README = ROOT / "README.md"
+#: The marks around the checked sections of a docs page (the README is checked whole).
+OPEN = "<!-- checked: every python block from here to the closing mark"
+CLOSE = "<!-- end of the checked blocks -->"
+
+
+def _checked_text(path):
+    text = path.read_text()
+    if path == README:
+        return text
+    parts = []
+    for piece in text.split(OPEN)[1:]:
+        assert CLOSE in piece, f"{path.name}: a checked section without its closing mark"
+        parts.append(piece.split(CLOSE)[0])
+    return "\n".join(parts)
+
+
+#: The README, then every docs page with a checked section.
+SOURCES = [README] + sorted(p for p in (ROOT / "docs").glob("*.md") if OPEN in p.read_text())
+BLOCKS = [(src.relative_to(ROOT).as_posix(), block) for src in SOURCES
+          for block in re.findall(r"```python\n(.*?)```", _checked_text(src), flags=re.S)]
 
 
 def _near(values, target):
@@ -295,18 +316,22 @@ def _checks_of(block):
 
 def test_readme_has_snippets():
     assert len(BLOCKS) >= 3
+    # the README keeps its quick start; the other blocks moved to the pages
+    assert sum(src == "README.md" for src, _ in BLOCKS) >= 1
+    assert len(SOURCES) >= 2
 
 
 def test_every_check_matches_one_block():
     for marker in CHECKS:
-        assert sum(marker in b for b in BLOCKS) == 1, marker
+        assert sum(marker in b for _, b in BLOCKS) == 1, marker
 
 
-@pytest.mark.parametrize("i", range(len(BLOCKS)))
+@pytest.mark.parametrize("i", range(len(BLOCKS)), ids=[f"{src}-{i}" for i, (src, _) in enumerate(BLOCKS)])
 def test_readme_snippet_runs_and_its_claims_hold(i):
-    check = _checks_of(BLOCKS[i])
+    src, block = BLOCKS[i]
+    check = _checks_of(block)
     ns = {"__name__": "__readme__"}
-    exec(compile(BLOCKS[i], f"README.md python block {i}", "exec"), ns)
+    exec(compile(block, f"{src} python block {i}", "exec"), ns)
     try:
         check(ns)
     finally:

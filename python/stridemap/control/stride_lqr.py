@@ -28,7 +28,32 @@ class StrideLqr:
     """DLQR on the return map ``P`` at its fixed point ``z_star`` with the parameters
     ``inputs`` (names in ``P.alpha_names``; default: all of the policy's parameters when
     the policy lists them) as inputs, weights ``Q`` (n, n; default identity) and ``R``
-    (m, m; default identity)."""
+    (m, m; default identity).
+
+    Parameters
+    ----------
+    P : ReturnMap
+        The map, whose parameters are the inputs.
+    z_star : array_like, shape (P.dim,)
+        The fixed point (SI units of ``P.coordinates``).
+    inputs : sequence of str, optional
+        Names of the parameters used as inputs.
+    Q : array_like, shape (n, n), optional
+        State weight (positive semidefinite).
+    R : array_like, shape (m, m), optional
+        Input weight (positive definite).
+
+    Raises
+    ------
+    TypeError, ValueError
+        A bad argument, naming it.
+    ConvergenceError
+        The pair (A, B) is not stabilisable (e.g. a conservative gait's energy eigenvalue 1).
+
+    See Also
+    --------
+    stridemap.dlqr : the Riccati solve on given (A, B).
+    """
 
     def __init__(self, P, z_star, inputs=None, Q=None, R=None):
         if not isinstance(P, ReturnMap):

@@ -250,6 +250,52 @@ def continue_family(gait, parameter, *, span=None, step=0.01, max_step=0.05, min
     corrected to ``max |P(z) - z| <= tol``; the map integrates at ``rtol``/``atol``
     (1e-12 by default: the attainable residual of a conservative map is bounded by
     its energy drift, ~rtol per stride). Returns a :class:`Family`.
+
+    Parameters
+    ----------
+    gait : Gait
+        The gait the family passes through.
+    parameter : str
+        The continuation parameter (above).
+    span : tuple of float, optional
+        ``(lo, hi)`` in the parameter's units (rad, m/s, J or the model parameter's).
+    step, max_step, min_step : float
+        Initial, largest and smallest scaled arclength step.
+    max_points : int
+        Most points of the family.
+    direction : {1, -1}
+        Initial sense of the parameter.
+    tol : float
+        Corrector tolerance, max-norm of P(z) - z in section units.
+    max_corrector : int
+        Newton steps of the corrector per point.
+    rtol, atol : float
+        Integration tolerances of the map.
+    **options
+        Further options of :class:`~stridemap.ReturnMap`.
+
+    Returns
+    -------
+    Family
+        The points (states, parameter values, eigenvalues), the folds and the stability
+        changes.
+
+    Raises
+    ------
+    TypeError, ValueError
+        A bad argument, naming it.
+    ConvergenceError
+        The corrector fails at the first point.
+
+    Examples
+    --------
+    >>> import warnings, stridemap as sm
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore", sm.MultipleGaitsWarning)
+    ...     g = sm.find_gait(sm.models.Bounding(), forward_speed=1.2, touchdown=(0.20, 0.26))
+    >>> fam = sm.continue_family(g, "touchdown_posterior", max_points=5)
+    >>> len(fam.values) <= 5
+    True
     """
     if not isinstance(gait, Gait):
         raise TypeError(f"gait: expected a stridemap Gait, got {type(gait).__name__}")

@@ -63,6 +63,47 @@ def fixed_point(P, z0, *, fix=None, free=(), alpha=None, bounds=None, tol=1e-8, 
     (e.g. ``{"xd": 1.2}`` fixes the forward speed). With ``bounds=(lower, upper)`` on
     ``[z, alpha_free]`` the search runs NLopt SLSQP instead. Raises
     :class:`~stridemap.ConvergenceError` when no fixed point is found.
+
+    Parameters
+    ----------
+    P : ReturnMap
+        The map.
+    z0 : array_like, shape (P.dim,)
+        Starting section state (SI units of ``P.coordinates``).
+    fix : dict, optional
+        ``{name: value}``: a section coordinate or a map parameter held at a value (its
+        SI unit).
+    free : sequence of str
+        Map parameters (``P.alpha_names``) solved for with z.
+    alpha : array_like, optional
+        The map's parameters; default ``P.alpha``.
+    bounds : tuple of array_like, optional
+        ``(lower, upper)`` on ``[z, alpha_free]``; selects NLopt SLSQP.
+    tol : float
+        Tolerance on the residual, max-norm in section units.
+    max_iterations : int
+        Newton (or SLSQP) iterations.
+
+    Returns
+    -------
+    FixedPoint
+        ``z``, ``alpha`` (a dict by name), ``residual``, ``iterations``, the Jacobians
+        at the fixed point and the ``period`` (s).
+
+    Raises
+    ------
+    ConvergenceError
+        No fixed point was found.
+    TypeError, ValueError
+        A bad argument, naming it.
+
+    Examples
+    --------
+    >>> import stridemap as sm
+    >>> P = sm.ReturnMap(sm.models.SLIP(), sm.policies.FixedTouchdown(0.3))
+    >>> fp = sm.fixed_point(P, [1.0, 3.0], fix={"xd": 3.0})
+    >>> round(float(fp.z[1]), 6)
+    3.0
     """
     if not isinstance(P, ReturnMap):
         raise TypeError(f"P: expected a stridemap ReturnMap, got {type(P).__name__}")
@@ -94,7 +135,22 @@ def fixed_point(P, z0, *, fix=None, free=(), alpha=None, bounds=None, tol=1e-8, 
 
 @dataclass
 class Gait:
-    """A periodic gait (fixed point of the return map) with its linear stability."""
+    """A periodic gait (fixed point of the return map) with its linear stability.
+
+    Made by :func:`find_gait`, :func:`find_gaits` and the families of
+    :func:`continue_family`; not constructed directly.
+
+    Attributes
+    ----------
+    model : stridemap model
+        The model.
+    return_map : ReturnMap
+        The passive map whose fixed point the gait is.
+    z : ndarray
+        The section state of the gait (SI units of ``return_map.coordinates``).
+    eigenvalues : ndarray
+        The eigenvalues of the exact Jacobian DP at ``z``.
+    """
 
     model: object
     return_map: ReturnMap

@@ -303,6 +303,51 @@ def find_gaits(model, forward_speed, touchdown, *, phases="nominal", spread=None
     duplicates. The gaits are sorted by their non-trivial spectral radius
     (``Gait.nontrivial_spectral_radius``), most stable first, then by ``z``. The map
     integrates at ``rtol``/``atol``; ``options`` go to :class:`~stridemap.ReturnMap`.
+
+    Parameters
+    ----------
+    model : stridemap model
+        A model with traits (:mod:`stridemap.traits`).
+    forward_speed : float
+        Forward speed of the gait (m/s).
+    touchdown : float or tuple of float
+        The gait parameters (rad), as for :func:`find_gait`.
+    phases : "nominal", None or sequence
+        The accepted gait classes (``None``: any).
+    spread : dict, optional
+        ``{coordinate: (lo, hi)}``: the grid of starting guesses (units of the coordinate).
+    samples : int
+        Grid values per free coordinate.
+    guesses : array_like, shape (k, dim)
+        Extra starting section states, tried first.
+    max_attempts, max_iterations : int
+        Deflated solves, and Gauss-Newton steps per solve.
+    tol, distinct : float
+        Convergence (max-norm of P(z) - z) and duplicate distance, in section units.
+    power, shift : float
+        The deflation operator's exponent and shift.
+    rtol, atol : float
+        Integration tolerances of the map.
+    **options
+        Further options of :class:`~stridemap.ReturnMap`.
+
+    Returns
+    -------
+    GaitSearch
+        The gaits found (a sequence of :class:`Gait`, most stable first), with the
+        attempts, starts, duplicates, failures by reason and ``other_classes``.
+
+    Raises
+    ------
+    TypeError, ValueError
+        A bad argument, naming it.
+
+    Examples
+    --------
+    >>> import stridemap as sm
+    >>> found = sm.find_gaits(sm.models.Bounding(), 1.0, (0.20, 0.2033))  # doctest: +SKIP
+    >>> len(found)                                                          # doctest: +SKIP
+    2
     """
     tr, v, td = check_request(model, forward_speed, touchdown)
     accepted = accepted_classes(model, phases)
@@ -347,6 +392,55 @@ def find_gait(model, forward_speed, touchdown, *, guess=None, section=None, tol=
     Raises :class:`~stridemap.ConvergenceError` saying what the continuation and the
     search found when no gait of the accepted classes is found. ``options`` go to
     :class:`ReturnMap` (integrator, rtol, ...).
+
+    Parameters
+    ----------
+    model : stridemap model
+        A model with traits (:mod:`stridemap.traits`).
+    forward_speed : float
+        Forward speed of the gait (m/s).
+    touchdown : float or tuple of float
+        The gait parameters (rad), named by ``model.traits.gait_parameters``.
+    guess : array_like or Gait, optional
+        A section state (SI units of the section's coordinates) to start Newton from.
+    section : str, optional
+        The section of the returned gait's map; default the model's.
+    tol : float
+        Fixed-point tolerance, max-norm of P(z) - z in section units.
+    max_points : int
+        Continuation points per seed.
+    phases : "nominal", None or sequence
+        The accepted gait classes (``None``: any).
+    search : bool
+        Also make the search of :func:`find_gaits`.
+    **options
+        Options of :class:`ReturnMap` (``integrator``, ``rtol``, ...).
+
+    Returns
+    -------
+    Gait
+        The gait, with its return map, eigenvalues, period, events and class.
+
+    Raises
+    ------
+    ConvergenceError
+        No gait of the accepted classes was found (:class:`~stridemap.NoGaitError`).
+    TypeError, ValueError
+        A bad argument, naming it.
+
+    Warns
+    -----
+    MultipleGaitsWarning
+        Other gaits answer the request too.
+
+    Examples
+    --------
+    >>> import warnings, stridemap as sm
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore", sm.MultipleGaitsWarning)
+    ...     g = sm.find_gait(sm.models.Bounding(), forward_speed=1.2, touchdown=(0.165, 0.26))
+    >>> round(float(g.forward_speed), 6), g.alternatives
+    (1.2, 1)
     """
     return _find_gait(model, forward_speed, touchdown, guess=guess, section=section, tol=tol, max_points=max_points,
                       phases=phases, search=search, warn=True, **options)

@@ -72,6 +72,54 @@ class ReturnMap:
     for dop853, dop853 for the SUNDIALS backends, at the same tolerances) or ``"none"``.
     A confirmed failure's message says ``confirmed by ...``; a refuted one sets
     :attr:`Stride.failure_refuted` (and the ``refuted`` count of :meth:`batch`).
+
+    Parameters
+    ----------
+    model : stridemap model
+        A model of :mod:`stridemap.models` (or one built outside the project with its
+        traits registered).
+    policy : stridemap policy, optional
+        A stride policy of :mod:`stridemap.policies`; ``None``: the controls stay at the
+        model's internal slots (a passive map needs the model's touchdown angles: use
+        :class:`~stridemap.policies.FixedTouchdown`).
+    section : str, optional
+        The Poincare section, one of ``model.section_names()``; default
+        ``model.traits.default_section``.
+    integrator : {"dop853", "cvodes", "arkode"}
+        The ODE backend.
+    rtol, atol : float
+        Relative and absolute integration tolerances (dimensionless, and in the units
+        of each state), positive.
+    max_phase_time : float
+        Longest phase (s) before the stride fails with ``NoTouchdownError`` or
+        ``NoLiftoffError``.
+    max_steps : int
+        Integrator steps per phase, at least 1.
+    max_step : float
+        Largest integrator step (s); 0: unbounded.
+    max_events : int
+        Events per stride before ``SectionNotReachedError``.
+    confirm_failures : {"tighter", "other_backend", "none"}
+        How a failed stride is confirmed (above).
+
+    Raises
+    ------
+    TypeError
+        ``model`` is not a stridemap model, ``policy`` not a policy, ``section`` not a name.
+    ValueError
+        An option out of range or unknown, naming it.
+
+    See Also
+    --------
+    stridemap.find_gait : a gait (a fixed point of the passive map) at a request.
+
+    Examples
+    --------
+    >>> import stridemap as sm
+    >>> m = sm.models.Bounding()
+    >>> P = sm.ReturnMap(m, sm.policies.FixedTouchdown(anterior=0.20, posterior=0.26))
+    >>> P.section_name, P.dim
+    ('anterior_touchdown', 5)
     """
 
     def __init__(self, model, policy=None, section=None, *, integrator="dop853", rtol=1e-10,
@@ -156,7 +204,30 @@ class ReturnMap:
                       jacobian=jac, parameter_jacobian=pjac, failure_refuted=bool(ev.failure_refuted))
 
     def evaluate(self, z, alpha=None, derivatives="none"):
-        """One stride as a :class:`Stride`; ``derivatives`` in {"none", "state", "all"}."""
+        """One stride as a :class:`Stride`; ``derivatives`` in {"none", "state", "all"}.
+
+        Parameters
+        ----------
+        z : array_like, shape (dim,)
+            Section state, in the units of :attr:`coordinates` (m, rad, m/s, rad/s).
+        alpha : array_like, shape (len(alpha_names),), optional
+            The map's parameters (SI units of each); default :attr:`alpha`.
+        derivatives : {"none", "state", "all"}
+            Which Jacobians to compute: none, dP/dz, or dP/dz and dP/dalpha.
+
+        Returns
+        -------
+        Stride
+            The image ``z``, the time, the phases and events of the stride and the
+            Jacobians asked for.
+
+        Raises
+        ------
+        StrideError
+            A subclass (``FallError``, ``NoTouchdownError``, ...) when the stride fails.
+        ValueError
+            ``z`` or ``alpha`` of the wrong size, or ``derivatives`` unknown.
+        """
         check.choice("derivatives", derivatives, ("none", "state", "all"))
         ev = self._map.evaluate(_as_vector("z", z, self.dim), self._alpha(alpha), derivatives)
         return self._stride(ev)
@@ -171,7 +242,38 @@ class ReturnMap:
         return self._map.image_and_jacobian(_as_vector("z", z, self.dim), self._alpha(alpha))
 
     def parameter_jacobian(self, z, alpha=None):
-        """(P(z), dP/dz, dP/dalpha); the columns of dP/dalpha follow :attr:`alpha_names`."""
+        """(P(z), dP/dz, dP/dalpha); the columns of dP/dalpha follow :attr:`alpha_names`.
+
+        Parameters
+        ----------
+        z : array_like, shape (dim,)
+            Section state (SI units of :attr:`coordinates`).
+        alpha : array_like, shape (len(alpha_names),), optional
+            The map's parameters; default :attr:`alpha`.
+
+        Returns
+        -------
+        z1 : ndarray, shape (dim,)
+            The image P(z, alpha).
+        A : ndarray, shape (dim, dim)
+            The exact Jacobian dP/dz (variational equations and saltation matrices).
+        B : ndarray, shape (dim, len(alpha_names))
+            The exact parameter Jacobian dP/dalpha.
+
+        Raises
+        ------
+        StrideError
+            A subclass when the stride fails.
+
+        Examples
+        --------
+        >>> import stridemap as sm
+        >>> m = sm.models.Bounding()
+        >>> P = sm.ReturnMap(m, sm.policies.FixedTouchdown(anterior=0.20, posterior=0.26))
+        >>> z1, A, B = P.parameter_jacobian([0.3, -0.02, 1.2, 0.0, 0.5])
+        >>> A.shape, B.shape == (5, len(P.alpha_names))
+        ((5, 5), True)
+        """
         ev = self._map.evaluate(_as_vector("z", z, self.dim), self._alpha(alpha), "all")
         return np.array(ev.z), np.array(ev.jacobian), np.array(ev.parameter_jacobian)
 
@@ -199,6 +301,45 @@ class ReturnMap:
         or rows are not started. A failed sample is confirmed as in :meth:`evaluate`
         (``confirm_failures``); with ``refuted=True`` a last array (N,) of bools marks the
         samples whose first run failed and whose confirming run completed.
+
+        Parameters
+        ----------
+        Z : array_like, shape (N, dim)
+            Section states, one per row (SI units of :attr:`coordinates`).
+        alphas : array_like, shape (N, len(alpha_names)), optional
+            The parameters of each sample; default :attr:`alpha` for every row.
+        jacobian : bool
+            Also return the exact Jacobians dP/dz.
+        threads : int, optional
+            Worker threads (0 or ``None``: all cores).
+        refuted : bool
+            Also return which samples' failures the confirming run refuted.
+
+        Returns
+        -------
+        Z1 : ndarray, shape (N, dim)
+            The images; NaN rows where the stride failed.
+        J : ndarray, shape (N, dim, dim)
+            The Jacobians (only with ``jacobian=True``).
+        status : ndarray of int, shape (N,)
+            0 for a completed stride, else the index of its failure in :data:`STATUS`.
+        refuted : ndarray of bool, shape (N,)
+            Only with ``refuted=True``.
+
+        Raises
+        ------
+        ValueError
+            ``Z`` or ``alphas`` of the wrong shape, or ``threads`` negative. A failed
+            stride never raises: it has its status.
+
+        Examples
+        --------
+        >>> import numpy as np, stridemap as sm
+        >>> m = sm.models.Bounding()
+        >>> P = sm.ReturnMap(m, sm.policies.FixedTouchdown(anterior=0.20, posterior=0.26))
+        >>> Z1, status = P.batch(np.tile([0.3, -0.02, 1.2, 0.0, 0.5], (4, 1)))
+        >>> Z1.shape, status.shape
+        ((4, 5), (4,))
         """
         Z = check.array("Z", Z, (None, self.dim), finite=False)
         if alphas is not None:
@@ -227,6 +368,32 @@ class ReturnMap:
         stride about 590 (49 KiB); the arrays are joined at the end, which takes as much
         again. More than ``max_samples`` samples in all raise ``ValueError``; ``dense_dt``
         is 0 or at least 1e-6 s. Ctrl-C stops the call.
+
+        Parameters
+        ----------
+        z0 : array_like, shape (dim,)
+            Section state to start from (SI units of :attr:`coordinates`).
+        strides : int
+            Consecutive strides, at least 1.
+        dense_dt : float
+            Sampling interval (s) of the dense output; 0 or at least 1e-6.
+        alpha : array_like, optional
+            The map's parameters; default :attr:`alpha`.
+        max_samples : int
+            Most samples kept in all.
+
+        Returns
+        -------
+        Trajectory
+            Times ``t`` (s), states ``x`` (rows, SI units of ``state_names``), phase
+            labels, events and the section states ``z`` (``strides + 1`` of them).
+
+        Raises
+        ------
+        StrideError
+            A subclass when a stride fails.
+        ValueError
+            ``dense_dt`` in (0, 1e-6), or more than ``max_samples`` samples.
         """
         strides = check.count("strides", strides)
         dense_dt = check.nonnegative("dense_dt", dense_dt)

@@ -290,6 +290,41 @@ def gaits(model, grid, *, policy=None, section=None, store=None, client=None, ch
     ``status`` (:data:`STATUS`: 6 tells "no gait of the accepted classes here, a global
     search made" from 5 "the continuation lost the branch"), ``message`` (for 6 and 7, what
     the search tried).
+
+    Parameters
+    ----------
+    model : stridemap model class or instance
+        The model.
+    grid : dict of array_like
+        ``forward_speed`` (m/s), the gait parameters (rad) and any model parameters (SI).
+    policy : policy or callable, optional
+        A stride policy, or ``policy(gait)`` returning one: closed-loop fixed points.
+    section : str, optional
+        The section; default the model's.
+    store, client, chunks, progress, threads
+        As for :func:`run`.
+    extra : callable, optional
+        ``extra(gait) -> dict`` of more quantities per point.
+    tol : float
+        Fixed-point tolerance (section units).
+    phases : "nominal", None or sequence
+        The accepted gait classes.
+    branches : {"one", "all"}
+        One gait per point, or every gait along ``branch``.
+    max_branches, search_every : int
+        Branch slots, and points between global searches.
+    **options
+        Options of :func:`~stridemap.find_gait` and the map.
+
+    Returns
+    -------
+    xarray.Dataset
+        The variables above, with ``status`` and ``message`` per point.
+
+    Raises
+    ------
+    TypeError, ValueError
+        A bad argument, naming it, before any point runs.
     """
     cls, base = _model_factory(model)
     m0 = cls(**base)

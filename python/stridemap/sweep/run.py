@@ -43,6 +43,42 @@ def run(fn, grid, *, store=None, client=None, chunks=None, progress=True, thread
     and ``progress``: see the module's doc. ``fn`` must pickle (cloudpickle) with
     ``client=``; with ``store=`` its code, defaults, closure and the globals it reads
     (the helpers of its module recursively) are its fingerprint.
+
+    Parameters
+    ----------
+    fn : callable
+        ``fn(**point) -> dict`` of numbers or arrays.
+    grid : dict of array_like
+        1-D arrays of the swept quantities (their units in :data:`UNITS` or ``units``).
+    store : str, optional
+        Path of a zarr store: the run is resumable.
+    client : dask.distributed.Client, optional
+        Run each chunk as a Dask task.
+    chunks : int, optional
+        Points per chunk.
+    progress : bool
+        Show a tqdm bar.
+    threads : int, optional
+        Threads of the in-process pool.
+    units : dict, optional
+        ``{name: unit}`` for the results and the grid.
+
+    Returns
+    -------
+    xarray.Dataset
+        A dimension per grid entry, a variable per result, ``status`` and ``message``.
+
+    Raises
+    ------
+    TypeError, ValueError
+        A bad argument, or a grid too large for memory, before any point runs.
+
+    Examples
+    --------
+    >>> import stridemap as sm
+    >>> ds = sm.sweep.run(lambda a, b: {"s": a + b}, {"a": [1.0, 2.0], "b": [10.0]}, progress=False)
+    >>> ds.s.values.tolist(), ds.status.values.tolist()
+    ([[11.0], [12.0]], [[0], [0]])
     """
     if not callable(fn):
         raise TypeError(f"fn: expected a function, got {check.show(fn)} ({type(fn).__name__})")

@@ -106,7 +106,40 @@ def sampling_estimate(closed_loop, S, rho_max, *, samples=200, distribution="lev
     With ``client`` (a ``dask.distributed.Client``), ``store`` (a zarr path, resumable)
     or ``chunks`` (samples per task) the samples run chunked through
     :mod:`stridemap.sweep`: chunk k draws its samples from the generator seeded
-    ``(seed, k)``, so the estimate depends on ``chunks`` but not on the engine."""
+    ``(seed, k)``, so the estimate depends on ``chunks`` but not on the engine.
+
+    Parameters
+    ----------
+    closed_loop : ClosedLoop or controller
+        The stabilised closed loop.
+    S : array_like, shape (n, n)
+        The quadratic form of V (positive definite).
+    rho_max : float
+        Largest level of V sampled.
+    samples : int
+        Initial states.
+    distribution : str
+        How the states are drawn (:func:`sample_ellipsoid`).
+    tol : float
+        Drop of V that counts as converged.
+    max_strides : int
+        Strides per sample.
+    seed : int
+        Seed of the draws.
+    threads, progress, client, store, chunks
+        The engine, as for :func:`stridemap.sweep.run`.
+
+    Returns
+    -------
+    SamplingEstimate
+        The samples, which converged, and ``rho``: the largest level of V inside the
+        converged set.
+
+    Raises
+    ------
+    TypeError, ValueError
+        A bad argument, naming it.
+    """
     F = as_closed_loop(closed_loop)
     S = check.array("S", S, (F.dim, F.dim))
     rho_max = check.positive("rho_max", rho_max)

@@ -292,6 +292,39 @@ def sos_estimate(taylor, S0=None, *, eps=None, constraints=(), iterations=4, obj
     (the stride's domain, e.g. :func:`touchdown_clearance`), each certified by the
     S-procedure with a constant multiplier: ``g - sigma (rho - V)`` is a PSD quadratic
     form in (1, dx) (lossless for one quadratic constraint).
+
+    Parameters
+    ----------
+    taylor : TaylorModel
+        The model of the closed loop (:func:`taylor_model`).
+    S0 : array_like, shape (n, n), optional
+        Initial Lyapunov matrix (positive definite).
+    eps : float, optional
+        Required decrease per |dx|^2.
+    constraints : sequence of QuadraticConstraint
+        Constraints certified on the set.
+    iterations : int
+        Rounds of rho-step and V-step.
+    objective : {"trace", "ball"}
+        The V-step's measure.
+    solver : str
+        The cvxpy solver.
+    rho_rtol : float
+        Relative tolerance of the bisection on rho.
+    seed : int
+        Seed of the sampled checks.
+    progress : bool
+        Show a tqdm bar.
+
+    Returns
+    -------
+    SosEstimate
+        ``S`` and ``rho`` of the set {dx' S dx <= rho}, the multipliers, the history.
+
+    Raises
+    ------
+    ValueError
+        A bad argument, naming it, or an infeasible first program.
     """
     check.choice("objective", objective, ("trace", "ball"))
     if not isinstance(taylor, TaylorModel):

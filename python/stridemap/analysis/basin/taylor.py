@@ -70,6 +70,27 @@ def taylor_model(closed_loop, *, step=None, scale=None, max_discrepancy=1e-3):
     the truncation + round-off error) must stay below ``max_discrepancy``, else a
     ``ValueError`` names ``step``. H is symmetrised in its last two indices; the
     asymmetry before that is reported (second independent check).
+
+    Parameters
+    ----------
+    closed_loop : ClosedLoop or controller
+        The stabilised closed loop F(z) = P(z, r - K (z - z*)).
+    step : array_like, optional
+        Central-difference step per coordinate (section units).
+    scale : array_like, optional
+        Size per coordinate (section units).
+    max_discrepancy : float
+        Largest relative change of H between the step and half of it.
+
+    Returns
+    -------
+    TaylorModel
+        ``A``, ``H``, the step, its discrepancy and the asymmetry.
+
+    Raises
+    ------
+    ValueError
+        The step is not verified (naming ``step``), or a bad argument.
     """
     F = as_closed_loop(closed_loop)
     z = F.z_star

@@ -102,6 +102,55 @@ def tune(objective, x0, bounds, *, algorithm="LN_BOBYQA", gradient=None, max_eva
     The objective must return finite real values. A failed stride (``StrideError``) at a
     trial point is infeasible: it gets ``penalty`` (see the module docstring). For a
     :class:`~stridemap.tuning.Scenarios` objective the result carries its training and held-out reports at x.
+
+    Parameters
+    ----------
+    objective : callable
+        ``objective(x) -> float`` (or ``(float, gradient)`` with ``gradient=True``).
+    x0 : array_like, shape (n,)
+        Start, within ``bounds`` (the units of the parameters).
+    bounds : sequence of (float, float)
+        ``(lower, upper)`` per parameter, finite.
+    algorithm : str
+        An NLopt algorithm name (``tuning.algorithms()``).
+    gradient : None, callable or True
+        How the gradient is given (above).
+    max_evaluations : int
+        NLopt's maxeval.
+    xtol, ftol : float
+        Relative stopping tolerances on x and f.
+    stopval : float, optional
+        Stop at the first f <= stopval.
+    initial_step : float or array_like, optional
+        NLopt's initial step (units of x).
+    local_algorithm : str, optional
+        The local optimiser of ``G_MLSL_LDS`` and ``AUGLAG``.
+    progress : bool
+        Show a tqdm bar of the evaluations.
+    constraints : sequence of callable
+        Inequality constraints ``c(x) <= 0``.
+    constraint_tol : float
+        Feasibility tolerance of the constraints.
+    penalty : float, optional
+        The value of a trial point whose stride fails.
+
+    Returns
+    -------
+    TuneResult
+        ``x``, ``fun``, ``code`` (NLopt's), ``evaluations``, ``history``, ``failures``.
+
+    Raises
+    ------
+    TypeError, ValueError
+        A bad argument (``x0`` outside the bounds, an unknown algorithm, an objective's
+        non-finite or non-scalar value), naming it.
+
+    Examples
+    --------
+    >>> import stridemap as sm
+    >>> r = sm.tune(lambda x: (x[0] - 0.3) ** 2, x0=[0.0], bounds=[(-1.0, 1.0)])
+    >>> round(float(r.x[0]), 4)
+    0.3
     """
     if not callable(objective):
         raise TypeError(f"objective: expected a callable f(x) -> float, got {check.show(objective)}")
