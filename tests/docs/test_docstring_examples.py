@@ -14,6 +14,7 @@ MODULES = [
     "stridemap.gaits.gait",
     "stridemap.control.tuning.optimizer",
     "stridemap.sweep.run",
+    "stridemap.models.bounding",
 ]
 
 

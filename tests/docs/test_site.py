@@ -105,7 +105,8 @@ def test_notebook_page_shows_its_figures(site, tmp_path):
 
 
 def _html_files(site):
-    return sorted(p for p in site.rglob("*.html") if "_sources" not in p.parts)
+    """The pages (the theme's template fragments in _static are not pages)."""
+    return sorted(p for p in site.rglob("*.html") if not {"_sources", "_static"} & set(p.relative_to(site).parts))
 
 
 def test_internal_links_resolve(site):

@@ -18,7 +18,35 @@ __all__ = ["Bounding"]
 
 
 class Bounding(_core.Bounding):
-    __doc__ = _core.Bounding.__doc__
+    __doc__ = _core.Bounding.__doc__ + """
+
+    Parameters
+    ----------
+    mass : float
+        Body mass (kg), positive.
+    inertia : float
+        Pitch moment of inertia about the centre of mass (kg m^2).
+    hip_to_com : float
+        Distance from each hip to the centre of mass (m).
+    leg_length : float
+        Rest length of the legs (m).
+    stiffness : float
+        Leg spring stiffness (N/m).
+    gravity : float
+        Gravitational acceleration (m/s^2).
+
+    Raises
+    ------
+    ValueError
+        A parameter that is not positive and finite, naming it.
+
+    Examples
+    --------
+    >>> import stridemap as sm
+    >>> m = sm.models.Bounding(stiffness=7500)
+    >>> m.section_names()[:2]
+    ['anterior_touchdown', 'apex']
+    """
 
     def __init__(self, mass=20.865, inertia=1.39, hip_to_com=0.276, leg_length=0.323,
                  stiffness=7040.0, gravity=9.81):

@@ -15,7 +15,24 @@ __all__ = ["SLIP"]
 
 
 class SLIP(_core.SLIP):
-    __doc__ = _core.SLIP.__doc__
+    __doc__ = _core.SLIP.__doc__ + """
+
+    Parameters
+    ----------
+    mass : float
+        Point mass (kg), positive.
+    stiffness : float
+        Leg spring stiffness (N/m).
+    leg_length : float
+        Rest length of the leg (m).
+    gravity : float
+        Gravitational acceleration (m/s^2).
+
+    Raises
+    ------
+    ValueError
+        A parameter that is not positive and finite, naming it.
+    """
 
     def __init__(self, mass=80.0, stiffness=20000.0, leg_length=1.0, gravity=9.81):
         super().__init__(positive("mass", mass), positive("stiffness", stiffness),
