@@ -34,6 +34,32 @@ class Minitaur(_core.Minitaur):
     g = 9.8), the five-bar leg l_u = 0.1, l_l = 0.2, l_f = 0.025 m, flat terrain.
     ``start_x`` (m) is where the posterior toe stands at the start of a stride; it only
     matters on a terrain that is not flat.
+
+    Parameters
+    ----------
+    mass : float
+        Torso mass (kg), positive.
+    inertia : float
+        Torso pitch moment of inertia (kg m^2).
+    hip_spacing : float
+        Distance between the hips (m).
+    gravity : float
+        Gravitational acceleration (m/s^2).
+    start_x : float
+        Horizontal position of the posterior toe at the start of a stride (m).
+    leg : FiveBarLeg, optional
+        The five-bar linkage's link lengths (m); default the thesis' leg.
+    terrain : Terrain, optional
+        The ground profile (heights in m); default flat.
+
+    Raises
+    ------
+    ValueError
+        A parameter that is not positive and finite, naming it.
+
+    See Also
+    --------
+    Minitaur.full_torso, Minitaur.step_down : the other presets.
     """
 
     def __init__(self, mass=2.3, inertia=0.027232, hip_spacing=0.4344, gravity=9.8, start_x=0.0,

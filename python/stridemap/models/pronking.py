@@ -36,6 +36,21 @@ class Pronking(_core.Pronking):
     Keyword arguments are the physical parameters of :data:`PRONKING_DEFAULTS` (SI
     units). ``seed_mass_form=True`` keeps the seed's stance equations (1)-(2), which weigh
     the body mass m_b against the total weight m g; ``False`` uses m on both sides.
+
+    Parameters
+    ----------
+    seed_mass_form : bool
+        Keep the seed's form of the stance equations (above).
+    **parameters : float
+        Physical parameters by name, in SI units (kg, kg m^2, m, N/m, N s/m, m/s^2, s);
+        the others keep their values in :data:`PRONKING_DEFAULTS`.
+
+    Raises
+    ------
+    TypeError
+        An unknown parameter name.
+    ValueError
+        A parameter out of its range, naming it.
     """
 
     def __init__(self, seed_mass_form=True, **parameters):
