@@ -15,6 +15,7 @@ MODULES = [
     "stridemap.control.tuning.optimizer",
     "stridemap.sweep.run",
     "stridemap.models.bounding",
+    "stridemap.maps.stability",
 ]
 
 

@@ -17,7 +17,8 @@ DOCS = Path(__file__).resolve().parents[2] / "docs"
 
 def _build(src, cells):
     """Build a one-notebook site with the configuration of docs/ (-c docs), with the
-    options of scripts/docs.sh; the process's return code and output."""
+    options of scripts/docs.sh (-T: the failing cell and its traceback are printed); the
+    process's return code and output."""
     if src.exists():
         shutil.rmtree(src)
     src.mkdir()
@@ -26,7 +27,7 @@ def _build(src, cells):
     nb.cells = [nbformat.v4.new_markdown_cell("# A notebook")] + [nbformat.v4.new_code_cell(c) for c in cells]
     nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
     nbformat.write(nb, src / "nb.ipynb")
-    run = subprocess.run([sys.executable, "-m", "sphinx", "-b", "html", "-E", "-W", "--keep-going", "-n", "-q",
+    run = subprocess.run([sys.executable, "-m", "sphinx", "-T", "-b", "html", "-E", "-W", "--keep-going", "-n", "-q",
                           "-c", str(DOCS), str(src), str(src / "_build")],
                          capture_output=True, text=True, timeout=600)
     return run.returncode, run.stdout + run.stderr
@@ -40,4 +41,5 @@ def test_broken_notebook_fails_the_docs_build(tmp_path):
     code, out = _build(tmp_path / "bad", ["x = 1", "raise RuntimeError('broken on purpose')"])
     # sphinx-build exits non-zero when the execution fails (nb_execution_raise_on_error)
     assert code != 0, out
-    assert "broken on purpose" in out
+    # the log names the notebook, shows the cell and its exception
+    assert "nb.ipynb" in out and "CellExecutionError" in out and "broken on purpose" in out

@@ -60,7 +60,33 @@ def stability(A, trivial=()):
     """Eigenvalues (by decreasing modulus), spectral radius and |det| of a square matrix,
     and the eigenvalues left after removing, for each value in ``trivial``, the one
     closest to it. ``A`` may be a :class:`~stridemap.Gait`: its ``DP``, with the trivial
-    eigenvalues of its model's traits on its section (``model.traits``)."""
+    eigenvalues of its model's traits on its section (``model.traits``).
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n), or Gait
+        The matrix (a return map's Jacobian DP), or a gait.
+    trivial : sequence of float
+        Eigenvalues to remove (e.g. 1 for the energy direction of a conservative map).
+
+    Returns
+    -------
+    Stability
+        ``eigenvalues``, ``spectral_radius``, ``abs_determinant``, the ``nontrivial``
+        eigenvalues and their spectral radius.
+
+    Raises
+    ------
+    ValueError
+        ``A`` not square or not finite, naming it.
+
+    Examples
+    --------
+    >>> import numpy as np, stridemap as sm
+    >>> s = sm.stability(np.diag([0.5, -2.0, 1.0]), trivial=[1.0])
+    >>> float(s.spectral_radius), s.nontrivial.tolist()
+    (2.0, [(-2+0j), (0.5+0j)])
+    """
     if hasattr(A, "return_map") and hasattr(A, "jacobian"):
         trivial = traits_of(A.model).trivial(A.return_map.section_name)
         A = A.jacobian
@@ -77,6 +103,40 @@ def dlqr(A, B, Q, R):
     Returns ``(K, P, closed_loop_eigenvalues)`` with ``u = -K z``. Raises ``ValueError``
     for inconsistent or indefinite inputs and :class:`~stridemap.ConvergenceError`
     when (A, B) is not stabilisable.
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n)
+        State matrix.
+    B : array_like, shape (n, m)
+        Input matrix.
+    Q : array_like, shape (n, n)
+        State weight, positive semidefinite.
+    R : array_like, shape (m, m)
+        Input weight, positive definite.
+
+    Returns
+    -------
+    K : ndarray, shape (m, n)
+        The gain of u = -K z.
+    P : ndarray, shape (n, n)
+        The solution of the discrete algebraic Riccati equation.
+    closed_loop_eigenvalues : ndarray, shape (n,)
+        The eigenvalues of A - B K.
+
+    Raises
+    ------
+    ValueError
+        Inconsistent shapes or indefinite weights, naming the argument.
+    ConvergenceError
+        (A, B) is not stabilisable.
+
+    Examples
+    --------
+    >>> import numpy as np, stridemap as sm
+    >>> K, P, eig = sm.dlqr(np.array([[1.1]]), np.array([[1.0]]), np.eye(1), np.eye(1))
+    >>> bool(abs(eig[0]) < 1)
+    True
     """
     r = _core.dlqr(_matrix("A", A), _matrix("B", B), _matrix("Q", Q), _matrix("R", R))
     return np.array(r.K), np.array(r.P), np.array(r.closed_loop_eigenvalues)
