@@ -16,5 +16,6 @@ export STRIDEMAP_QUICK=1
 # The notebooks' kernels draw with Jupyter's inline backend, so that their figures are
 # outputs on the pages: a backend forced for the tests (MPLBACKEND=Agg) would hide them.
 unset MPLBACKEND
-"$PYTHON" -m sphinx -b html -E -W --keep-going -n -q docs docs/_build/html "$@"
+# -T: a failing notebook cell is printed with its traceback.
+"$PYTHON" -m sphinx -T -b html -E -W --keep-going -n -q docs docs/_build/html "$@"
 echo "docs built in ${SECONDS} s: docs/_build/html/index.html"
