@@ -306,48 +306,23 @@ def find_gaits(model, forward_speed, touchdown, *, phases="nominal", spread=None
 
     Parameters
     ----------
-    model : stridemap model
-        A model with traits (:mod:`stridemap.traits`).
-    forward_speed : float
-        Forward speed of the gait (m/s).
-    touchdown : float or tuple of float
-        The gait parameters (rad), as for :func:`find_gait`.
-    phases : "nominal", None or sequence
-        The accepted gait classes (``None``: any).
+    model, forward_speed, touchdown, phases
+        As for :func:`find_gait` (speed in m/s, gait parameters in rad).
     spread : dict, optional
-        ``{coordinate: (lo, hi)}``: the grid of starting guesses (units of the coordinate).
-    samples : int
-        Grid values per free coordinate.
+        ``{coordinate: (lo, hi)}`` of the grid of guesses (units of the coordinate).
+    samples, max_attempts, max_iterations : int
+        Grid values per free coordinate, deflated solves, Gauss-Newton steps per solve.
     guesses : array_like, shape (k, dim)
         Extra starting section states, tried first.
-    max_attempts, max_iterations : int
-        Deflated solves, and Gauss-Newton steps per solve.
-    tol, distinct : float
-        Convergence (max-norm of P(z) - z) and duplicate distance, in section units.
-    power, shift : float
-        The deflation operator's exponent and shift.
-    rtol, atol : float
-        Integration tolerances of the map.
-    **options
-        Further options of :class:`~stridemap.ReturnMap`.
+    tol, distinct, power, shift, rtol, atol, **options : float
+        Convergence (max-norm of P(z) - z) and duplicate distance in section units, the
+        deflation's exponent and shift, the map's tolerances and options.
 
     Returns
     -------
     GaitSearch
-        The gaits found (a sequence of :class:`Gait`, most stable first), with the
-        attempts, starts, duplicates, failures by reason and ``other_classes``.
-
-    Raises
-    ------
-    TypeError, ValueError
-        A bad argument, naming it.
-
-    Examples
-    --------
-    >>> import stridemap as sm
-    >>> found = sm.find_gaits(sm.models.Bounding(), 1.0, (0.20, 0.2033))  # doctest: +SKIP
-    >>> len(found)                                                          # doctest: +SKIP
-    2
+        The gaits (most stable first) with the attempts, starts, duplicates, failures by
+        reason and ``other_classes``.
     """
     tr, v, td = check_request(model, forward_speed, touchdown)
     accepted = accepted_classes(model, phases)
@@ -395,43 +370,25 @@ def find_gait(model, forward_speed, touchdown, *, guess=None, section=None, tol=
 
     Parameters
     ----------
-    model : stridemap model
-        A model with traits (:mod:`stridemap.traits`).
-    forward_speed : float
-        Forward speed of the gait (m/s).
-    touchdown : float or tuple of float
-        The gait parameters (rad), named by ``model.traits.gait_parameters``.
+    model, forward_speed, touchdown
+        A model with traits (:mod:`stridemap.traits`), the speed (m/s) and the gait
+        parameters (rad, named by ``model.traits.gait_parameters``).
     guess : array_like or Gait, optional
-        A section state (SI units of the section's coordinates) to start Newton from.
-    section : str, optional
-        The section of the returned gait's map; default the model's.
-    tol : float
-        Fixed-point tolerance, max-norm of P(z) - z in section units.
-    max_points : int
-        Continuation points per seed.
-    phases : "nominal", None or sequence
-        The accepted gait classes (``None``: any).
-    search : bool
-        Also make the search of :func:`find_gaits`.
-    **options
-        Options of :class:`ReturnMap` (``integrator``, ``rtol``, ...).
+        A section state (SI units of the section's coordinates) to start from.
+    section, tol, max_points, phases, search, **options
+        The section of the gait's map; the fixed-point tolerance (max-norm of P(z) - z,
+        section units); continuation points per seed; the accepted gait classes; the
+        search of :func:`find_gaits`; options of :class:`ReturnMap`.
 
     Returns
     -------
     Gait
-        The gait, with its return map, eigenvalues, period, events and class.
+        The gait, with its map, eigenvalues, period, events and class.
 
     Raises
     ------
     ConvergenceError
-        No gait of the accepted classes was found (:class:`~stridemap.NoGaitError`).
-    TypeError, ValueError
-        A bad argument, naming it.
-
-    Warns
-    -----
-    MultipleGaitsWarning
-        Other gaits answer the request too.
+        No gait of the accepted classes (:class:`~stridemap.NoGaitError`).
 
     Examples
     --------
