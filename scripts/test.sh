@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # Runs every test: the gtest suite through ctest (optimised, then again under
 # AddressSanitizer and UBSan), the Python tests (pytest, hypothesis), the independent
-# scipy reference, the examples and the notebooks in quick mode (nbmake), after the
-# import-linter contracts of the Python package's rooms (lint-imports), then the binary
-# wheel in a fresh venv. Expects scripts/setup.sh to have run (it builds and installs the
-# wheel that every Python test here runs against).
+# scipy reference and the examples, after the import-linter contracts of the Python
+# package's rooms (lint-imports); the documentation build (scripts/docs.sh), which
+# executes the notebooks in quick mode, and the tests of the built site (tests/docs);
+# then the binary wheel in a fresh venv. Expects scripts/setup.sh to have run (it builds
+# and installs the wheel that every Python test here runs against).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -37,8 +38,14 @@ stage "gtest under ASan + UBSan (build and run)"
 
 export STRIDEMAP_QUICK=1 MPLBACKEND=Agg
 .venv/bin/python -m pytest tests/python tests/reference tests/notebooks tests/stubs \
-  --nbmake notebooks -q -p no:cacheprovider --durations=15
-stage "pytest (with the notebooks)"
+  -q -p no:cacheprovider --durations=15
+stage "pytest"
+
+# The site, warnings as errors; the notebooks run here (once), a failing cell fails it.
+bash scripts/docs.sh
+stage "docs (with the notebooks)"
+.venv/bin/python -m pytest tests/docs -q -p no:cacheprovider
+stage "site tests"
 
 # The wheel that scripts/setup.sh built and installed, in a fresh venv of its own with the
 # machine's SUNDIALS and NLopt hidden (tests/packaging/test_wheel.py; no second compile).

@@ -11,7 +11,7 @@ gait parameters (``model.traits.gait_parameters``: ``"touchdown_anterior"``,
 ``"touchdown_posterior"`` for the bounding model) or a physical parameter of the
 model (``"stiffness"``, ...), holding the others.
 
-Method (Keller's pseudo-arclength continuation, :mod:`stridemap._arclength`).
+Method (Keller's pseudo-arclength continuation, :mod:`stridemap.gaits.arclength`).
 Unknowns ``u = (z, a)``: the section state and the free parameter, if any.
 Equations: the fixed-point residual ``P(z, a) - z``, the gait parameters that are
 section coordinates held, and the forward speed held when a gait parameter or a
@@ -141,7 +141,7 @@ class Family:
 
 
 class _Problem:
-    """The equations of the slice (:class:`stridemap._arclength.GaitEquations`) and the
+    """The equations of the slice (:class:`stridemap.gaits.arclength.GaitEquations`) and the
     value of the continuation parameter."""
 
     def __init__(self, gait, parameter, options):
@@ -254,10 +254,53 @@ def continue_family(gait, parameter, *, span=None, step=0.01, max_step=0.05, min
 
     Parameters
     ----------
+    gait : Gait
+        The gait the family passes through.
+    parameter : str
+        The continuation parameter (above).
+    span : tuple of float, optional
+        ``(lo, hi)`` in the parameter's units (rad, m/s, J or the model parameter's).
+    step, max_step, min_step : float
+        Initial, largest and smallest scaled arclength step.
+    max_points : int
+        Most points of the family.
+    direction : {1, -1}
+        Initial sense of the parameter.
+    tol : float
+        Corrector tolerance, max-norm of P(z) - z in section units.
+    max_corrector : int
+        Newton steps of the corrector per point.
+    rtol, atol : float
+        Integration tolerances of the map.
+    **options
+        Further options of :class:`~stridemap.ReturnMap`.
     progress : bool or None, optional
         A bar of the family's points (the start and every continuation step taken, out
         of ``max_points``); None shows it in a terminal or a notebook only
         (docs/progress.md).
+
+    Returns
+    -------
+    Family
+        The points (states, parameter values, eigenvalues), the folds and the stability
+        changes.
+
+    Raises
+    ------
+    TypeError, ValueError
+        A bad argument, naming it.
+    ConvergenceError
+        The corrector fails at the first point.
+
+    Examples
+    --------
+    >>> import warnings, stridemap as sm
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore", sm.MultipleGaitsWarning)
+    ...     g = sm.find_gait(sm.models.Bounding(), forward_speed=1.2, touchdown=(0.20, 0.26))
+    >>> fam = sm.continue_family(g, "touchdown_posterior", max_points=5)
+    >>> len(fam.values) <= 5
+    True
     """
     if not isinstance(gait, Gait):
         raise TypeError(f"gait: expected a stridemap Gait, got {type(gait).__name__}")

@@ -43,6 +43,7 @@ from .._util import validate as check
 from .._util.progress import check_progress, progress as progress_bar
 from .gait import Gait, MultipleGaitsWarning, _describe, _request_equations, check_request, passive_map, solve_request
 from .gait_class import accepted_classes, class_accepted, format_class
+from .deflation import _deflated_solve, _polish
 from .homotopy import homotopy
 
 __all__ = ["find_gait", "find_gaits", "GaitSearch", "NoGaitError"]
@@ -110,89 +111,6 @@ def _spread(tr, P, spread):
             raise ValueError(f"spread[{name!r}]: expected (lo, hi) with lo <= hi, got {rng!r}")
         out[name] = (float(lo), float(hi))
     return out
-
-
-def _log_deflation_gradient(z, roots, power, shift):
-    """grad log M(z) for M = prod (||z - z_i||^-p + shift), and M itself."""
-    g = np.zeros_like(z)
-    M = 1.0
-    for r in roots:
-        d = z - r
-        nd = float(np.linalg.norm(d))
-        if nd == 0.0:
-            return None, np.inf
-        m = nd ** -power + shift
-        M *= m
-        g += -power * nd ** (-power - 2) * d / m
-    return g, M
-
-
-def _deflated_solve(eq, z0, roots, *, power, shift, tol, max_iterations):
-    """Deflated Gauss-Newton from z0; (z, residual) or (None, reason)."""
-    z = np.array(z0, dtype=float)
-    try:
-        F, J, r = eq.residual(z)
-    except (_core.StrideError, ValueError):
-        return None, "stride failed at the start"
-    for _ in range(max_iterations):
-        if not (np.all(np.isfinite(F)) and np.all(np.isfinite(J))):
-            return None, "non-finite residual"
-        if np.max(np.abs(r)) <= tol and np.max(np.abs(F)) <= tol:
-            return z, float(np.max(np.abs(r)))
-        dz = np.linalg.lstsq(J, -F, rcond=None)[0]
-        g, M = _log_deflation_gradient(z, roots, power, shift)
-        if g is not None:
-            denom = 1.0 - float(g @ dz)
-            if abs(denom) < 1e-12:
-                return None, "deflated step undefined"
-            dz = dz / denom
-        norm = np.linalg.norm(F)
-        # backtracking: a step is taken when it decreases ||F|| or the deflated ||M F||;
-        # the full step is evaluated with its Jacobian (it is taken most often), the
-        # shorter ones without, and the Jacobian is computed once one is taken
-        Jt = None
-        for k in range(8):
-            zt = z + dz
-            try:
-                if not eq.in_domain(zt):
-                    raise ValueError("left the section")
-                if k == 0:
-                    Ft, Jt, rt = eq.residual(zt)
-                else:
-                    (Ft, rt), Jt = eq.value(zt), None
-            except (_core.StrideError, ValueError):
-                dz = dz / 2.0
-                continue
-            _, Mt = _log_deflation_gradient(zt, roots, power, shift)
-            nt = np.linalg.norm(Ft)
-            if nt < norm or (np.isfinite(Mt) and nt * Mt < norm * M):
-                break
-            dz = dz / 2.0
-        else:
-            return None, "no descent (stride failures or no decrease)"
-        if Jt is None:
-            try:
-                Ft, Jt, rt = eq.residual(zt)
-            except (_core.StrideError, ValueError):
-                return None, "stride failed at a step taken"
-        z, F, J, r = zt, Ft, Jt, rt
-    return None, f"no convergence in {max_iterations} iterations"
-
-
-def _polish(eq, z, residual, steps=3):
-    """Up to ``steps`` undeflated Gauss-Newton steps; the best point and its residual."""
-    best = (z, residual)
-    for _ in range(steps):
-        try:
-            F, J, r = eq.residual(z)
-            z = z + np.linalg.lstsq(J, -F, rcond=None)[0]
-            res = float(np.max(np.abs(eq.residual(z)[2])))
-        except (_core.StrideError, ValueError):
-            break
-        if not res < best[1]:
-            break
-        best = (z, res)
-    return best
 
 
 def _starts(P, tr, td, guesses, base, template, spread, samples):
@@ -325,9 +243,26 @@ def find_gaits(model, forward_speed, touchdown, *, phases="nominal", spread=None
 
     Parameters
     ----------
+    model, forward_speed, touchdown, phases
+        As for :func:`find_gait` (speed in m/s, gait parameters in rad).
+    spread : dict, optional
+        ``{coordinate: (lo, hi)}`` of the grid of guesses (units of the coordinate).
+    samples, max_attempts, max_iterations : int
+        Grid values per free coordinate, deflated solves, Gauss-Newton steps per solve.
+    guesses : array_like, shape (k, dim)
+        Extra starting section states, tried first.
+    tol, distinct, power, shift, rtol, atol, **options : float
+        Convergence (max-norm of P(z) - z) and duplicate distance in section units, the
+        deflation's exponent and shift, the map's tolerances and options.
     progress : bool or None, optional
         A bar of the starting guesses tried (after the continuation to the base gait);
         None shows it in a terminal or a notebook only (docs/progress.md).
+
+    Returns
+    -------
+    GaitSearch
+        The gaits (most stable first) with the attempts, starts, duplicates, failures by
+        reason and ``other_classes``.
     """
     tr, v, td = check_request(model, forward_speed, touchdown)
     accepted = accepted_classes(model, phases)
@@ -374,6 +309,37 @@ def find_gait(model, forward_speed, touchdown, *, guess=None, section=None, tol=
     Raises :class:`~stridemap.ConvergenceError` saying what the continuation and the
     search found when no gait of the accepted classes is found. ``options`` go to
     :class:`ReturnMap` (integrator, rtol, ...).
+
+    Parameters
+    ----------
+    model, forward_speed, touchdown
+        A model with traits (:mod:`stridemap.traits`), the speed (m/s) and the gait
+        parameters (rad, named by ``model.traits.gait_parameters``).
+    guess : array_like or Gait, optional
+        A section state (SI units of the section's coordinates) to start from.
+    section, tol, max_points, phases, search, **options
+        The section of the gait's map; the fixed-point tolerance (max-norm of P(z) - z,
+        section units); continuation points per seed; the accepted gait classes; the
+        search of :func:`find_gaits`; options of :class:`ReturnMap`.
+
+    Returns
+    -------
+    Gait
+        The gait, with its map, eigenvalues, period, events and class.
+
+    Raises
+    ------
+    ConvergenceError
+        No gait of the accepted classes (:class:`~stridemap.NoGaitError`).
+
+    Examples
+    --------
+    >>> import warnings, stridemap as sm
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore", sm.MultipleGaitsWarning)
+    ...     g = sm.find_gait(sm.models.Bounding(), forward_speed=1.2, touchdown=(0.165, 0.26))
+    >>> round(float(g.forward_speed), 6), g.alternatives
+    (1.2, 1)
     """
     return _find_gait(model, forward_speed, touchdown, guess=guess, section=section, tol=tol, max_points=max_points,
                       phases=phases, search=search, warn=True, **options)

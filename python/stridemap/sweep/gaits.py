@@ -293,9 +293,41 @@ def gaits(model, grid, *, policy=None, section=None, store=None, client=None, ch
 
     Parameters
     ----------
+    model : stridemap model class or instance
+        The model.
+    grid : dict of array_like
+        ``forward_speed`` (m/s), the gait parameters (rad) and any model parameters (SI).
+    policy : policy or callable, optional
+        A stride policy, or ``policy(gait)`` returning one: closed-loop fixed points.
+    section : str, optional
+        The section; default the model's.
+    store, client, chunks, threads
+        As for :func:`run`.
     progress : bool or None, optional
         A bar of the grid points done, updated as each chunk completes (on Dask too);
         None shows it in a terminal or a notebook only (docs/progress.md).
+    extra : callable, optional
+        ``extra(gait) -> dict`` of more quantities per point.
+    tol : float
+        Fixed-point tolerance (section units).
+    phases : "nominal", None or sequence
+        The accepted gait classes.
+    branches : {"one", "all"}
+        One gait per point, or every gait along ``branch``.
+    max_branches, search_every : int
+        Branch slots, and points between global searches.
+    **options
+        Options of :func:`~stridemap.find_gait` and the map.
+
+    Returns
+    -------
+    xarray.Dataset
+        The variables above, with ``status`` and ``message`` per point.
+
+    Raises
+    ------
+    TypeError, ValueError
+        A bad argument, naming it, before any point runs.
     """
     cls, base = _model_factory(model)
     m0 = cls(**base)

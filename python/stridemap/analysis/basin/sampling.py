@@ -122,10 +122,39 @@ def sampling_estimate(closed_loop, S, rho_max, *, samples=200, distribution="lev
 
     Parameters
     ----------
+    closed_loop : ClosedLoop or controller
+        The stabilised closed loop.
+    S : array_like, shape (n, n)
+        The quadratic form of V (positive definite).
+    rho_max : float
+        Largest level of V sampled.
+    samples : int
+        Initial states.
+    distribution : str
+        How the states are drawn (:func:`sample_ellipsoid`).
+    tol : float
+        Drop of V that counts as converged.
+    max_strides : int
+        Strides per sample.
+    seed : int
+        Seed of the draws.
+    threads, client, store, chunks
+        The engine, as for :func:`stridemap.sweep.run`.
     progress : bool or None, optional
         A bar of the batch strides made (:func:`iterate`), or chunked, of the samples
         done (updated as each chunk completes, on Dask too); None shows it in a terminal
         or a notebook only (docs/progress.md).
+
+    Returns
+    -------
+    SamplingEstimate
+        The samples, which converged, and ``rho``: the largest level of V inside the
+        converged set.
+
+    Raises
+    ------
+    TypeError, ValueError
+        A bad argument, naming it.
     """
     F = as_closed_loop(closed_loop)
     S = check.array("S", S, (F.dim, F.dim))
