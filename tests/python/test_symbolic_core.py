@@ -460,8 +460,55 @@ def test_a_rebuilt_core_changes_the_keys(monkeypatch):
     # a core rebuilt under the same version number must not load a library built against
     # another, so the digest of the installed core (library and headers) is in both keys.
     from stridemap.symbolic import build as b
-    before = (b.definition_key("text", "generator"), b._identity(b._toolchain(), "c++", b.cache_dir()))
+    cxx = b.compiler()
+    before = (b.definition_key("text", "generator"), b._identity(b._toolchain(), cxx, b.cache_dir()))
     monkeypatch.setattr(b, "_core_digest", lambda root: "another core")
-    after = (b.definition_key("text", "generator"), b._identity(b._toolchain(), "c++", b.cache_dir()))
+    after = (b.definition_key("text", "generator"), b._identity(b._toolchain(), cxx, b.cache_dir()))
     assert before[0] != after[0]
     assert before[1]["core"] != after[1]["core"] == "another core"
+
+
+def test_a_stick_figure_in_expressions_is_drawn_and_pickles(Wheel, tmp_path):
+    # The drawing of a generated model comes from its traits, as expressions of its own
+    # symbols: the stance toe at the origin, the hub at l (sin theta, cos theta), the next
+    # spoke's toe 2 alpha behind (its formula reads a parameter, so the p indexing is tested).
+    import pickle
+
+    import matplotlib.pyplot as plt
+    from PIL import Image
+
+    b = wheel()
+    th, l, alpha = sp.symbols("theta l alpha")
+    hub = (l * sp.sin(th), l * sp.cos(th))
+    b.traits(**b._traits, drawing=sy.StickFigure(
+        points={"toe": (0, 0), "hub": hub,
+                "next_toe": (hub[0] - l * sp.sin(th - 2 * alpha), hub[1] - l * sp.cos(th - 2 * alpha))},
+        segments=[("toe", "hub", "next_toe")], toes=("toe", "next_toe")))
+    model = b.build()(l=0.8)
+    traj = sm.ReturnMap(model, **ACCURATE).simulate([1.2], strides=2, dense_dt=1e-2)
+    anim = sm.plotting.animate(traj, model, fps=10)
+    drawn = {ln.get_gid()[4:]: ln.get_xydata()[0] for ln in anim.ax.lines
+             if (ln.get_gid() or "").startswith("toe:")}
+    t0, a = traj.x[0, 0], np.pi / 8
+    assert abs(t0 - (0.08 - a)) <= 1e-12                       # the lift: theta = gamma - alpha
+    want = {"toe": (0.0, 0.0),
+            "next_toe": (0.8 * (np.sin(t0) - np.sin(t0 - 2 * a)), 0.8 * (np.cos(t0) - np.cos(t0 - 2 * a)))}
+    assert set(drawn) == set(want)
+    for k, xy in want.items():
+        np.testing.assert_allclose(drawn[k], xy, atol=1e-12, rtol=0, err_msg=k)
+    frames = len(anim.frame_times)
+    assert frames == int(np.floor((traj.t[-1] - traj.t[0]) * 10 * (1 + 1e-9))) + 1
+    path = sm.plotting.save_animation(anim, tmp_path / "wheel.gif", dpi=30)
+    with Image.open(path) as im:
+        assert im.n_frames == frames
+    plt.close(anim.ax.figure)
+    # the point functions hold text: the traits' drawing pickles and gives the same points
+    d = sm.maps.traits.drawing_of(model)
+    d2 = pickle.loads(pickle.dumps(d))
+    x, p = traj.x[5], np.asarray(model.initial_p())
+    for name in ("hub", "next_toe"):
+        np.testing.assert_array_equal(d.point(name, x, p, "roll"), d2.point(name, x, p, "roll"))
+    with pytest.raises(sy.ModelError, match="drawing point 'bad'.*unknown symbol.*zeta"):
+        b.traits(**{k: v for k, v in b._traits.items() if k != "drawing"},
+                 drawing=sy.StickFigure(points={"bad": (sp.Symbol("zeta"), 0)}))
+        b.build()

@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from ..maps.traits import ModelTraits, Seed, register
+from .drawing import to_drawing
 from ..policies.fixed import FixedTouchdown
 
 __all__ = ["model_class", "model_traits"]
@@ -57,6 +58,8 @@ def model_traits(builder):
                        for s in t.get("seeds", ()))
     if "nominal_phases" in t:
         t["nominal_phases"] = tuple(tuple(c) for c in t["nominal_phases"])
+    if "drawing" in t:
+        t["drawing"] = to_drawing(builder, t["drawing"])
     return ModelTraits(**t)
 
 
