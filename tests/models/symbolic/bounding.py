@@ -24,12 +24,15 @@ python/stridemap/models/bounding.py), piece by piece:
   h = l0 - |H_i - T_i|; every contact change between the four phases; apex (a marker in
   flight) h = yd; the failures hip_anterior_ground, hip_posterior_ground
   (h = y +- L sin(theta)) and com_ground (h = y) in every phase;
-- sections: anterior_touchdown (seed eqs 12-15), z = (y, theta, xd, yd, thetad) at the
-  anterior touchdown from flight, lift with the anterior toe at x = 0:
+- sections: anterior_touchdown (seed eqs 12-15), z = (y, theta, xd, yd, thetad) just
+  after the anterior touchdown, lift with the anterior toe at x = 0:
   x = -L cos(theta) - sqrt(l0^2 - (y + L sin(theta))^2); apex, z = (y, theta, xd,
-  thetad) at the top of the flight after both stances; the two factors of the map
-  (seed eq. 23), anterior_touchdown_to_posterior_liftoff and
-  posterior_liftoff_to_anterior_touchdown;
+  thetad) at the top of the flight after both stances. (The hand-written model also
+  has the two factors of the map, seed eq. 23, sections from one event to another;
+  a symbolic section starts after a guard and ends at its next firing, so they are
+  not declared. Its anterior_touchdown section ends only at a touchdown from flight,
+  this one at any anterior touchdown: the same strides unless the anterior leg lands
+  during a posterior stance.)
 - traits: the gait parameters (touchdown_anterior, touchdown_posterior), the seed
   gaits at 1.2 m/s of the hand-written model, its trivial eigenvalues and symmetry
   (seed eq. 16) and the nominal gait "bounding without double stance".
@@ -59,9 +62,9 @@ def declare(name="SymbolicBounding"):
     b = sy.ModelBuilder(name)
     x, y, th, xd, yd, thd = b.states(("x", "m"), ("y", "m"), ("theta", "rad"), ("xd", "m/s"), ("yd", "m/s"),
                                      ("thetad", "rad/s"))
-    m, J, L, l0, k, g = b.parameters(("mass", 20.865, "kg"), ("inertia", 1.39, "kg m^2"),
-                                     ("hip_to_com", 0.276, "m"), ("leg_length", 0.323, "m"),
-                                     ("stiffness", 7040.0, "N/m"), ("gravity", 9.81, "m/s^2"))
+    m, J, L, l0, k, g = b.parameters(("mass", 20.865, "kg", "positive"), ("inertia", 1.39, "kg m^2", "positive"),
+                                     ("hip_to_com", 0.276, "m", "positive"), ("leg_length", 0.323, "m", "positive"),
+                                     ("stiffness", 7040.0, "N/m", "positive"), ("gravity", 9.81, "m/s^2", "positive"))
     ga, gp, ta, tp, toe_a, toe_p, had_a, had_p = b.internal(
         ("touchdown_anterior", 0.0), ("touchdown_posterior", 0.0), ("torque_anterior", 0.0),
         ("torque_posterior", 0.0), ("toe_anterior", 0.0), ("toe_posterior", 0.0), ("had_anterior", 0.0),
@@ -94,56 +97,62 @@ def declare(name="SymbolicBounding"):
             if on:
                 fx, fy, mo = force_and_moment(leg)
                 Fx, Fy, M = Fx + fx, Fy + fy, M + mo
-        b.phase(phase, {x: xd, y: yd, th: thd, xd: Fx / m, yd: Fy / m - g, thd: M / J})
+        b.phase(phase, {x: xd, y: yd, th: thd, xd: Fx / m, yd: Fy / m - g, thd: M / J},
+                timeout="no_touchdown" if phase == "flight" else "no_liftoff")
 
-    # Guards in the hand-written order: touchdowns, liftoffs, apex, failures.
-    contacts = list(PHASES)
-    for leg_i, leg in enumerate(LEGS):  # touchdown of a leg in the air, from every phase
+    # Guards in the hand-written order: touchdowns, liftoffs, apex, failures; each watched
+    # in every phase where its leg is in the air (touchdown) or on the ground (liftoff).
+    def contact_change(leg_i, down):
+        """{phase before: phase after} for leg leg_i touching down (down) or lifting off."""
+        out = {}
+        for on, phase in PHASES.items():
+            if on[leg_i] != down:
+                after = tuple(down if j == leg_i else c for j, c in enumerate(on))
+                out[phase] = PHASES[after]
+        return out
+
+    for leg_i, leg in enumerate(LEGS):
         hx, hy = hip(leg)
-        for on in contacts:
-            if on[leg_i]:
-                continue
-            after = tuple(True if j == leg_i else c for j, c in enumerate(on))
-            b.guard(f"touchdown_{leg}", phase=PHASES[on], to=PHASES[after],
-                    expr=hy - l0 * sp.cos(gamma[leg]), direction=-1,
-                    reset={toe[leg]: hx + l0 * sp.sin(gamma[leg]), had[leg]: 1})
-    for leg_i, leg in enumerate(LEGS):  # liftoff of a leg on the ground, from every phase
+        to = contact_change(leg_i, True)
+        b.guard(f"touchdown_{leg}", phase=list(to), to=to, expr=hy - l0 * sp.cos(gamma[leg]), direction=-1,
+                reset={toe[leg]: hx + l0 * sp.sin(gamma[leg]), had[leg]: 1})
+    for leg_i, leg in enumerate(LEGS):
         dx, dy = leg_vector(leg)
-        for on in contacts:
-            if not on[leg_i]:
-                continue
-            after = tuple(False if j == leg_i else c for j, c in enumerate(on))
-            b.guard(f"liftoff_{leg}", phase=PHASES[on], to=PHASES[after],
-                    expr=l0 - sp.sqrt(dx ** 2 + dy ** 2), direction=-1)
-    b.guard("apex", phase="flight", to="flight", expr=yd, direction=-1, marker=True)
-    for phase in PHASES.values():
-        b.failure("hip_anterior_ground", phase=phase, expr=y + L * sp.sin(th), direction=-1, status="fall")
-        b.failure("hip_posterior_ground", phase=phase, expr=y - L * sp.sin(th), direction=-1, status="fall")
-        b.failure("com_ground", phase=phase, expr=y, direction=-1, status="fall")
+        to = contact_change(leg_i, False)
+        b.guard(f"liftoff_{leg}", phase=list(to), to=to, expr=l0 - sp.sqrt(dx ** 2 + dy ** 2), direction=-1)
+    b.guard("apex", phase="flight", expr=yd, direction=-1)  # a marker: no reset, stays in flight
+    every = list(PHASES.values())
+    b.failure("hip_anterior_ground", phase=every, expr=y + L * sp.sin(th), direction=-1, status="fell")
+    b.failure("hip_posterior_ground", phase=every, expr=y - L * sp.sin(th), direction=-1, status="fell")
+    b.failure("com_ground", phase=every, expr=y, direction=-1, status="fell")
 
-    # Sections (hand-written order). The anterior touchdown lift (seed eq. 13) puts the
-    # anterior toe at x = 0 with the leg at rest length: valid for 0 < y + L sin(theta) < l0.
+    # Sections. anterior_touchdown (seed eqs 12-15): the lift (eq. 13) puts the anterior
+    # toe at x = 0 with the leg at rest length, for 0 < y + L sin(theta) < l0.
     hy_a = y + L * sp.sin(th)
-    touchdown_lift = {x: -L * sp.cos(th) - sp.sqrt(l0 ** 2 - hy_a ** 2), y: y, th: th, xd: xd, yd: yd, thd: thd,
-                      toe_a: 0, had_a: 1, had_p: 0}
-    z5 = [y, th, xd, yd, thd]
-    b.section("anterior_touchdown", after=("touchdown_anterior", "flight"), coordinates=z5,
-              lift=touchdown_lift, domain=[hy_a > 0, hy_a < l0])
-    half = sp.Rational(1, 2)
-    b.section("apex", after="apex", coordinates=[y, th, xd, thd],
-              when=sp.And(had_a > half, had_p > half),
+    b.section("anterior_touchdown", after="touchdown_anterior", coordinates=[y, th, xd, yd, thd],
+              lift={x: -L * sp.cos(th) - sp.sqrt(l0 ** 2 - hy_a ** 2), y: y, th: th, xd: xd, yd: yd, thd: thd,
+                    toe_a: 0, had_a: 1, had_p: 0},
+              domain=[hy_a, l0 - hy_a])
+    # apex after both stances (had_* are 0 or 1: the product is 1 only when both are)
+    b.section("apex", after="apex", coordinates=[y, th, xd, thd], when=had_a * had_p - sp.Rational(1, 2),
               lift={x: 0, y: y, th: th, xd: xd, yd: 0, thd: thd, had_a: 0, had_p: 0})
-    b.section("anterior_touchdown_to_posterior_liftoff", after=("touchdown_anterior", "flight"),
-              until=("liftoff_posterior", "stance_posterior"), coordinates=z5, lift=touchdown_lift,
-              domain=[hy_a > 0, hy_a < l0])
-    b.section("posterior_liftoff_to_anterior_touchdown", after=("liftoff_posterior", "stance_posterior"),
-              until=("touchdown_anterior", "flight"), coordinates=z5,
-              lift={x: 0, y: y, th: th, xd: xd, yd: yd, thd: thd, had_a: 0, had_p: 1})
+
+    kinetic = m * (xd ** 2 + yd ** 2) / 2 + J * thd ** 2 / 2 + m * g * y
+
+    def spring(leg):
+        dx, dy = leg_vector(leg)
+        return k * (l0 - sp.sqrt(dx ** 2 + dy ** 2)) ** 2 / 2
+
+    b.energy({phase: kinetic + sum((spring(leg) for leg, on in zip(LEGS, legs) if on), sp.Integer(0))
+              for legs, phase in PHASES.items()})
 
     b.traits(default_section="anterior_touchdown", sections=("anterior_touchdown", "apex"), forward_speed="xd",
              gait_parameters=("touchdown_anterior", "touchdown_posterior"),
-             seeds=[dict(speed=v, gait_parameters=(a, p), z=z, parameters=TABLE_I) for v, a, p, z in SEEDS],
+             seeds=[(v, (a, p), z, TABLE_I) for v, a, p, z in SEEDS],
+             # 1: energy (the family itself); 0: the anterior touchdown section is a level set
+             # of the touchdown guard (the apex section has no such direction)
              trivial_eigenvalues={"anterior_touchdown": (1.0, 0.0), "apex": (1.0,)},
+             free_coordinates={"theta": (-0.3, 0.3), "thetad": (-12.0, 12.0)},
              # seed 003, eq. 16: G = diag(1, -1, 1, -1, 1) maps the posterior-liftoff state of a
              # symmetric gait to its anterior-touchdown state
              symmetry=(np.array([1.0, -1.0, 1.0, -1.0, 1.0]), "liftoff_posterior", "anterior_touchdown",

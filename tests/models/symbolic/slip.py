@@ -38,29 +38,33 @@ def declare(name="SymbolicSLIP"):
     """The SLIP's :class:`~stridemap.symbolic.ModelBuilder` (not yet built)."""
     b = sy.ModelBuilder(name)
     x, y, xd, yd = b.states(("x", "m"), ("y", "m"), ("xd", "m/s"), ("yd", "m/s"))
-    m, k, l0, g = b.parameters(("mass", 80.0, "kg"), ("stiffness", 20000.0, "N/m"),
-                               ("leg_length", 1.0, "m"), ("gravity", 9.81, "m/s^2"))
+    m, k, l0, g = b.parameters(("mass", 80.0, "kg", "positive"), ("stiffness", 20000.0, "N/m", "positive"),
+                               ("leg_length", 1.0, "m", "positive"), ("gravity", 9.81, "m/s^2", "positive"))
     gamma, toe_x, had = b.internal(("touchdown_angle", 0.0), ("toe_x", 0.0), ("had_stance", 0.0))
 
     l = sp.sqrt((x - toe_x) ** 2 + y ** 2)  # leg length in stance
     c = k * (l0 - l) / (m * l)
-    b.phase("flight", {x: xd, y: yd, xd: 0, yd: -g})
-    b.phase("stance", {x: xd, y: yd, xd: c * (x - toe_x), yd: c * y - g})
+    b.phase("flight", {x: xd, y: yd, xd: 0, yd: -g}, timeout="no_touchdown")
+    b.phase("stance", {x: xd, y: yd, xd: c * (x - toe_x), yd: c * y - g}, timeout="no_liftoff")
 
     b.guard("touchdown", phase="flight", to="stance", expr=y - l0 * sp.cos(gamma), direction=-1,
             reset={toe_x: x + l0 * sp.sin(gamma), had: 1})
     b.guard("liftoff", phase="stance", to="flight", expr=l0 - l, direction=-1)
-    b.guard("apex", phase="flight", to="flight", expr=yd, direction=-1, marker=True)
-    for phase in ("flight", "stance"):
-        b.failure("fall", phase=phase, expr=y, direction=-1, status="fall")
+    b.guard("apex", phase="flight", expr=yd, direction=-1)  # a marker: no reset, stays in flight
+    b.failure("fall", phase=["flight", "stance"], expr=y, direction=-1, status="fell")
 
-    b.section("apex", after="apex", coordinates=[y, xd], when=had > sp.Rational(1, 2),
-              lift={x: 0, y: y, xd: xd, yd: 0, toe_x: 0, had: 0})
+    # the apex after the stance (had_stance is 0 or 1)
+    b.section("apex", after="apex", coordinates=[y, xd], when=had - sp.Rational(1, 2),
+              lift={x: 0, y: y, xd: xd, yd: 0, toe_x: 0, had: 0}, domain=[y])
+
+    kinetic = m * (xd ** 2 + yd ** 2) / 2 + m * g * y
+    b.energy({"flight": kinetic, "stance": kinetic + k * (l0 - l) ** 2 / 2})
 
     b.traits(default_section="apex", forward_speed="xd", gait_parameters=("touchdown_angle",),
-             seeds=[dict(speed=SEED_SPEED, gait_parameters=(SEED_TOUCHDOWN,), z=SEED_Z,
-                         parameters=(80.0, 20000.0, 1.0, 9.81))],
-             trivial_eigenvalues=(1.0,), nominal_phases=[("flight", "stance")])
+             seeds=[(SEED_SPEED, (SEED_TOUCHDOWN,), SEED_Z, (80.0, 20000.0, 1.0, 9.81))],
+             # one eigenvalue 1: the energy (the apex map has no section eigenvalue 0)
+             trivial_eigenvalues=(1.0,), free_coordinates={"y": (0.5, 2.0)},
+             nominal_phases=[("flight", "stance")])
     return b
 
 
