@@ -1,0 +1,241 @@
+"""The seeds' models declared symbolically (tests/models/symbolic) reproduce the
+hand-written C++ models: the same layout, and at several states of every phase sequence
+the same stride (phases, events), P(z), DP and dP/dalpha.
+
+Why the two should agree far below the integration tolerance: both run the same
+integrator (dop853, rtol = atol = 1e-12) with the same step-size control on the same
+equations. The stance fields differ only by rounding (the generated code evaluates
+other, CSE-factored expressions). The hand-written flights are integrated in closed
+form, the generated ones numerically; but the ballistic motion is quadratic in time,
+which an order-8 Runge-Kutta method and its order-7 dense output (where the events are
+located) reproduce exactly up to rounding, whatever the step. So P(z) differs by
+rounding amplified along the stride, not by the 1e-12 integration error.
+"""
+import numpy as np
+import pytest
+
+import stridemap as sm
+
+sy = pytest.importorskip("stridemap.symbolic", reason="stridemap.symbolic not available")
+if not callable(getattr(getattr(sy, "ModelBuilder", None), "build", None)):
+    pytest.skip("stridemap.symbolic not available (no ModelBuilder.build)", allow_module_level=True)
+
+from tests.models.symbolic import bounding as bounding_decl  # noqa: E402
+from tests.models.symbolic import slip as slip_decl  # noqa: E402
+
+#: Integration tolerances of every comparison: tight, so that the two maps follow
+#: (nearly) the same steps and the bound below tests the models, not the integrator.
+TOLS = dict(rtol=1e-12, atol=1e-12)
+#: max |P_generated - P_hand-written| per component (absolute; the coordinates are of
+#: order 0.1-10: m, rad, m/s, rad/s). Rounding (1e-16 relative) amplified by the
+#: stride's sensitivity (|DP| up to ~1e2) stays below 1e-13; 1e-11 is the issue's target.
+P_TOL = 1e-11
+#: DP and dP/dalpha: column-wise relative, |J_gen[:, j] - J_hw[:, j]|_max <= 1e-9
+#: max(|J_hw[:, j]|) (each column in its own unit: per coordinate of z, per parameter).
+#: The sensitivities are integrated with the states at the same tolerances; the
+#: issue's target is 1e-9.
+JAC_TOL = 1e-9
+#: Event times (s, absolute): located on the same dense output to root-finding rounding.
+T_TOL = 1e-11
+
+#: Hand-written sections the symbolic declaration cannot express (a symbolic section
+#: ends at the next firing of the guard it starts after; these run from one event to
+#: another, the factors of seed 003's eq. 23).
+BOUNDING_FACTOR_SECTIONS = ("anterior_touchdown_to_posterior_liftoff", "posterior_liftoff_to_anterior_touchdown")
+
+
+@pytest.fixture(scope="module")
+def gen_slip():
+    return slip_decl.build()()
+
+
+@pytest.fixture(scope="module")
+def gen_bounding():
+    return bounding_decl.build()()
+
+
+class Controls:
+    """A policy that writes fixed values into named internal slots (touchdown angles and
+    hip torques): the hand-written and the generated model take the same policy."""
+
+    def __init__(self, **slots):
+        self.slots = slots
+
+    def build(self, model):
+        return sm._core.FixedControls(model, list(self.slots), np.array(list(self.slots.values()), dtype=float))
+
+    def __repr__(self):
+        return f"Controls({self.slots})"
+
+
+def _column_error(a, b):
+    """max_j |a[:, j] - b[:, j]|_max / max(|b[:, j]|_max, tiny)."""
+    scale = np.maximum(np.max(np.abs(b), axis=0), 1e-300)
+    return float(np.max(np.max(np.abs(a - b), axis=0) / scale))
+
+
+def compare(hw_model, gen_model, policy, section, z):
+    """The two strides from z; asserts the event sequences and P, DP, dP/dalpha; returns
+    (max |dP|, DP column error, dP/dalpha column error)."""
+    Ph = sm.ReturnMap(hw_model, policy, section=section, **TOLS)
+    Pg = sm.ReturnMap(gen_model, policy, section=section, **TOLS)
+    assert Pg.alpha_names == Ph.alpha_names
+    np.testing.assert_array_equal(Pg.alpha, Ph.alpha)
+    sh, sg = Ph.evaluate(z, derivatives="all"), Pg.evaluate(z, derivatives="all")
+    assert sg.phases == sh.phases
+    assert [(e["guard"], e["from"], e["to"]) for e in sg.events] == \
+        [(e["guard"], e["from"], e["to"]) for e in sh.events]
+    np.testing.assert_allclose([e["time"] for e in sg.events], [e["time"] for e in sh.events], rtol=0, atol=T_TOL)
+    assert sg.period == pytest.approx(sh.period, rel=0, abs=T_TOL)
+    dz = float(np.max(np.abs(sg.z - sh.z)))
+    ej = _column_error(sg.jacobian, sh.jacobian)
+    ea = _column_error(sg.parameter_jacobian, sh.parameter_jacobian)
+    assert dz <= P_TOL, f"max |dP| = {dz:.3g}"
+    assert ej <= JAC_TOL, f"DP column error {ej:.3g}"
+    assert ea <= JAC_TOL, f"dP/dalpha column error {ea:.3g}"
+    # The fast paths (P(z), P.jacobian(z)) agree with evaluate().
+    np.testing.assert_array_equal(Pg(np.asarray(z, dtype=float)), sg.z)
+    return dz, ej, ea
+
+
+# -- layout -------------------------------------------------------------------------------
+def _layout(model, drop_sections=()):
+    return dict(states=list(model.state_names), parameters=list(model.parameter_names),
+                units=list(model.parameter_units()), values=list(model.parameter_values),
+                internal=list(model.internal_names), initial_p=list(model.initial_p()),
+                phases=list(model.phase_names), guards=list(model.guard_names),
+                sections=[s for s in model.section_names() if s not in drop_sections])
+
+
+def test_slip_layout_is_the_hand_written_one(slip, gen_slip):
+    # Same states, parameters (names, units, defaults), internal slots, phases, guards
+    # (failures included, in the same order) and sections.
+    assert _layout(gen_slip) == _layout(slip)
+
+
+def test_bounding_layout_is_the_hand_written_one(bounding, gen_bounding):
+    assert _layout(gen_bounding) == _layout(bounding, drop_sections=BOUNDING_FACTOR_SECTIONS)
+
+
+def test_generated_models_check_their_parameters(gen_slip, gen_bounding):
+    # The declared ranges ("positive") are checked as the hand-written check_parameters does.
+    with pytest.raises(ValueError, match="stiffness"):
+        type(gen_slip)(stiffness=-1.0)
+    with pytest.raises(ValueError, match="inertia"):
+        type(gen_bounding)(inertia=0.0)
+
+
+# -- SLIP ---------------------------------------------------------------------------------
+#: Apex states (y, xd) with a flight-stance-flight stride at gamma = 0.3 (tests/python/test_slip.py).
+SLIP_STATES = [(1.0, 3.0), (0.97, 2.5), (1.02, 4.0), (1.5, 3.2), (1.2, 2.0), slip_decl.SEED_Z]
+
+
+@pytest.mark.parametrize("z", SLIP_STATES)
+@pytest.mark.parametrize("gamma", [0.3, 0.25])
+def test_slip_stride_matches_the_hand_written_one(slip, gen_slip, z, gamma):
+    policy = sm.policies.FixedTouchdown(angle=gamma)
+    compare(slip, gen_slip, policy, "apex", z)
+    stride = sm.ReturnMap(gen_slip, policy, **TOLS).evaluate(z)
+    assert stride.phases == ["flight", "stance", "flight"]
+
+
+def test_slip_energy_matches(slip, gen_slip):
+    # The declared energies equal the hand-written ones (the same closed form; rounding).
+    Ph = sm.ReturnMap(slip, sm.policies.FixedTouchdown(angle=0.3))
+    Pg = sm.ReturnMap(gen_slip, sm.policies.FixedTouchdown(angle=0.3))
+    for z in SLIP_STATES:
+        assert Pg.energy(z) == pytest.approx(Ph.energy(z), rel=1e-14)
+
+
+# -- bounding -----------------------------------------------------------------------------
+def _on_touchdown_level_set(td_a, z):
+    """z with y on the anterior touchdown level set y = l0 cos(gamma_a) - L sin(theta)."""
+    z = np.array(z, dtype=float)
+    z[0] = 0.323 * np.cos(td_a) - 0.276 * np.sin(z[1])
+    return z
+
+
+#: (name, touchdown angles, hip torques, states on the anterior touchdown section, the
+#: hand-written stride's phases). States are the seed gaits (python/stridemap/models/
+#: bounding.py) and states found by scanning the section with the hand-written model.
+BOUNDING_CASES = [
+    ("bound", (0.20, 0.26), (0.0, 0.0),
+     [[0.322965936451375, -0.023206545975564, 1.2, -0.048585848929677, -4.685648620654215],
+      [0.3229, -0.03, 1.25, -0.06, -4.3], [0.33, -0.05, 1.1, -0.1, -3.5]],
+     ["stance_anterior", "flight", "stance_posterior", "flight"]),
+    ("bound_low_pitch", (0.165, 0.26), (0.0, 0.0),
+     [bounding_decl.SEEDS[1][3]],
+     ["stance_anterior", "flight", "stance_posterior", "flight"]),
+    ("bound_with_torques", (0.20, 0.26), (0.5, -0.4),
+     [[0.322965936451375, -0.023206545975564, 1.2, -0.048585848929677, -4.685648620654215]],
+     ["stance_anterior", "flight", "stance_posterior", "flight"]),
+    ("bound_double_stance", (0.20, 0.26), (0.0, 0.0),
+     [_on_touchdown_level_set(0.20, z) for z in ([0, -0.02, 1.0, -0.6, -1.0], [0, -0.03, 1.0, -0.3, -1.5],
+                                                 [0, -0.01, 0.9, -0.5, -0.5])],
+     ["stance_anterior", "double_stance", "stance_posterior", "flight"]),
+    ("bound_double_stance_with_torques", (0.20, 0.26), (-0.3, 0.3),
+     [_on_touchdown_level_set(0.20, [0, -0.02, 1.0, -0.6, -1.0])],
+     ["stance_anterior", "double_stance", "stance_posterior", "flight"]),
+    # pronk-like: the posterior leg lands and lifts off inside the anterior stance
+    ("pronk_like", (0.20, 0.20), (0.0, 0.0),
+     [_on_touchdown_level_set(0.20, z) for z in ([0, -0.01, 1.0, -0.6, 0.5], [0, -0.01, 1.0, -0.55, 0.4])],
+     ["stance_anterior", "double_stance", "stance_anterior", "flight"]),
+    # the anterior leg hops alone
+    ("anterior_hop", (0.20, 0.26), (0.0, 0.0),
+     [_on_touchdown_level_set(0.20, [0, 0.03, 1.0, -0.3, -1.0])],
+     ["stance_anterior", "flight"]),
+]
+
+
+def _bounding_policy(td, tau):
+    return Controls(touchdown_anterior=td[0], touchdown_posterior=td[1], torque_anterior=tau[0],
+                    torque_posterior=tau[1])
+
+
+@pytest.mark.parametrize("name, td, tau, states, phases", BOUNDING_CASES, ids=[c[0] for c in BOUNDING_CASES])
+def test_bounding_stride_matches_the_hand_written_one(bounding, gen_bounding, name, td, tau, states, phases):
+    policy = _bounding_policy(td, tau)
+    hw = sm.ReturnMap(bounding, policy, **TOLS)
+    for z in states:
+        # the case covers the phase sequence it is named after
+        assert hw.evaluate(z).phases == phases
+        compare(bounding, gen_bounding, policy, "anterior_touchdown", z)
+
+
+def test_bounding_apex_section_matches(bounding, gen_bounding):
+    # Apex states: the top of the flight after the posterior liftoff of bounding strides
+    # (ballistic from the liftoff event: t = yd / g).
+    policy = sm.policies.FixedTouchdown(anterior=0.20, posterior=0.26)
+    hw = sm.ReturnMap(bounding, policy, **TOLS)
+    for z in BOUNDING_CASES[0][3]:
+        lo = [e for e in hw.evaluate(z).events if e["guard"] == "liftoff_posterior"][0]["x"]
+        y, th, xd, yd, thd = lo[1:]
+        t = yd / 9.81
+        apex = [y + yd * t - 0.5 * 9.81 * t * t, th + thd * t, xd, thd]
+        compare(bounding, gen_bounding, policy, "apex", apex)
+
+
+def test_bounding_energy_matches(bounding, gen_bounding):
+    policy = sm.policies.FixedTouchdown(anterior=0.20, posterior=0.26)
+    Ph, Pg = sm.ReturnMap(bounding, policy), sm.ReturnMap(gen_bounding, policy)
+    for z in BOUNDING_CASES[0][3]:
+        # the same closed form (kinetic + gravity + the anterior spring, at rest length here)
+        assert Pg.energy(z) == pytest.approx(Ph.energy(z), rel=1e-14)
+
+
+def test_bounding_lift_refuses_what_the_hand_written_one_refuses(bounding, gen_bounding):
+    # The anterior hip above the leg length: not an anterior touchdown state (seed eq. 13).
+    policy = sm.policies.FixedTouchdown(anterior=0.20, posterior=0.26)
+    z = [0.5, 0.0, 1.0, 0.0, 0.0]
+    for model in (bounding, gen_bounding):
+        with pytest.raises(sm.InvalidStateError):
+            sm.ReturnMap(model, policy)(np.array(z))
+
+
+# -- derivatives --------------------------------------------------------------------------
+def test_check_derivatives_passes_on_the_generated_slip(gen_slip):
+    sy.check_derivatives(gen_slip)
+
+
+def test_check_derivatives_passes_on_the_generated_bounding(gen_bounding):
+    sy.check_derivatives(gen_bounding)
