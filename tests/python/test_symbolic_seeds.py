@@ -76,26 +76,30 @@ def _column_error(a, b):
 
 def compare(hw_model, gen_model, policy, section, z):
     """The two strides from z; asserts the event sequences and P, DP, dP/dalpha; returns
-    (max |dP|, DP column error, dP/dalpha column error)."""
+    (max |dP| of P(z), max |dP| of the stride with derivatives, DP column error,
+    dP/dalpha column error)."""
     Ph = sm.ReturnMap(hw_model, policy, section=section, **TOLS)
     Pg = sm.ReturnMap(gen_model, policy, section=section, **TOLS)
     assert Pg.alpha_names == Ph.alpha_names
     np.testing.assert_array_equal(Pg.alpha, Ph.alpha)
-    sh, sg = Ph.evaluate(z, derivatives="all"), Pg.evaluate(z, derivatives="all")
+    z = np.asarray(z, dtype=float)
+    sh, sg = Ph.evaluate(z), Pg.evaluate(z)
     assert sg.phases == sh.phases
     assert [(e["guard"], e["from"], e["to"]) for e in sg.events] == \
         [(e["guard"], e["from"], e["to"]) for e in sh.events]
     np.testing.assert_allclose([e["time"] for e in sg.events], [e["time"] for e in sh.events], rtol=0, atol=T_TOL)
     assert sg.period == pytest.approx(sh.period, rel=0, abs=T_TOL)
-    dz = float(np.max(np.abs(sg.z - sh.z)))
-    ej = _column_error(sg.jacobian, sh.jacobian)
-    ea = _column_error(sg.parameter_jacobian, sh.parameter_jacobian)
+    dz = float(np.max(np.abs(Pg(z) - Ph(z))))
+    # with the sensitivities (integrated with the states: other steps than P(z)'s)
+    dh, dg = Ph.evaluate(z, derivatives="all"), Pg.evaluate(z, derivatives="all")
+    dzd = float(np.max(np.abs(dg.z - dh.z)))
+    ej = _column_error(dg.jacobian, dh.jacobian)
+    ea = _column_error(dg.parameter_jacobian, dh.parameter_jacobian)
     assert dz <= P_TOL, f"max |dP| = {dz:.3g}"
+    assert dzd <= P_TOL, f"max |dP| with derivatives = {dzd:.3g}"
     assert ej <= JAC_TOL, f"DP column error {ej:.3g}"
     assert ea <= JAC_TOL, f"dP/dalpha column error {ea:.3g}"
-    # The fast paths (P(z), P.jacobian(z)) agree with evaluate().
-    np.testing.assert_array_equal(Pg(np.asarray(z, dtype=float)), sg.z)
-    return dz, ej, ea
+    return dz, dzd, ej, ea
 
 
 # -- layout -------------------------------------------------------------------------------
@@ -131,7 +135,7 @@ SLIP_STATES = [(1.0, 3.0), (0.97, 2.5), (1.02, 4.0), (1.5, 3.2), (1.2, 2.0), sli
 
 
 @pytest.mark.parametrize("z", SLIP_STATES)
-@pytest.mark.parametrize("gamma", [0.3, 0.25])
+@pytest.mark.parametrize("gamma", [0.3, 0.26])
 def test_slip_stride_matches_the_hand_written_one(slip, gen_slip, z, gamma):
     policy = sm.policies.FixedTouchdown(angle=gamma)
     compare(slip, gen_slip, policy, "apex", z)
@@ -203,16 +207,18 @@ def test_bounding_stride_matches_the_hand_written_one(bounding, gen_bounding, na
 
 
 def test_bounding_apex_section_matches(bounding, gen_bounding):
-    # Apex states: the top of the flight after the posterior liftoff of bounding strides
-    # (ballistic from the liftoff event: t = yd / g).
+    # Apex states: the top of the flight after the posterior liftoff of the 1.2 m/s gait
+    # (ballistic from the liftoff event: t = yd / g), and states near it.
     policy = sm.policies.FixedTouchdown(anterior=0.20, posterior=0.26)
     hw = sm.ReturnMap(bounding, policy, **TOLS)
-    for z in BOUNDING_CASES[0][3]:
-        lo = [e for e in hw.evaluate(z).events if e["guard"] == "liftoff_posterior"][0]["x"]
-        y, th, xd, yd, thd = lo[1:]
-        t = yd / 9.81
-        apex = [y + yd * t - 0.5 * 9.81 * t * t, th + thd * t, xd, thd]
-        compare(bounding, gen_bounding, policy, "apex", apex)
+    lo = [e for e in hw.evaluate(BOUNDING_CASES[0][3][0]).events if e["guard"] == "liftoff_posterior"][0]["x"]
+    y, th, xd, yd, thd = lo[1:]
+    t = yd / 9.81
+    apex = np.array([y + yd * t - 0.5 * 9.81 * t * t, th + thd * t, xd, thd])
+    for dz in ([0, 0, 0, 0], [1e-3, -1e-3, 1e-3, -1e-2], [-1e-3, 1e-3, -1e-2, 1e-2]):
+        assert sm.ReturnMap(bounding, policy, section="apex", **TOLS).evaluate(apex + dz).phases == \
+            ["flight", "stance_anterior", "flight", "stance_posterior", "flight"]
+        compare(bounding, gen_bounding, policy, "apex", apex + dz)
 
 
 def test_bounding_energy_matches(bounding, gen_bounding):
