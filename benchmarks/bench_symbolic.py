@@ -80,7 +80,7 @@ def build_in_child(module, cache_dir, no_compile):
     env = dict(os.environ, STRIDEMAP_CACHE_DIR=str(cache_dir))
     if no_compile:
         env["STRIDEMAP_SYMBOLIC_NO_COMPILE"] = "1"
-    paths = [str(ROOT / "python"), str(ROOT)]
+    paths = [str(Path(sm.__file__).resolve().parents[1]), str(ROOT)]  # the stridemap this process uses
     out = subprocess.run([sys.executable, "-c", CHILD.format(paths=paths, module=module)], env=env,
                          capture_output=True, text=True, timeout=600)
     if out.returncode != 0:
