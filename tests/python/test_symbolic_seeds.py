@@ -238,6 +238,31 @@ def test_bounding_lift_refuses_what_the_hand_written_one_refuses(bounding, gen_b
             sm.ReturnMap(model, policy)(np.array(z))
 
 
+# -- the gait workflow ---------------------------------------------------------------------
+@pytest.mark.parametrize("which, speed, touchdown", [("slip", 2.9, 0.3), ("slip", 3.2, 0.3),
+                                                     ("bounding", 1.2, (0.20, 0.26))])
+def test_find_gait_on_the_generated_model_is_the_hand_written_gait(slip, bounding, gen_slip, gen_bounding, which,
+                                                                   speed, touchdown):
+    # The generated model in the gait workflow (its traits were declared with it). The
+    # gait it finds is a fixed point of the hand-written map to find_gait's own residual
+    # tolerance (1e-8; the maps agree to 1e-11), of the same phases, and its eigenvalues
+    # are those of the hand-written DP at that point: DP agrees to 1e-9 column-wise, which
+    # moves these simple, well-separated eigenvalues by less than 1e-7.
+    hw, gen = (slip, gen_slip) if which == "slip" else (bounding, gen_bounding)
+    gait = sm.find_gait(gen, forward_speed=speed, touchdown=touchdown)
+    ref = sm.find_gait(hw, forward_speed=speed, touchdown=touchdown) if which == "slip" else None
+    policy = gait.return_map.policy
+    Ph = sm.ReturnMap(hw, policy, section=gait.return_map.section_name, **TOLS)
+    assert np.max(np.abs(Ph(gait.z) - gait.z)) <= 1e-8
+    assert gait.forward_speed == pytest.approx(speed, abs=1e-12)
+    assert gait.phases == Ph.evaluate(gait.z).phases
+    _, J = Ph.jacobian(gait.z)
+    np.testing.assert_allclose(np.sort_complex(gait.eigenvalues), np.sort_complex(np.linalg.eigvals(J)),
+                               rtol=0, atol=1e-7)
+    if ref is not None:  # the SLIP's gait is unique at (speed, touchdown): the same point
+        np.testing.assert_allclose(gait.z, ref.z, rtol=0, atol=1e-8)
+
+
 # -- derivatives --------------------------------------------------------------------------
 def test_check_derivatives_passes_on_the_generated_slip(gen_slip):
     sy.check_derivatives(gen_slip)
