@@ -206,15 +206,20 @@ def test_bounding_stride_matches_the_hand_written_one(bounding, gen_bounding, na
         compare(bounding, gen_bounding, policy, "anterior_touchdown", z)
 
 
-def test_bounding_apex_section_matches(bounding, gen_bounding):
-    # Apex states: the top of the flight after the posterior liftoff of the 1.2 m/s gait
-    # (ballistic from the liftoff event: t = yd / g), and states near it.
+def _bounding_apex(bounding):
+    """The apex after the posterior stance of the 1.2 m/s gait (BOUNDING_CASES[0]), from its
+    posterior liftoff by the ballistic flight (t = yd / g): z = (y, theta, xd, thetad)."""
     policy = sm.policies.FixedTouchdown(anterior=0.20, posterior=0.26)
-    hw = sm.ReturnMap(bounding, policy, **TOLS)
-    lo = [e for e in hw.evaluate(BOUNDING_CASES[0][3][0]).events if e["guard"] == "liftoff_posterior"][0]["x"]
-    y, th, xd, yd, thd = lo[1:]
+    stride = sm.ReturnMap(bounding, policy, **TOLS).evaluate(BOUNDING_CASES[0][3][0])
+    y, th, xd, yd, thd = [e for e in stride.events if e["guard"] == "liftoff_posterior"][0]["x"][1:]
     t = yd / 9.81
-    apex = np.array([y + yd * t - 0.5 * 9.81 * t * t, th + thd * t, xd, thd])
+    return np.array([y + yd * t - 0.5 * 9.81 * t * t, th + thd * t, xd, thd])
+
+
+def test_bounding_apex_section_matches(bounding, gen_bounding):
+    # The apex of the 1.2 m/s gait and states near it.
+    policy = sm.policies.FixedTouchdown(anterior=0.20, posterior=0.26)
+    apex = _bounding_apex(bounding)
     for dz in ([0, 0, 0, 0], [1e-3, -1e-3, 1e-3, -1e-2], [-1e-3, 1e-3, -1e-2, 1e-2]):
         assert sm.ReturnMap(bounding, policy, section="apex", **TOLS).evaluate(apex + dz).phases == \
             ["flight", "stance_anterior", "flight", "stance_posterior", "flight"]
@@ -264,9 +269,46 @@ def test_find_gait_on_the_generated_model_is_the_hand_written_gait(slip, boundin
 
 
 # -- derivatives --------------------------------------------------------------------------
+def _p(model, **slots):
+    """The model's full parameter vector with internal slots set by name."""
+    p = np.array(model.initial_p(), dtype=float)
+    for k, v in slots.items():
+        p[model.internal_index(k)] = v
+    return p
+
+
 def test_check_derivatives_passes_on_the_generated_slip(gen_slip):
-    sy.check_derivatives(gen_slip)
+    # Every generated Jacobian (fields, guards, rates, resets, energy, lift, projection,
+    # DP and dP/dalpha) against central differences, at the bounds of check_derivatives
+    # (its defaults: the differences' truncation and rounding floors).
+    p = _p(gen_slip, touchdown_angle=0.3, toe_x=0.25, had_stance=1.0)
+    states = {"flight": [(np.array([0.0, 1.2, 3.0, 0.5]), p), (np.array([0.1, 0.96, 3.1, -1.2]), p)],
+              # leg compressed (l < l0) on both sides of the toe
+              "stance": [(np.array([0.05, 0.95, 3.0, -0.5]), p), (np.array([0.45, 0.9, 2.8, 0.4]), p)]}
+    report = sy.check_derivatives(gen_slip, states, sections={"apex": SLIP_STATES[:3]},
+                                  policy=sm.policies.FixedTouchdown(angle=0.3))
+    pieces = set(report)
+    for expected in ("phase 'stance': df/dx", "phase 'stance': df/dp", "guard 'touchdown': reset Jacobian",
+                     "guard 'liftoff': dh/dx", "section 'apex': DP", "section 'apex': dP/dalpha"):
+        assert expected in pieces, f"{expected!r} not checked (checked: {sorted(pieces)})"
 
 
-def test_check_derivatives_passes_on_the_generated_bounding(gen_bounding):
-    sy.check_derivatives(gen_bounding)
+def test_check_derivatives_passes_on_the_generated_bounding(bounding, gen_bounding):
+    # Stance legs compressed (l < l0 = 0.323 m) with hip torques, so that every term of
+    # the stance fields is non-zero; the map under a policy with torques (dP/dtau too).
+    x = np.array([0.0, 0.30, -0.02, 1.2, -0.1, -4.0])
+    p = _p(gen_bounding, touchdown_anterior=0.2, touchdown_posterior=0.26, torque_anterior=0.5,
+           torque_posterior=-0.4, toe_anterior=0.179, toe_posterior=-0.2233, had_anterior=1.0, had_posterior=1.0)
+    x_air = np.array([0.0, 0.36, 0.03, 1.2, 0.2, -3.0])
+    states = {"flight": [(x_air, p)], "stance_anterior": [(x, p)], "stance_posterior": [(x, p)],
+              "double_stance": [(x, p), (x + np.array([0.01, -0.005, 0.01, 0.0, 0.0, 0.0]), p)]}
+    policy = _bounding_policy((0.20, 0.26), (0.5, -0.4))
+    sections = {"anterior_touchdown": [BOUNDING_CASES[0][3][0], BOUNDING_CASES[3][3][0], BOUNDING_CASES[5][3][0]],
+                "apex": [_bounding_apex(bounding)]}
+    report = sy.check_derivatives(gen_bounding, states, sections=sections, policy=policy)
+    pieces = set(report)
+    for expected in ("phase 'double_stance': df/dp", "guard 'touchdown_posterior': reset Jacobian",
+                     "guard 'liftoff_anterior': dh/dx", "section 'anterior_touchdown': lift Jacobian in z",
+                     "section 'anterior_touchdown': DP", "section 'anterior_touchdown': dP/dalpha",
+                     "section 'apex': DP"):
+        assert expected in pieces, f"{expected!r} not checked (checked: {sorted(pieces)})"
