@@ -10,7 +10,9 @@ at the default settings of ``sm.ReturnMap`` (dop853, rtol = atol = 1e-10); the S
 * one stride P(z)                     ``P(z)``
 * one stride with the Jacobian         ``P.jacobian(z)`` (P + DP)
 * the generated model's first build   ``build()`` in a fresh process with an empty cache
-                                       (generate, compile, load)
+                                       (generate, compile, load; the toolchain's pybind11
+                                       host module included), and a second model's build
+                                       in a cache that has the host module
 * its cached load                     ``build()`` in a second process on that cache, with
                                        ``STRIDEMAP_SYMBOLIC_NO_COMPILE=1`` (a compile would fail)
 
@@ -155,8 +157,11 @@ def main(argv=None):
     start = require_idle(args.allow_load, "bench_symbolic.py")
     start.update(cpu=cpu_model(), cores=os.cpu_count())
     results = dict(machine=start, strides=[], builds=[])
-    with tempfile.TemporaryDirectory(prefix="stridemap-bench-symbolic-") as cache:
+    with tempfile.TemporaryDirectory(prefix="stridemap-bench-symbolic-") as tmp:
         for module in ("bounding", "slip"):
+            # each from an empty cache of its own: the first build also compiles the
+            # toolchain's pybind11 host module (once per cache; a second model reuses it)
+            cache = Path(tmp) / module
             log(f"first build of the symbolic {module} (empty cache) ...")
             first = build_in_child(module, cache, no_compile=False)
             log(f"cached load of the symbolic {module} (second process) ...")
@@ -164,6 +169,12 @@ def main(argv=None):
             results["builds"].append(dict(model=module, declare_s=first["declare"], first_build_s=first["build"],
                                           cached_load_s=statistics.median(t["build"] for t in loads),
                                           cached_load_samples=[t["build"] for t in loads]))
+        log("a second model's build (the host module cached) ...")
+        second = build_in_child("slip", Path(tmp) / "bounding", no_compile=False)
+        results["builds"].append(dict(model="slip, after bounding", declare_s=second["declare"],
+                                      first_build_s=second["build"], cached_load_s=float("nan"),
+                                      cached_load_samples=[]))
+        cache = Path(tmp) / "bounding"
 
         os.environ["STRIDEMAP_CACHE_DIR"] = cache
         from tests.models.symbolic import bounding as bounding_decl
@@ -191,12 +202,15 @@ def main(argv=None):
     for r in results["strides"]:
         print(f"| {r['model']} | {r['quantity']} | {r['hand_written_s'] * 1e6:.2f} us | {r['generated_s'] * 1e6:.2f} us "
               f"| {r['ratio']:.3f} | {r['paired_ratio']:.3f} | <= {TARGET_RATIO} | {r['max_abs_dP']:.1e} |")
-    print("\nbuild(): wall-clock seconds in a new process; the declaration itself (sympy) apart.\n")
+    print("\nbuild(): wall-clock seconds in a new process; the declaration itself (sympy) apart. First build: from "
+          "an empty cache (generate, compile the model and the toolchain's pybind11 host module, load); 'slip, after "
+          "bounding': a second model in a cache that has the host module.\n")
     print("| model | declare | first build | target | cached load (median of 3) | target |")
     print("|:---|---:|---:|---:|---:|---:|")
     for b in results["builds"]:
+        load = f"{b['cached_load_s']:.3f} s" if b["cached_load_samples"] else "-"
         print(f"| {b['model']} | {b['declare_s']:.2f} s | {b['first_build_s']:.2f} s | <= {TARGET_BUILD_S:g} s "
-              f"| {b['cached_load_s']:.3f} s | <= {TARGET_LOAD_S:g} s |")
+              f"| {load} | <= {TARGET_LOAD_S:g} s |")
     print("\n" + banner)
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=2))
