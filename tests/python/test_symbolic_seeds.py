@@ -143,6 +143,22 @@ def test_slip_stride_matches_the_hand_written_one(slip, gen_slip, z, gamma):
     assert stride.phases == ["flight", "stance", "flight"]
 
 
+@pytest.mark.parametrize("tol", [1e-6, 1e-12])
+def test_generated_flight_is_ballistic_to_rounding(gen_slip, tol):
+    # The premise of the comparisons: the generated flight, integrated numerically, is
+    # the closed form of the hand-written one whatever the tolerance (an order-8 method
+    # and its dense output are exact for motion quadratic in time). From the apex (y, xd)
+    # the toe reaches the ground after t = sqrt(2 (y - l0 cos gamma) / g) at x = xd t,
+    # yd = -g t; only root-finding rounding remains (1e-12, as for the hand-written
+    # model in test_slip.py), not the integration error (~tol = 1e-6).
+    P = sm.ReturnMap(gen_slip, sm.policies.FixedTouchdown(angle=0.3), rtol=tol, atol=tol)
+    for y, xd in ((1.0, 3.0), (1.5, 2.0)):
+        td = [e for e in P.evaluate([y, xd]).events if e["guard"] == "touchdown"][0]
+        t = np.sqrt(2.0 * (y - np.cos(0.3)) / 9.81)
+        assert td["time"] == pytest.approx(t, rel=1e-12)
+        np.testing.assert_allclose(td["x"], [xd * t, np.cos(0.3), xd, -9.81 * t], rtol=1e-12, atol=1e-12)
+
+
 def test_slip_energy_matches(slip, gen_slip):
     # The declared energies equal the hand-written ones (the same closed form; rounding).
     Ph = sm.ReturnMap(slip, sm.policies.FixedTouchdown(angle=0.3))
