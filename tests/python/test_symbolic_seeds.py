@@ -222,6 +222,24 @@ def test_bounding_stride_matches_the_hand_written_one(bounding, gen_bounding, na
         compare(bounding, gen_bounding, policy, "anterior_touchdown", z)
 
 
+def test_generated_touchdown_section_ends_at_the_first_anterior_touchdown(bounding, gen_bounding):
+    # The one difference of the declaration (tests/models/symbolic/bounding.py): the
+    # hand-written anterior_touchdown section ends only at an anterior touchdown from
+    # flight, the generated one at the first anterior touchdown, here during the
+    # posterior stance. Up to that event the strides are the same: the generated P(z) is
+    # the hand-written stride's state at it, to P_TOL.
+    policy = sm.policies.FixedTouchdown(anterior=0.20, posterior=0.26)
+    z = _on_touchdown_level_set(0.20, [0, -0.15, 1.2, 0.0, -4.0])
+    sh = sm.ReturnMap(bounding, policy, **TOLS).evaluate(z)
+    sg = sm.ReturnMap(gen_bounding, policy, **TOLS).evaluate(z)
+    first = [i for i, e in enumerate(sh.events) if e["guard"] == "touchdown_anterior"][0]
+    assert sh.events[first]["from"] == "stance_posterior"
+    assert sh.phases == ["stance_anterior", "flight", "stance_posterior", "double_stance", "stance_anterior", "flight"]
+    assert sg.phases == sh.phases[:first + 1]
+    assert [e["guard"] for e in sg.events] == [e["guard"] for e in sh.events[:first + 1]]
+    assert np.max(np.abs(sg.z - sh.events[first]["x"][1:])) <= P_TOL
+
+
 def _bounding_apex(bounding):
     """The apex after the posterior stance of the 1.2 m/s gait (BOUNDING_CASES[0]), from its
     posterior liftoff by the ballistic flight (t = yd / g): z = (y, theta, xd, thetad)."""
