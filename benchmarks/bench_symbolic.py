@@ -200,8 +200,8 @@ def main(argv=None):
     print("| model | quantity | hand-written | generated | ratio | paired | target | max abs dP |")
     print("|:---|:---|---:|---:|---:|---:|---:|---:|")
     for r in results["strides"]:
-        print(f"| {r['model']} | {r['quantity']} | {r['hand_written_s'] * 1e6:.2f} us | {r['generated_s'] * 1e6:.2f} us "
-              f"| {r['ratio']:.3f} | {r['paired_ratio']:.3f} | <= {TARGET_RATIO} | {r['max_abs_dP']:.1e} |")
+        print(f"| {r['model']} | {r['quantity']} | {r['hand_written_s'] * 1e6:.2f} us "
+              f"| {r['generated_s'] * 1e6:.2f} us | {r['ratio']:.3f} | {r['paired_ratio']:.3f} | <= {TARGET_RATIO} | {r['max_abs_dP']:.1e} |")
     print("\nbuild(): wall-clock seconds in a new process; the declaration itself (sympy) apart. First build: from "
           "an empty cache (generate, compile the model and the toolchain's pybind11 host module, load); 'slip, after "
           "bounding': a second model in a cache that has the host module.\n")
