@@ -176,7 +176,7 @@ def main(argv=None):
                                       cached_load_samples=[]))
         cache = Path(tmp) / "bounding"
 
-        os.environ["STRIDEMAP_CACHE_DIR"] = cache
+        os.environ["STRIDEMAP_CACHE_DIR"] = str(cache)
         from tests.models.symbolic import bounding as bounding_decl
         from tests.models.symbolic import slip as slip_decl
 
