@@ -13,6 +13,7 @@ cos(2 alpha) omega* / sqrt(omega*^2 + c) = cos^2(2 alpha).
 One cache directory per test session (a temporary one); the first build compiles the
 package's pybind11 module and the wheel, each later model its own code only.
 """
+import functools
 import json
 import os
 import pickle
@@ -118,6 +119,26 @@ def test_the_generic_workflows_run_it_unchanged(Wheel):
     assert abs(Z1[0, 0] - np.cos(np.pi / 4) * np.sqrt(1.5 ** 2 + closed_form(**PARAMETERS[0])[1])) <= 1e-11
 
 
+def _speed_error(P, x):
+    a = P.alpha.copy()
+    a[P.alpha_names.index("gamma")] = x[0]
+    return (sm.fixed_point(P, [1.2], alpha=a, tol=1e-12).z[0] - 1.2) ** 2
+
+
+def test_control_tuning_and_basins_run_it_unchanged(Wheel):
+    P = sm.ReturnMap(Wheel(), **ACCURATE)
+    w0, _ = closed_form(**PARAMETERS[0])
+    # stride-to-stride control of the slope: the LQR gain of the 1-D map, its closed loop
+    # iterated from a few speeds back to the gait
+    lqr = sm.StrideLqr(P, [w0], inputs=["gamma"])
+    conv, status, strides, Z = sm.basin.sampling.iterate(sm.maps.ClosedLoop(lqr), np.array([[1.2], [1.5], [1.0]]))
+    assert conv.all() and (status == 0).all()
+    # the slope whose rolling speed is 1.2 rad/s: sin(gamma) = 1.2^2 / (4 g sin(alpha)) (cot(pi/4) = 1)
+    r = sm.tune(functools.partial(_speed_error, P), [0.08], [(0.05, 0.2)])
+    # BOBYQA stops at xtol = 1e-8 (relative) on a quadratic objective: 1e-6 is a wide margin
+    assert abs(r.x[0] - np.arcsin(1.2 ** 2 / (4 * 9.81 * np.sin(np.pi / 8)))) <= 1e-6
+
+
 def test_check_derivatives_passes_and_finds_a_wrong_jacobian(Wheel, monkeypatch):
     model = Wheel(l=0.9, gamma=0.1)
     rep = sy.check_derivatives(model, {"roll": [(0.1, 1.0), (-0.2, 0.5)]}, sections={"collision": [[1.0], [1.3]]})
@@ -219,6 +240,8 @@ def test_pickling_rebuilds_the_model_from_its_definition(Wheel):
     P, P2 = sm.ReturnMap(model, **ACCURATE), sm.ReturnMap(m2, **ACCURATE)
     assert P(z).tobytes() == P2(z).tobytes()
     assert pickle.loads(pickle.dumps(P))(z).tobytes() == P(z).tobytes()
+    d = Wheel.definition["model"]
+    assert sy.ModelBuilder.from_definition(d).definition() == d
 
 
 def test_parameters_are_checked(Wheel):
@@ -243,6 +266,8 @@ def _base():
 
 
 def test_an_unknown_symbol_is_named():
+    with pytest.raises(sy.ModelError, match=r"^name: expected a C\+\+ identifier .* got 'class'"):
+        sy.ModelBuilder("class")
     m, th, w, g = _base()
     with pytest.raises(sy.ModelError, match=r"^phase 'roll', domega/dt: unknown symbol k in"):
         m.phase("roll", {th: w, w: -sp.Symbol("k") * th})
@@ -285,6 +310,17 @@ def test_a_section_that_cannot_be_lifted():
         m.section("after_hit", after="hit", coordinates=[w], lift={w: w})
     with pytest.raises(sy.ModelError, match=r"^section 'after_hit': the lift of theta uses the state omega"):
         m.section("after_hit", after="hit", coordinates=[("speed", w ** 2)], lift={th: w, w: sp.Symbol("speed")})
+
+
+def test_a_lift_whose_state_is_not_on_its_coordinates():
+    m, th, w, g = _base()
+    m.phase("roll", {th: w, w: -g * sp.sin(th)})
+    m.guard("hit", phase="roll", expr=th, reset={th: -th})
+    m.section("after_hit", after="hit", coordinates=[("energy", w ** 2 / 2 - g * sp.cos(th))],
+              lift={th: 0, w: sp.sqrt(sp.Symbol("energy") + g)})       # should be sqrt(2 (energy + g))
+    with pytest.raises(sy.ModelError, match=r"^section 'after_hit': the coordinates of the lifted state are not z: "
+                                            r"coordinate energy"):
+        m.check()
 
 
 def test_a_missing_compiler_says_what_to_install(cache, monkeypatch):
@@ -348,3 +384,60 @@ def test_a_mechanical_phase_solves_its_mass_matrix(cache):
                                                                           np.r_[model.parameter_values, 1.0])]},
                                sections={"bottom": [[0.3, -2.0]]})
     assert "phase 'swing': df/dp" in rep and "guard 'up': reset Jacobian" in rep
+    # what an instance pickles reads back as the same definition (a worker's rebuild)
+    d = Cart.definition["model"]
+    assert sy.ModelBuilder.from_definition(d).definition() == d
+
+
+def _fixed_speed(P, gamma):
+    a = P.alpha.copy()
+    a[P.alpha_names.index("gamma")] = gamma
+    return dict(omega=sm.fixed_point(P, [1.2], alpha=a, tol=1e-12).z[0])
+
+
+def test_a_sweep_on_dask_workers_rebuilds_the_model_from_its_pickle(Wheel, cache):
+    distributed = pytest.importorskip("distributed")
+    P = sm.ReturnMap(Wheel(), **ACCURATE)
+    gammas = np.array([0.08, 0.1])
+    with distributed.Client(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as client:
+        ds = sm.sweep.run(functools.partial(_fixed_speed, P), dict(gamma=gammas), client=client, progress=False)
+    assert list(ds["status"].values) == [0, 0]
+    for w, gm in zip(ds["omega"].values, gammas):
+        assert abs(w - closed_form(1.0, np.pi / 8, gm, 9.81)[0]) <= 1e-10
+
+
+def test_a_multi_phase_model_matches_the_hand_written_slip(cache):
+    """Two phases, a touchdown reset writing internal slots, a marker (apex) ending the
+    section when a slot says a stance happened, a failure watched in both phases and a
+    lift domain: the SLIP as a user declares it, against the built-in C++ SLIP."""
+    b = sy.ModelBuilder("SymbolicSLIP")
+    x, y, xd, yd = b.states(("x", "m"), ("y", "m"), ("xd", "m/s"), ("yd", "m/s"))
+    m, k, l0, g = b.parameters(("mass", 80.0, "kg", "positive"), ("stiffness", 2e4, "N/m", "positive"),
+                               ("leg_length", 1.0, "m", "positive"), ("gravity", 9.81, "m/s^2", "positive"))
+    td, toe, had = b.internal(("touchdown_angle", 0.0), ("toe_x", 0.0), ("had_stance", 0.0))
+    b.phase("flight", {x: xd, y: yd, xd: 0, yd: -g}, timeout="no_touchdown")
+    leg = sp.sqrt((x - toe) ** 2 + y ** 2)
+    F = k * (l0 - leg)
+    b.phase("stance", {x: xd, y: yd, xd: F * (x - toe) / (m * leg), yd: F * y / (m * leg) - g}, timeout="no_liftoff")
+    b.guard("touchdown", phase="flight", to="stance", expr=y - l0 * sp.cos(td), reset={toe: x + l0 * sp.sin(td), had: 1})
+    b.guard("liftoff", phase="stance", to="flight", expr=l0 - leg)
+    b.guard("apex", phase="flight", expr=yd)
+    b.failure("fall", phase=["flight", "stance"], expr=y, status="fell")
+    b.section("apex", after="apex", coordinates=[y, xd], lift={x: 0, y: y, xd: xd, yd: 0, toe: 0, had: 0},
+              when=had - sp.Rational(1, 2), domain=[y])
+    b.traits(forward_speed="xd", gait_parameters=("touchdown_angle",), nominal_phases=[("flight", "stance")])
+    model = b.build()()
+    policy = sm.policies.FixedTouchdown(angle=0.3)       # the default policy of touchdown_* slots, too
+    assert model.traits.policy((0.3,)).build is not None
+    P = sm.ReturnMap(model, policy, **ACCURATE)
+    P0 = sm.ReturnMap(sm.models.SLIP(), policy, **ACCURATE)
+    for z in ([1.0, 3.0], [1.1, 2.5]):
+        z1, J, Ja = P.parameter_jacobian(z)
+        r1, RJ, RJa = P0.parameter_jacobian(z)
+        # the same equations integrated by the same method at 1e-12: they agree to rounding
+        assert np.max(np.abs(z1 - r1)) <= 1e-12
+        assert np.max(np.abs(J - RJ)) <= 1e-10 and np.max(np.abs(Ja - RJa)) <= 1e-10
+        events = [e["guard"] for e in P.evaluate(z).events]
+        assert events == [e["guard"] for e in P0.evaluate(z).events] and events[-3:] == ["touchdown", "liftoff", "apex"]
+    with pytest.raises(sm.InvalidStateError, match=r"section 'apex': z is outside the domain \(y > 0\)"):
+        P([-0.1, 3.0])

@@ -15,7 +15,7 @@ from sympy.core.function import AppliedUndef
 
 from . import build as _build
 from . import codegen
-from ._cxx import STATUSES, printable
+from ._cxx import RESERVED, STATUSES, printable
 from .errors import ModelError
 from ..maps.traits import register
 from .model import model_class, model_traits
@@ -24,8 +24,8 @@ __all__ = ["ModelBuilder", "STATUSES"]
 
 _HERE = Path(__file__).resolve().parent
 #: The generator's own source: a change of the generator is a new cache key.
-_GENERATOR = "\n".join((_HERE / f).read_text() for f in ("builder.py", "codegen.py", "_cxx.py", "model.py",
-                                                         "generated_model.hpp", "host.cpp", "probe.hpp"))
+_GENERATOR = "\n".join((_HERE / f).read_text() for f in (
+    "builder.py", "codegen.py", "_cxx.py", "_sections.py", "model.py", "generated_model.hpp", "host.cpp", "probe.hpp"))
 #: The classes built in this process, by definition key.
 _CLASSES = {}
 
@@ -48,14 +48,7 @@ def _class_of(definition, verbose=False):
 
 _ALIASES = {"fall": "fell"}
 _IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
-#: C++ keywords and names of the generated code, which a model's class name must not be.
-_RESERVED = set("""alignas alignof and and_eq asm auto bitand bitor bool break case catch char char16_t char32_t
-class compl const constexpr const_cast continue decltype default delete do double dynamic_cast else enum explicit
-export extern false float for friend goto if inline int long mutable namespace new noexcept not not_eq nullptr
-operator or or_eq private protected public register reinterpret_cast return short signed sizeof static
-static_assert static_cast struct switch template this thread_local throw true try typedef typeid typename union
-unsigned using virtual void volatile wchar_t while xor xor_eq HybridSystem Phase Guard Section Vec Mat CRef VRef
-MRef GeneratedModel""".split())
+
 
 
 def _status(piece, status):
@@ -98,7 +91,7 @@ class ModelBuilder:
     """A symbolic hybrid model, declared piece by piece (see :mod:`stridemap.symbolic`)."""
 
     def __init__(self, name, doc=""):
-        if not isinstance(name, str) or not _IDENT.match(name) or name in _RESERVED or name.startswith("Phase") \
+        if not isinstance(name, str) or not _IDENT.match(name) or name in RESERVED or name.startswith("Phase") \
                 or name.startswith("Guard") or name.startswith("Section"):
             raise ModelError(f"name: expected a C++ identifier for the class name (not a keyword, nor Phase*, "
                              f"Guard*, Section*), got {name!r}")
@@ -375,6 +368,8 @@ class ModelBuilder:
             if g is None or g["status"]:
                 raise ModelError(f"{piece}: 'after' must name a transition guard, got {s['after']!r} "
                                  f"(guards: {', '.join(n for n, x in guards.items() if not x['status'])})")
+        for s in self._sections:
+            self._check_lift(s)
         if isinstance(self._energy, dict):
             for ph in self._energy:
                 if ph not in phases:
@@ -412,6 +407,20 @@ class ModelBuilder:
         cls = model_class(self, host, lib, factory, definition, _rebuild)
         _CLASSES[key] = cls
         return cls
+
+    def _check_lift(self, s):
+        """The coordinates of the lifted state are z (at a sample z and the defaults)."""
+        vals = {q: sp.Float(v) for q, v, *_ in self._params} | {q: sp.Float(v) for q, v in self._internal}
+        zs = {sp.Symbol(cn, real=True): sp.Float(0.7 + 0.1 * k) for k, (cn, _) in enumerate(s["coordinates"])}
+        sym = self._symbols()
+        lifted = {sym[k]: e.xreplace(zs).xreplace(vals) for k, e in s["lift"].items()}
+        at = {**vals, **lifted}
+        for (cn, e), zk in zip(s["coordinates"], zs.values()):
+            v = sp.N(e.xreplace(at))
+            if v.is_real and v.is_finite and abs(float(v) - float(zk)) > 1e-9 * (1 + abs(float(zk))):
+                raise ModelError(f"section '{s['name']}': the coordinates of the lifted state are not z: coordinate "
+                                 f"{cn} = {e} is {float(v):.6g} at the lift of z = "
+                                 f"{[float(x) for x in zs.values()]} (default parameters)")
 
     def target(self, guard, phase):
         """The phase a guard enters when it fires from ``phase``."""
