@@ -172,7 +172,7 @@ def tune_call(draw):
         "stopval": st.sampled_from([NAN, "a", INF, 1j]),
         "initial_step": st.sampled_from([[0.1] * (n + 1), [-0.1] * n, [NAN] * n, "a", [0.0] * n]),
         "local_algorithm": st.sampled_from(["NOSUCH", 3, ""]),
-        "progress": st.sampled_from(["yes", 1, None]),
+        "progress": st.sampled_from(["yes", 1, 0.5]),   # None is the default (a bar in a terminal or a kernel)
         "constraint_tol": st.sampled_from([0.0, -1.0, NAN, "a"]),
         "penalty": st.sampled_from([NAN, INF, "a", -1e300, -1.0, 1j]),
     }

@@ -68,12 +68,58 @@ def _vec(prefix, n):
 
 
 def _block(assignments, indent="    "):
-    """C++ statements for ``[(lhs, expr), ...]`` with their common subexpressions first."""
+    """C++ statements for ``[(lhs, expr), ...]`` with their common subexpressions first.
+
+    The sine and cosine of one argument are computed together by the core's inline
+    ``stridemap::sincos`` (core/sincos.hpp, the hand-written models' own: at most 2 ulp),
+    once per argument: each ``sin(a)``/``cos(a)`` is a symbol set by one call, emitted
+    just before the first statement that reads it (after the temporaries its argument
+    reads)."""
     if not assignments:
         return ""
-    temps, reduced = sp.cse([e for _, e in assignments], symbols=sp.numbered_symbols("t"), optimizations="basic")
-    lines = [f"{indent}const double {t} = {_c(e)};" for t, e in temps]
-    lines += [f"{indent}{lhs} = {_c(e)};" for (lhs, _), e in zip(assignments, reduced)]
+    exprs = [sp.sympify(e) for _, e in assignments]
+    trig = set()
+    for e in exprs:
+        trig |= e.atoms(sp.sin, sp.cos)
+    # arguments without trigonometry of their own (a nested one stays a std:: call)
+    args = sorted({f.args[0] for f in trig if not f.args[0].has(sp.sin, sp.cos)}, key=sp.default_sort_key)
+    pairs = {a: (sp.Symbol(f"sn{k}"), sp.Symbol(f"cs{k}")) for k, a in enumerate(args)}
+    swap = {}
+    for a, (sn, cs) in pairs.items():
+        swap[sp.sin(a)], swap[sp.cos(a)] = sn, cs
+    exprs = [e.xreplace(swap) for e in exprs]
+    temps, reduced = sp.cse(list(args) + exprs, symbols=sp.numbered_symbols("t"), optimizations="basic")
+    red_args, reduced = reduced[:len(args)], reduced[len(args):]
+    which = {sym: k for k, a in enumerate(args) for sym in pairs[a]}
+    temp_of = dict(temps)
+    lines, done = [], set()
+
+    def need(e):
+        for sym in sorted(sp.sympify(e).free_symbols, key=sp.default_sort_key):
+            if sym in temp_of:
+                emit_temp(sym)
+            elif sym in which:
+                emit_pair(which[sym])
+
+    def emit_temp(t):
+        if t in done:
+            return
+        done.add(t)
+        need(temp_of[t])
+        lines.append(f"{indent}const double {t} = {_c(temp_of[t])};")
+
+    def emit_pair(k):
+        if ("pair", k) in done:
+            return
+        done.add(("pair", k))
+        need(red_args[k])
+        sn, cs = pairs[args[k]]
+        lines.append(f"{indent}double {sn}, {cs};")
+        lines.append(f"{indent}stridemap::sincos({_c(red_args[k])}, {sn}, {cs});")
+
+    for (lhs, _), e in zip(assignments, reduced):
+        need(e)
+        lines.append(f"{indent}{lhs} = {_c(e)};")
     return "\n".join(lines)
 
 

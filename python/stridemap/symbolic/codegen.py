@@ -307,6 +307,7 @@ class {name} final : public symbolic::GeneratedModel {{
 #include <Eigen/Cholesky>
 
 #include "stridemap/core/errors.hpp"
+#include "stridemap/core/sincos.hpp"
 
 namespace {namespace} {{
 
