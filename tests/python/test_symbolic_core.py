@@ -480,7 +480,7 @@ def test_a_stick_figure_in_expressions_is_drawn_and_pickles(Wheel, tmp_path):
     b = wheel()
     th, l, alpha = sp.symbols("theta l alpha")
     hub = (l * sp.sin(th), l * sp.cos(th))
-    b.traits(**b._traits, drawing=sy.StickFigure(
+    b.traits(**b._traits, drawing=sy.Drawing(
         points={"toe": (0, 0), "hub": hub,
                 "next_toe": (hub[0] - l * sp.sin(th - 2 * alpha), hub[1] - l * sp.cos(th - 2 * alpha))},
         segments=[("toe", "hub", "next_toe")], toes=("toe", "next_toe")))
@@ -510,5 +510,5 @@ def test_a_stick_figure_in_expressions_is_drawn_and_pickles(Wheel, tmp_path):
         np.testing.assert_array_equal(d.point(name, x, p, "roll"), d2.point(name, x, p, "roll"))
     with pytest.raises(sy.ModelError, match="drawing point 'bad'.*unknown symbol.*zeta"):
         b.traits(**{k: v for k, v in b._traits.items() if k != "drawing"},
-                 drawing=sy.StickFigure(points={"bad": (sp.Symbol("zeta"), 0)}))
+                 drawing=sy.Drawing(points={"bad": (sp.Symbol("zeta"), 0)}))
         b.build()

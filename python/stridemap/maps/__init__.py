@@ -2,7 +2,7 @@
 with exact Jacobians (:mod:`.return_map`); what the generic workflows know of each model
 (:mod:`.traits`); eigenvalues, the trivial ones removed, and discrete LQR
 (:mod:`.stability`); the closed loop of a linear stride law (:mod:`.closed_loop`); the
-models' stick figures (:mod:`.drawing`)."""
+models' stick figures (:mod:`stridemap.maps.drawing`)."""
 from . import drawing, traits
 from .drawing import Drawing, Ground
 from .traits import ModelTraits, Seed, drawing_of, has_traits, register, traits_of

@@ -90,7 +90,7 @@ def rectangle(centre, angle, half_length, half_width, prefix="body"):
     """The four corner points ``prefix_1`` ... ``prefix_4`` of a rectangle (a torso) of
     half-length ``half_length`` along the direction ``angle(x, p)`` (rad, counter-clockwise
     from +x) and half-width ``half_width`` (m) about ``centre(x, p)``, as point functions
-    for :attr:`Drawing.points`; their names in order are a :attr:`Drawing.body`."""
+    for ``Drawing.points``; their names in order are a ``Drawing.body``."""
     def corner(a, b):
         def f(x, p):
             th = angle(x, p)

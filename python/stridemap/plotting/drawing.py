@@ -77,7 +77,7 @@ def extent(drawing, pose_list, margin=0.1):
 class StickFigure:
     """The artists of one stick figure on ``ax``: a line per segment, a polygon for the
     body, a circle per mass, a marker per toe (a ``Line2D`` with ``gid = "toe:<point
-    name>"``, whose ``get_xydata()`` is the toe's position); :meth:`update` moves them to
+    name>"``, whose ``get_xydata()`` is the toe's position); ``update`` moves them to
     a pose."""
 
     def __init__(self, ax, drawing, alpha=1.0, zorder=2):

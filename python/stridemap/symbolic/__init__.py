@@ -122,7 +122,7 @@ from .errors import CompileError, CompilerNotFoundError, DerivativeError, ModelE
 from .build import cache_dir
 from .builder import STATUSES, ModelBuilder
 from .check import check_derivatives
-from .drawing import StickFigure
+from .drawing import Drawing
 
 __all__ = ["ModelBuilder", "ModelError", "CompileError", "CompilerNotFoundError", "DerivativeError",
-           "cache_dir", "check_derivatives", "STATUSES", "StickFigure"]
+           "cache_dir", "check_derivatives", "STATUSES", "Drawing"]

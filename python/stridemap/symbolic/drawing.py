@@ -1,7 +1,7 @@
 """A generated model's stick figure, given as expressions of its symbols.
 
-``ModelBuilder.traits(drawing=StickFigure(...))`` takes the points of the figure as SymPy
-expressions of the builder's states, parameters and internal slots (the same symbols as
+``ModelBuilder.traits(drawing=stridemap.symbolic.Drawing(...))`` takes the points of the
+figure as SymPy expressions of the builder's states, parameters and internal slots (the same symbols as
 its phases); at ``build()`` each becomes a point function ``f(x, p) -> (x, y)`` of a
 :class:`stridemap.maps.drawing.Drawing` (``x`` the state, ``p`` the full parameter vector:
 the parameters, then the internal slots, in their order of declaration), so
@@ -13,14 +13,16 @@ traits pickle.
 import numpy as np
 import sympy as sp
 
-from ..maps.drawing import DEFAULT, Drawing, Ground
+from ..maps.drawing import DEFAULT, Ground
+from ..maps.drawing import Drawing as _Drawing
 from .errors import ModelError
 
-__all__ = ["StickFigure"]
+__all__ = ["Drawing"]
 
 
-class StickFigure:
-    """A stick figure in expressions (see the module docstring).
+class Drawing:
+    """A stick figure in expressions: :class:`stridemap.maps.drawing.Drawing` with SymPy
+    expressions of the model's symbols for its point functions (see the module docstring).
 
     Parameters
     ----------
@@ -75,10 +77,11 @@ def to_drawing(builder, figure):
     """The :class:`~stridemap.maps.drawing.Drawing` of ``figure`` for ``builder``'s
     symbols; :class:`~stridemap.symbolic.ModelError` naming a point with an unknown
     symbol or a malformed formula."""
-    if isinstance(figure, Drawing) or callable(figure) or figure is None:
+    if isinstance(figure, _Drawing) or callable(figure) or figure is None:
         return figure
-    if not isinstance(figure, StickFigure):
-        raise ModelError(f"traits: drawing must be a StickFigure, a stridemap.maps.drawing.Drawing or None, "
+    if not isinstance(figure, Drawing):
+        raise ModelError(f"traits: drawing must be a stridemap.symbolic.Drawing, a stridemap.maps.drawing.Drawing "
+                         f"or None, "
                          f"got {figure!r}")
     states = [s.name for s, _ in builder._states]
     params = [s.name for s, *_ in builder._params] + [s.name for s, _ in builder._internal]
@@ -99,5 +102,5 @@ def to_drawing(builder, figure):
             points[name] = {k: point(name, v) for k, v in f.items()}
         else:
             points[name] = point(name, f)
-    return Drawing(points=points, segments=figure.segments, body=figure.body, masses=figure.masses,
+    return _Drawing(points=points, segments=figure.segments, body=figure.body, masses=figure.masses,
                    toes=figure.toes, ground=figure.ground)
