@@ -2,10 +2,10 @@
 # Runs every test: the gtest suite through ctest (optimised, then again under
 # AddressSanitizer and UBSan), the Python tests (pytest, hypothesis), the independent
 # scipy reference and the examples, after the import-linter contracts of the Python
-# package's rooms (lint-imports); the documentation build (scripts/docs.sh), which
-# executes the notebooks in quick mode, and the tests of the built site (tests/docs);
-# then the binary wheel in a fresh venv. Expects scripts/setup.sh to have run (it builds
-# and installs the wheel that every Python test here runs against).
+# package's rooms (lint-imports); beside pytest, the documentation build (scripts/docs.sh),
+# which executes the notebooks in quick mode, with the tests of the built site (tests/docs),
+# and the binary wheel in a fresh venv. Expects scripts/setup.sh to have run (it builds and
+# installs the wheel that every Python test here runs against).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -37,20 +37,46 @@ stage "gtest under ASan + UBSan (build and run)"
 .venv/bin/lint-imports
 
 export STRIDEMAP_QUICK=1 MPLBACKEND=Agg
+# Three jobs side by side, each mostly one process on one core: the site (warnings as
+# errors; the notebooks run there, once, and a failing cell fails it) with the tests of the
+# built site; the wheel that scripts/setup.sh built and installed, in a fresh venv of its own
+# with the machine's SUNDIALS and NLopt hidden (tests/packaging/test_wheel.py; no second
+# compile); and pytest. Each background job's log is printed when it ends.
+mkdir -p build/logs
+(
+  start=$SECONDS
+  rc=0
+  bash scripts/docs.sh > build/logs/docs.log 2>&1 &&
+    .venv/bin/python -m pytest tests/docs -q -p no:cacheprovider >> build/logs/docs.log 2>&1 || rc=$?
+  echo "docs and site tests: $((SECONDS - start)) s, exit $rc" >> build/logs/docs.log
+  exit $rc
+) &
+docs_job=$!
+(
+  start=$SECONDS
+  rc=0
+  STRIDEMAP_WHEEL=$(ls dist/stridemap-*.whl) .venv/bin/python -m pytest tests/packaging -m wheel \
+    -q -p no:cacheprovider -rA > build/logs/wheel.log 2>&1 || rc=$?
+  echo "the wheel in a fresh venv: $((SECONDS - start)) s, exit $rc" >> build/logs/wheel.log
+  exit $rc
+) &
+wheel_job=$!
+pytest_rc=0
 .venv/bin/python -m pytest tests/python tests/reference tests/notebooks tests/stubs \
-  -q -p no:cacheprovider --durations=15
-stage "pytest"
-
-# The site, warnings as errors; the notebooks run here (once), a failing cell fails it.
-bash scripts/docs.sh
-stage "docs (with the notebooks)"
-.venv/bin/python -m pytest tests/docs -q -p no:cacheprovider
-stage "site tests"
-
-# The wheel that scripts/setup.sh built and installed, in a fresh venv of its own with the
-# machine's SUNDIALS and NLopt hidden (tests/packaging/test_wheel.py; no second compile).
-STRIDEMAP_WHEEL=$(ls dist/stridemap-*.whl) .venv/bin/python -m pytest tests/packaging -m wheel \
-  -q -p no:cacheprovider -rA
-stage "the wheel in a fresh venv"
+  -q -p no:cacheprovider --durations=15 || pytest_rc=$?
+stage "pytest (the site and the wheel beside it)"
+docs_rc=0
+wait $docs_job || docs_rc=$?
+echo "=== docs build and site tests (build/logs/docs.log)"
+grep -v "IPKernelApp.*running over TCP" build/logs/docs.log
+wheel_rc=0
+wait $wheel_job || wheel_rc=$?
+echo "=== the wheel in a fresh venv (build/logs/wheel.log)"
+cat build/logs/wheel.log
+stage "waiting for the site and the wheel"
+if [ "$pytest_rc" -ne 0 ] || [ "$docs_rc" -ne 0 ] || [ "$wheel_rc" -ne 0 ]; then
+  echo "failed: pytest exit $pytest_rc, docs and site tests exit $docs_rc, wheel exit $wheel_rc" >&2
+  exit 1
+fi
 trap - EXIT
 echo "stage times:${stages} total ${SECONDS} s"
