@@ -168,10 +168,11 @@ LATENCY = 1.0
 
 def _interrupted_after(call):
     """Runs call() in the main thread, SIGINT DELAY s after its start: (s from the signal
-    to the KeyboardInterrupt, CPU s the process spent from then until the sweep's threads
-    had ended). The second is CPU time (all threads, ``time.process_time``), not wall time:
-    threads that go on working spend it, threads that stopped do not, whatever the load of
-    the machine (on a 2-core machine at load 7 the wall time of ending is ~3x the CPU time)."""
+    to the KeyboardInterrupt, CPU s the sweep's threads spent from then until they had
+    ended). The second is the CPU time of the sweep's own threads (read from
+    /proc/self/task, 10 ms resolution), not wall time nor the process's CPU time: threads
+    that go on working spend it, threads that stopped do not, whatever the load of the
+    machine, and the BLAS threads' spinning does not count."""
     sent, armed = [], [True]
 
     def handler(signum, frame):
@@ -190,7 +191,8 @@ def _interrupted_after(call):
             call()
         except KeyboardInterrupt:
             caught = time.perf_counter()
-            cpu_caught = time.process_time()
+            workers = [t.native_id for t in threading.enumerate() if t.name.startswith("stridemap-sweep-")]
+            first = {tid: _task_cpu(tid) for tid in workers}
         else:
             caught = None
         finally:
@@ -200,17 +202,37 @@ def _interrupted_after(call):
         signal.signal(signal.SIGINT, previous)
     assert caught is not None, "the sweep returned without being interrupted"
     deadline = caught + 10.0
+    last = {tid: c for tid, c in first.items() if c is not None}
     while any(t.name.startswith("stridemap-sweep-") for t in threading.enumerate()):
         if time.perf_counter() > deadline:
             faulthandler.dump_traceback(all_threads=True)   # where they are, in the test's output
             raise AssertionError("the sweep's threads still run 10 s after the interrupt")
+        for tid in last:
+            c = _task_cpu(tid)
+            if c is not None:
+                last[tid] = c
         time.sleep(0.005)
-    return caught - sent[0], time.process_time() - cpu_caught
+    return caught - sent[0], sum(last[tid] - first[tid] for tid in last)
+
+
+def _task_cpu(tid):
+    """CPU seconds (user + system) of the thread with Linux id ``tid``, or None once it has
+    ended."""
+    try:
+        with open(f"/proc/self/task/{tid}/stat") as f:
+            fields = f.read().rsplit(")", 1)[1].split()
+    except OSError:
+        return None
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")   # utime, stime
 
 
 def test_ctrl_c_stops_a_gait_sweep_on_threads_at_once():
-    # 40 x 12 gaits (minutes of work) on 2 threads: the interrupt stops the running
-    # chunks inside the core, not after them
+    # 40 x 12 gaits (minutes of work) on 2 threads, a point per chunk. A worker thread
+    # stops at its next core call that polls the interrupter; the short strides of a gait
+    # solve do not reach a poll (the core asks at most once per 20 ms of one call), so each
+    # thread ends its current gait point: 0.45-0.6 CPU-s for the two threads after the
+    # interrupt, measured idle and with three busy processes beside (the sweep's threads'
+    # own CPU time, whatever the load), against the minutes the sweep's other points hold.
     grid = {"forward_speed": np.linspace(1.0, 1.4, 40), "touchdown_anterior": np.linspace(0.17, 0.23, 12),
             "touchdown_posterior": [0.26]}
     latency, ended = _interrupted_after(lambda: sm.sweep.gaits(sm.models.Bounding, grid, threads=2, progress=False))

@@ -529,8 +529,11 @@ def test_compass_gait_derivatives_pass_the_factory(CompassGait):
 
 
 def _run_example(script, *args, cwd):
+    # stridemap importable in the child from wherever this process imports it (the
+    # installed wheel in CI, the source tree in a development set-up)
     env = dict(os.environ, MPLBACKEND="Agg")
-    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(ROOT / "python"), env.get("PYTHONPATH", "")) if p)
+    where = str(pathlib.Path(sm.__file__).resolve().parent.parent)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (where, env.get("PYTHONPATH", "")) if p)
     run = subprocess.run([sys.executable, str(ROOT / "examples" / script), *args], capture_output=True,
                          text=True, cwd=cwd, env=env, timeout=600)
     assert run.returncode == 0, run.stdout + run.stderr
