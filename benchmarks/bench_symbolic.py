@@ -19,7 +19,7 @@ at the default settings of ``sm.ReturnMap`` (dop853, rtol = atol = 1e-10); the S
 Stride times are thread-CPU times (``time.thread_time``: the stride runs in the calling
 thread), per call, medians over repetitions in which the two models alternate (the order
 swapped every repetition), so that a change of the machine's load hits both alike. The
-ratios (generated / hand-written) are the result; the issue's target is <= 1.1. The
+ratios (generated / hand-written) are the result; the target is <= 1.1. The
 absolute times depend on the machine and its load: ``uptime`` and the CPU model are
 printed with them. Usage (from the repository root)::
 

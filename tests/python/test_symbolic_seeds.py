@@ -28,12 +28,12 @@ from tests.models.symbolic import slip as slip_decl  # noqa: E402
 TOLS = dict(rtol=1e-12, atol=1e-12)
 #: max |P_generated - P_hand-written| per component (absolute; the coordinates are of
 #: order 0.1-10: m, rad, m/s, rad/s). Rounding (1e-16 relative) amplified by the
-#: stride's sensitivity (|DP| up to ~1e2) stays below 1e-13; 1e-11 is the issue's target.
+#: stride's sensitivity (|DP| up to ~1e2) stays below 1e-13; 1e-11 is the required agreement.
 P_TOL = 1e-11
 #: DP and dP/dalpha: column-wise relative, |J_gen[:, j] - J_hw[:, j]|_max <= 1e-9
 #: max(|J_hw[:, j]|) (each column in its own unit: per coordinate of z, per parameter).
 #: The sensitivities are integrated with the states at the same tolerances; the
-#: issue's target is 1e-9.
+#: required agreement is 1e-9.
 JAC_TOL = 1e-9
 #: Event times (s, absolute): located on the same dense output to root-finding rounding.
 T_TOL = 1e-11

@@ -403,7 +403,7 @@ def _user_code_lines(path):
 
 @pytest.mark.parametrize("script", ["compass_gait.py", "rimless_wheel.py"])
 def test_a_new_model_takes_at_most_40_lines(script):
-    # The target: from nothing to the gait and its eigenvalues in <= 40 lines of user code
+    # The promise of docs/symbolic_models.md: from nothing to the gait and its eigenvalues in <= 40 lines of user code
     # (the physics, the declaration, the fixed point); the examples mark that block.
     assert _user_code_lines(ROOT / "examples" / script) <= 40
 
@@ -458,7 +458,7 @@ def test_rimless_wheel_fixed_point_is_the_closed_form(RimlessWheel, rimless_exam
     r = rimless_example.rolling_gait(RimlessWheel, l=l, alpha=alpha, gamma=gamma, g=g)
     # The stride integrates at rtol = atol = 1e-12 and the fixed point is solved to 1e-12;
     # the map contracts (multiplier cos(2 alpha)^2 < 1), so the error of omega* is
-    # ~1e-12 / (1 - cos(2 alpha)^2) <= 1e-11: 1e-10 is the target with a margin.
+    # ~1e-12 / (1 - cos(2 alpha)^2) <= 1e-11: 1e-10 is the required agreement, with a margin.
     assert r["omega"] == pytest.approx(rimless_fixed_point(l, alpha, gamma, g), abs=1e-10)
     # The multiplier: the library's variational equations (and saltation at the collision)
     # against d omega_{n+1} / d omega_n of the closed-form speed map; integration error ~1e-10.
