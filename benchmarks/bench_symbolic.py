@@ -52,7 +52,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 # the same problem and the same load policy as bench_strides.py
 from bench_strides import TOUCHDOWN, Z_STAR, cpu_model, load_banner, require_idle, uptime  # noqa: E402
 
-TARGET_RATIO = 1.1          #: generated / hand-written stride time (issue 23)
+TARGET_RATIO = 1.1          #: generated / hand-written stride time, the most a generated model may cost
 TARGET_BUILD_S = 30.0       #: first build
 TARGET_LOAD_S = 0.3         #: cached load
 
