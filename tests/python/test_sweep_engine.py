@@ -164,6 +164,10 @@ DELAY = 0.3
 #: Largest accepted time between the signal and the KeyboardInterrupt, s: 50 times the
 #: core's polling interval (20 ms), room for a loaded 2-core machine (as test_interrupt.py).
 LATENCY = 1.0
+#: Largest CPU time (s) the sweep's threads may spend after the interrupt when each point
+#: is many short core calls: ten accounting ticks, where ending the current gait point
+#: takes 0.45-1.2 s.
+STOP_CPU = 0.1
 
 
 def _interrupted_after(call):
@@ -227,16 +231,15 @@ def _task_cpu(tid):
 
 
 def test_ctrl_c_stops_a_gait_sweep_on_threads_at_once():
-    # 40 x 12 gaits (minutes of work) on 2 threads, a point per chunk. A worker thread
-    # stops at its next core call that polls the interrupter; the short strides of a gait
-    # solve do not reach a poll (the core asks at most once per 20 ms of one call), so each
-    # thread ends its current gait point: 0.45-0.6 CPU-s for the two threads after the
-    # interrupt, measured idle and with three busy processes beside (the sweep's threads'
-    # own CPU time, whatever the load), against the minutes the sweep's other points hold.
+    # 40 x 12 gaits (minutes of work) on 2 threads, a point per chunk. A gait solve is many
+    # core calls too short to reach the core's poll (once per 20 ms of one call); a thread
+    # asked to stop raises at the entry of its next core call, so the two threads spend at
+    # most a Newton step's Python work after the interrupt. Measured 0.00-0.01 CPU-s (the
+    # kernel's 10 ms accounting tick) where ending the current gait point took 0.45-1.2 CPU-s.
     grid = {"forward_speed": np.linspace(1.0, 1.4, 40), "touchdown_anterior": np.linspace(0.17, 0.23, 12),
             "touchdown_posterior": [0.26]}
     latency, ended = _interrupted_after(lambda: sm.sweep.gaits(sm.models.Bounding, grid, threads=2, progress=False))
-    assert latency < LATENCY and ended < LATENCY
+    assert latency < LATENCY and ended < STOP_CPU
 
 
 P_BOUNDING = sm.ReturnMap(sm.models.Bounding(), sm.policies.FixedTouchdown(anterior=0.20, posterior=0.26))

@@ -56,8 +56,13 @@ bool thread_interrupt_requested();
 /// for Ctrl-C) is what the call raises, whether the computation then stopped with
 /// Interrupted, failed otherwise or completed. Every binding that releases the GIL
 /// around the core goes through here.
+///
+/// A thread already asked to stop (request_thread_interrupt) raises at the call's
+/// entry: a gait solve makes many calls too short to reach the core's poll, and
+/// each of them now stops at once.
 template <class F>
 auto interruptible(F&& f) -> decltype(f(std::declval<Workspace&>())) {
+  if (thread_interrupt_requested()) raise_interrupt();
   Workspace& ws = thread_workspace();
   SignalPolling polling(ws);
   try {
