@@ -86,6 +86,7 @@ from bench_strides import (  # noqa: E402  (also puts stridemap and tests.refere
     sm,
     summary,
     timed,
+    under_load,
     uptime,
 )
 
@@ -738,7 +739,7 @@ def after_run(machine, other_load):
     after = dict(other_load=other_load, parallel_baseline=parallel_baseline(), core_build=core_build())
     after["uptime_end"], after["load_end"] = uptime()
     warnings = []
-    if not max(machine.get("load_start", float("nan")), after["load_end"]) < MAX_LOAD:
+    if under_load(machine, after):
         warnings.append("WARNING: " + load_banner(machine, after))
     baselines = (machine["parallel_baseline"], after["parallel_baseline"])
     if min(baselines) < 1.6 or not other_load < 0.1:

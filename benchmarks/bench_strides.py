@@ -454,15 +454,29 @@ def require_idle(allow_load, script):
     return dict(uptime_start=line, load_start=load)
 
 
+def under_load(machine, after):
+    """Whether the run's timings are not figures to publish: the 1-minute load was MAX_LOAD or
+    more at the start, or other processes used 0.1 core or more during the run. The load at
+    the end counts the benchmark's own threads (a minute of a 2-thread batch alone lifts it
+    to about 1), so it decides only where the other processes' CPU time was not measured."""
+    start = machine.get("load_start", float("nan"))
+    other = after.get("other_load")
+    if other is None:
+        return not max(start, after.get("load_end", float("nan"))) < MAX_LOAD
+    return not (start < MAX_LOAD and other < 0.1)
+
+
 def load_banner(machine, after):
     """The line printed above and below the results: the CPU, ``uptime`` at the start and the
-    end, and a loud mark when either load was MAX_LOAD or more."""
+    end, the CPU other processes used, and a loud mark when under_load()."""
     loads = (machine.get("load_start", float("nan")), after.get("load_end", float("nan")))
     text = (f"CPU {machine['cpu']}; uptime at the start: {machine.get('uptime_start', '?')}; at the end: "
             f"{after.get('uptime_end', '?')}")
-    if not max(loads) < MAX_LOAD:
+    if after.get("other_load") is not None:
+        text += f"; other processes used {after['other_load']:.2f} cores on average during the run"
+    if under_load(machine, after):
         text = (f"**MEASURED UNDER LOAD (1-minute load {loads[0]:.2f} at the start, {loads[1]:.2f} at the end, "
-                f"limit {MAX_LOAD}): NOT FIGURES TO PUBLISH.** " + text)
+                f"limit {MAX_LOAD}; other processes' CPU limit 0.1 core): NOT FIGURES TO PUBLISH.** " + text)
     return text
 
 
@@ -585,7 +599,7 @@ def after_run(machine, other_load):
         warnings.append(f"WARNING: the machine was busy (other processes used {other_load:.2f} cores on average "
                         f"during the run; hashlib 2-thread baseline {baselines[0]:.2f} before, "
                         f"{baselines[1]:.2f} after): times are pessimistic, the thread scaling is unreliable.")
-    if not max(machine.get("load_start", float("nan")), after["load_end"]) < MAX_LOAD:
+    if under_load(machine, after):
         warnings.append("WARNING: " + load_banner(machine, after))
     if after["core_build"] != machine["core_build"]:
         warnings.append(f"WARNING: the compiled module was replaced during the run (now {after['core_build']}); "

@@ -44,7 +44,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import bench_peers as bp  # noqa: E402  (imports heyoka, stridemap and the scipy reference)
 from bench_peers import EPS, TOUCHDOWN, Z_STAR, HeyokaBounding, sm  # noqa: E402
-from bench_strides import ScipyMap, machine_info, timed  # noqa: E402
+from bench_strides import OtherLoad, ScipyMap, load_banner, machine_info, require_idle, timed, uptime  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 FULL = dict(cpp=[1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12, 1e-13],
@@ -176,7 +176,11 @@ def main(argv=None):
     ap.add_argument("--json", metavar="FILE", help="also write the data to FILE")
     ap.add_argument("--png", metavar="FILE", default=str(HERE / "work_precision.png"),
                     help="where to save the diagram (default: benchmarks/work_precision.png)")
+    ap.add_argument("--allow-load", action="store_true",
+                    help="measure even when the 1-minute load is >= 0.5 (the diagram is then marked)")
     args = ap.parse_args(argv)
+    start = require_idle(args.allow_load, "work_precision.py")
+    other_load = OtherLoad()
     cfg = QUICK if args.quick else FULL
     t_start = time.perf_counter()
     model = sm.models.Bounding()
@@ -201,14 +205,17 @@ def main(argv=None):
     curves["scipy DOP853"] = sweep_scipy(cfg["scipy"], cfg, refs)
 
     m = machine_info()
-    m.update(heyoka=bp.hy.__version__)
+    m.update(heyoka=bp.hy.__version__, **start)
+    after = dict(other_load=other_load.cores())
+    after["uptime_end"], after["load_end"] = uptime()
+    banner = load_banner(m, after)
     c = refs["check_cvodes_1e-13"]
     note = (f"Reference: heyoka in 80-bit long double, tol = 1.1e-19 (differs from stridemap CVODES at 1e-13 by "
             f"{c['stride']:.1e} in P, {c['jacobian']:.1e} relative in DP). Errors below {ERR_FLOOR:g} are drawn at "
             f"{ERR_FLOOR:g}. stridemap: rtol = atol; heyoka: tol (Taylor stances, closed-form flights, Python glue); "
             f"scipy: solve_ivp DOP853, rtol = atol, DP by central differences. heyoka watches only the events of "
             f"the expected phase sequence, stridemap and scipy every guard. {m['cpu']}, {m['cores']} cores, "
-            f"{m['date']}{', --quick' if args.quick else ''}.")
+            f"{m['date']}{', --quick' if args.quick else ''}. {banner}.")
     plot(curves, args.png, note)
     log(f"saved {args.png}")
 
@@ -220,7 +227,8 @@ def main(argv=None):
     elapsed = time.perf_counter() - t_start
     print(f"\n(total {elapsed:.0f} s)", flush=True)
     if args.json:
-        out = dict(quick=args.quick, settings=cfg, curves=curves, references=refs, machine=m, elapsed_s=elapsed)
+        out = dict(quick=args.quick, settings=cfg, curves=curves, references=refs, machine=m, after=after,
+                   elapsed_s=elapsed)
         Path(args.json).write_text(json.dumps(out, indent=2, default=bp._json_default) + "\n")
         log(f"wrote {args.json}")
 

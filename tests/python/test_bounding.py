@@ -215,6 +215,24 @@ def test_default_map_matches_scipy_at_the_fixed_point(bounding_map):
     np.testing.assert_allclose(bounding_map(BOUNDING_Z), BOUNDING_Z, atol=1e-8)
 
 
+@pytest.mark.parametrize("v, td", GAITS, ids=GAIT_IDS)
+def test_default_map_meets_its_error_target_on_many_states(bounding, gaits, v, td):
+    # The default settings' error target is 3e-9 in P(z). 300 states around the gait:
+    # (theta, xd, yd, thetad) + 1e-3 N(0, 1), y put back on the section (y + L sin theta =
+    # l0 cos gamma_a; 1e-3 off it is another touchdown angle). Reference: CVODES at 1e-13, a
+    # different method, within 1e-12 of heyoka in long double (benchmarks/bench_peers.py).
+    # Measured: at most 2.0e-10 over 2000 such states at 1.2 m/s (benchmarks/bench_strides.py).
+    par = dict(zip(bounding.parameter_names, bounding.parameter_values))
+    rng = np.random.default_rng(3)
+    Z = np.tile(gaits[v, True].z, (300, 1))
+    Z[:, 1:] += 1e-3 * rng.standard_normal((300, 4))
+    Z[:, 0] = par["leg_length"] * np.cos(td[0]) - par["hip_to_com"] * np.sin(Z[:, 1])
+    Z1, status = fixed_map(bounding, td).batch(Z)
+    R, status_ref = fixed_map(bounding, td, integrator="cvodes", rtol=1e-13, atol=1e-13).batch(Z)
+    assert np.array_equal(status, status_ref) and np.all(status == 0)
+    assert np.max(np.abs(Z1 - R)) < 3e-9
+
+
 @pytest.mark.parametrize("td, z", STATES, ids=STATE_IDS)
 def test_map_matches_scipy(bounding, td, z):
     # Independent implementation, both at rtol = atol = 1e-12: the two integrations differ
