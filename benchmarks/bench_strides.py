@@ -16,8 +16,9 @@ the same tolerance:
 * batch throughput of N strides      ``P.batch`` (1 and 2 threads)  vs  a serial loop
 * the error of each result against a reference computed at rtol = atol = 1e-13,
   so that the timings are compared at (roughly) equal accuracy;
-* the Python overhead: ``P(z)`` and ``P.jacobian(z)`` from Python minus the same call
-  made in C++ by the ``bench_core`` executable (benchmarks/cpp), when it is built.
+* the Python overhead: ``P(z)`` and ``P.jacobian(z)`` from Python minus the same core call
+  made in a C++ loop of the same module (``_core._repeat_stride``), and minus the same call
+  made by the ``bench_core`` executable (benchmarks/cpp), when it is built.
 
 Times are medians over repeats of ``time.perf_counter`` loops, garbage collection
 off. Usage (from the repository root)::
@@ -82,7 +83,7 @@ TARGETS = dict(
     batch_1=1e5,                  #: strides/s, one thread
     batch_scaling=1.9,            #: 2 threads / 1 thread
     speedup_stride=1000.0,        #: scipy time / C++ time, one stride
-    overhead=1e-6,                #: s, P(z) from Python minus the same call in C++
+    overhead=1e-6,                #: s, P(z) from Python minus the same call in a C++ loop of the module
 )
 
 
@@ -426,6 +427,33 @@ def bench_overhead(exe, model, policy, s, integrator=DEFAULT_INTEGRATOR):
     return r
 
 
+def bench_overhead_in_process(model, policy, s, integrator=DEFAULT_INTEGRATOR):
+    """P(z*) and P.jacobian(z*) from Python minus the same core calls made in a C++ loop of the
+    same module (``_core._repeat_stride``: one call, the GIL released once, the same thread
+    Workspace and result object the direct calls use). Same binary, same process: the
+    difference is the cost of the Python call alone (argument checks, the method's dispatch,
+    the GIL, the new array). ``s.overhead_rounds`` rounds alternate the two loops; the overhead
+    is the median over the rounds of the difference of the two medians."""
+    log(f"Python overhead in process ({integrator}) ...")
+    P = return_map(model, policy, integrator)
+    z = np.array(Z_STAR, dtype=float)
+    n_stride, n_jac, reps = s.overhead_iters, max(1, s.overhead_iters // 4), s.repeats
+    rounds = []
+    for _ in range(s.overhead_rounds):
+        cpp_stride, z_cpp = timed(lambda: sm._core._repeat_stride(P._map, z, n_stride), 1, reps)
+        py_stride, z1 = timed(lambda: P(z), n_stride, reps)
+        cpp_jac, _ = timed(lambda: sm._core._repeat_stride(P._map, z, n_jac, True), 1, reps)
+        py_jac, _ = timed(lambda: P.jacobian(z), n_jac, reps)
+        rounds.append(dict(cpp_stride=cpp_stride["median"] / n_stride, py_stride=py_stride["median"],
+                           cpp_jacobian=cpp_jac["median"] / n_jac, py_jacobian=py_jac["median"]))
+    r = dict(integrator=integrator, rounds=rounds, same_result=max_err(z_cpp, z1))
+    for q in ("stride", "jacobian"):
+        r[f"cpp_{q}"] = statistics.median(x[f"cpp_{q}"] for x in rounds)
+        r[f"py_{q}"] = statistics.median(x[f"py_{q}"] for x in rounds)
+        r[f"overhead_{q}"] = statistics.median(x[f"py_{q}"] - x[f"cpp_{q}"] for x in rounds)
+    return r
+
+
 # -- machine --------------------------------------------------------------------------------
 #: The 1-minute load average (``uptime``) from which timings are not figures to publish: with
 #: two cores, 0.5 means another process had a quarter of the machine on average.
@@ -697,19 +725,29 @@ def render(results):
         row("error of the batch: max over rows \\|P(z_i) − ref_i\\|", cells(lambda r: fmt_err(r["batch_error"])),
             fmt_err(s["batch_error"]), "—"),
     ]
+    ip = results.get("overhead_in_process")
+    if ip:
+        rows += [
+            row("P(z) and P(z) + DP in a C++ loop of the module, time",
+                default_only(f"{fmt_time(ip['cpp_stride'])}, {fmt_time(ip['cpp_jacobian'])}"), "—", "—"),
+            row("Python overhead of P(z): Python − the module's C++ loop", default_only(fmt_time(ip["overhead_stride"])),
+                "—", "—", f"≤ {fmt_time(T['overhead'])}",
+                ip["overhead_stride"] <= T["overhead"] if ip["same_result"] == 0.0 else None),
+            row("Python overhead of P.jacobian(z): Python − the module's C++ loop",
+                default_only(fmt_time(ip["overhead_jacobian"])), "—", "—"),
+        ]
     if ov:
         rows += [
             row("P(z) and P(z) + DP in C++ (bench_core), time",
                 default_only(f"{fmt_time(ov['cpp_stride'])}, {fmt_time(ov['cpp_jacobian'])}"), "—", "—"),
-            row("Python overhead of P(z): Python − C++", default_only(fmt_time(ov["overhead_stride"])), "—", "—",
-                f"≤ {fmt_time(T['overhead'])}",
-                ov["overhead_stride"] <= T["overhead"] if ov["same_result"] == 0.0 else None),
-            row("Python overhead of P.jacobian(z): Python − C++", default_only(fmt_time(ov["overhead_jacobian"])),
+            row("P(z) from Python − bench_core (another binary)", default_only(fmt_time(ov["overhead_stride"])),
                 "—", "—"),
+            row("P.jacobian(z) from Python − bench_core (another binary)",
+                default_only(fmt_time(ov["overhead_jacobian"])), "—", "—"),
         ]
     else:
-        rows += [row("Python overhead of P(z): Python − C++", default_only("not measured (no bench_core)"),
-                     "—", "—", f"≤ {fmt_time(T['overhead'])}")]
+        rows += [row("P(z) from Python − bench_core (another binary)", default_only("not measured (no bench_core)"),
+                     "—", "—")]
     head = ("quantity", *(LABELS[n] for n in names), "scipy (DOP853)",
             f"speed-up C++ vs scipy ({' / '.join(LABELS[n][4:] for n in names)})", f"target ({DEFAULT_INTEGRATOR})",
             "met")
@@ -743,6 +781,16 @@ def render(results):
         notes += ["", f"Tight settings: the loosest rtol = atol of {', '.join(f'{t:g}' for t in TIGHT_TOLS)} whose "
                       f"dop853 stride error is ≤ {TIGHT_ERROR:g}; errors measured (rtol → error): {scan}."
                       + ("" if tight["reached"] else " None reached it: the row shows the tightest.")]
+    if ip:
+        notes += ["", f"Python overhead in process: {len(ip['rounds'])} rounds alternate "
+                      f"{results['settings']['overhead_iters']} P(z) and "
+                      f"{max(1, results['settings']['overhead_iters'] // 4)} P.jacobian calls from Python with the "
+                      "same numbers of the same core calls in one C++ loop of the module (`_core._repeat_stride`, the "
+                      f"GIL released once), × {results['settings']['repeats']} repeats; the overhead is the median over "
+                      "the rounds of Python − C++ per call: the Python call alone (dispatch, argument check, GIL, the "
+                      f"new array), same binary. The two loops' results differ by {ip['same_result']:.1e}. The target "
+                      "is judged on this row: the difference to bench_core (below) also holds the two binaries' "
+                      "differences of code generation and layout."]
     if ov:
         exe = Path(ov["executable"])
         exe = exe.relative_to(ROOT) if exe.is_relative_to(ROOT) else exe
@@ -803,6 +851,8 @@ def main(argv=None):
         results[integrator] = bench_cpp(integrator, model, policy, settings, Z_batch, refs)
     if "dop853" in integrators:
         results["tight"] = bench_tight(model, policy, settings, refs)
+    if DEFAULT_INTEGRATOR in integrators:
+        results["overhead_in_process"] = bench_overhead_in_process(model, policy, settings)
     if exe is not None and DEFAULT_INTEGRATOR in integrators:
         results["overhead"] = bench_overhead(exe, model, policy, settings)
     elif exe is None:

@@ -50,7 +50,7 @@ except ImportError:  # not installed and no PYTHONPATH: use the in-tree package
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 # the same problem and the same load policy as bench_strides.py
-from bench_strides import TOUCHDOWN, Z_STAR, cpu_model, load_banner, require_idle, uptime  # noqa: E402
+from bench_strides import TOUCHDOWN, Z_STAR, OtherLoad, cpu_model, load_banner, require_idle, uptime  # noqa: E402
 
 TARGET_RATIO = 1.1          #: generated / hand-written stride time, the most a generated model may cost
 TARGET_BUILD_S = 30.0       #: first build
@@ -180,6 +180,9 @@ def main(argv=None):
         from tests.models.symbolic import bounding as bounding_decl
         from tests.models.symbolic import slip as slip_decl
 
+        # other processes' CPU during the stride timings (the builds' compilers are child
+        # processes and would count as other load)
+        other_load = OtherLoad()
         policy = sm.policies.FixedTouchdown(anterior=TOUCHDOWN[0], posterior=TOUCHDOWN[1])
         log("Scout II bounding strides ...")
         results["strides"] += compare("Scout II bounding", sm.ReturnMap(sm.models.Bounding(), policy),
@@ -189,7 +192,7 @@ def main(argv=None):
         results["strides"] += compare("SLIP", sm.ReturnMap(sm.models.SLIP(), policy),
                                       sm.ReturnMap(slip_decl.build()(), policy), slip_decl.SEED_Z, repeats, seconds)
     line, load = uptime()
-    after = dict(uptime_end=line, load_end=load)
+    after = dict(uptime_end=line, load_end=load, other_load=other_load.cores())
     results["machine"].update(after)
     banner = load_banner(start, after)
 

@@ -6,6 +6,7 @@ Run from the repository root:
 import faulthandler
 import os
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -112,3 +113,13 @@ def pytest_terminal_summary(terminalreporter):
     terminalreporter.section("fuzz targets: inputs past the argument checks")
     for name, v in sorted(reached.items()):
         terminalreporter.write_line(f"{sum(v):5d}/{len(v):<5d} {100 * sum(v) / len(v):5.1f} %  {name}")
+
+
+def strides_lasting(P, seconds, jacobian=False):
+    """The number of strides P.batch(..., jacobian=jacobian) makes in about ``seconds`` on one
+    thread on this machine (measured on 20 strides, at least 1000): the batch of an interrupt
+    test must outlast the alarm on a fast machine as on a slow one."""
+    Z = np.tile(BOUNDING_Z, (20, 1))
+    t0 = time.perf_counter()
+    P.batch(Z, jacobian=jacobian, threads=1)
+    return max(1000, int(seconds * 20 / (time.perf_counter() - t0)))

@@ -11,7 +11,7 @@ import pytest
 import scipy.linalg
 
 import stridemap as sm
-from conftest import BOUNDING_TD, BOUNDING_Z
+from conftest import BOUNDING_TD, BOUNDING_Z, strides_lasting
 from sandbox import describe
 
 # Runs against an installed wheel too (tests/packaging/test_wheel.py).
@@ -253,13 +253,13 @@ class _Interrupted(Exception):
 
 def test_batch_checks_for_interrupts(bounding_map):
     # STYLE: long calls release the GIL and poll for Ctrl-C. A signal handler that raises
-    # must stop a batch of ~10 s of work (4000 strides with Jacobians on one thread,
-    # ~2.5 ms each) within a fraction of a second.
+    # must stop a batch of ~20 s of work (strides with Jacobians on one thread, as many as
+    # this machine makes in 20 s) within a fraction of a second of the alarm at 0.3 s.
     def handler(signum, frame):
         raise _Interrupted
 
+    Z = np.tile(BOUNDING_Z, (strides_lasting(bounding_map, 20.0, jacobian=True), 1))
     old = signal.signal(signal.SIGALRM, handler)
-    Z = np.tile(BOUNDING_Z, (4000, 1))
     t0 = time.perf_counter()
     try:
         signal.setitimer(signal.ITIMER_REAL, 0.3)
@@ -788,3 +788,16 @@ def test_find_gait_from_a_guess_and_repr(bounding, bounding_map):
     y, _, xd, yd, thd = g.z
     E = q["mass"] * q["gravity"] * y + 0.5 * q["mass"] * (xd * xd + yd * yd) + 0.5 * q["inertia"] * thd * thd
     assert g.energy == pytest.approx(E, rel=1e-14)
+
+
+def test_repeat_stride_is_the_direct_call_in_a_loop(bounding_map):
+    # The baseline of the Python-overhead benchmark (benchmarks/bench_strides.py): the same
+    # core evaluation as P(z) and P.jacobian(z), bitwise, n times; bad sizes raise.
+    core = sm._core
+    np.testing.assert_array_equal(core._repeat_stride(bounding_map._map, BOUNDING_Z, 3), bounding_map(BOUNDING_Z))
+    np.testing.assert_array_equal(core._repeat_stride(bounding_map._map, BOUNDING_Z, 2, True),
+                                  bounding_map.jacobian(BOUNDING_Z)[0])
+    with pytest.raises(ValueError, match="n"):
+        core._repeat_stride(bounding_map._map, BOUNDING_Z, 0)
+    with pytest.raises(ValueError, match="z"):
+        core._repeat_stride(bounding_map._map, BOUNDING_Z[:4], 1)

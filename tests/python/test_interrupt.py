@@ -23,7 +23,7 @@ import pytest
 import stridemap as sm
 from stridemap import _core, basin
 from stridemap.studies.pronking import scenarios as ps
-from conftest import BOUNDING_TD, BOUNDING_Z
+from conftest import BOUNDING_TD, BOUNDING_Z, strides_lasting
 
 #: Time between the start of the call and the signal, s.
 DELAY = 0.3
@@ -103,8 +103,9 @@ def test_simulate_many_strides(pronk):
 
 
 def test_batch(bounding_map):
+    # as many strides as this machine makes in 30 s (a fixed count was 1.7 s on a fast one)
     before = bounding_map(BOUNDING_Z)
-    Z = np.tile(BOUNDING_Z, (10 ** 5, 1))
+    Z = np.tile(BOUNDING_Z, (strides_lasting(bounding_map, 30.0), 1))
     interrupted(lambda: bounding_map.batch(Z, threads=1))
     np.testing.assert_array_equal(bounding_map(BOUNDING_Z), before)
     np.testing.assert_array_equal(bounding_map.batch(Z[:3])[0], np.tile(before, (3, 1)))

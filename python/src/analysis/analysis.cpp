@@ -105,11 +105,31 @@ py::tuple trajectory_tuple(const Trajectory& traj, int nx) {
   return py::make_tuple(traj.t, X, traj.phase);
 }
 
+/// The Python overhead's baseline in the same binary and process (benchmarks/bench_strides.py):
+/// @p n evaluations of @p P at @p z (the core call of the direct __call__, or of .jacobian when
+/// @p jacobian) in one loop with the GIL released once, on the calling thread's Workspace and
+/// result object, as the direct calls use them. Returns the last image.
+Vec repeat_stride(const ReturnMap& P, const Vec& z, long n, bool jacobian) {
+  if (n < 1) throw InvalidArgument("n", "must be >= 1, got " + std::to_string(n));
+  if (z.size() != P.dim())
+    throw InvalidArgument("z", "must have " + std::to_string(P.dim()) + " entries, got " + std::to_string(z.size()));
+  thread_local StrideEvaluation ev;
+  const Derivatives d = jacobian ? Derivatives::kState : Derivatives::kNone;
+  interruptible([&](Workspace& ws) {
+    for (long i = 0; i < n; ++i) P.evaluate_into(z, P.alpha(), d, ws, ev);
+    return 0;
+  });
+  return ev.z;
+}
+
 }  // namespace
 
 void init_analysis(py::module_& m) {
   m.def("_bind_return_map_calls", &bind_return_map_calls, py::arg("cls"),
         "Installs the direct __call__ and jacobian of stridemap.ReturnMap on @p cls.");
+  m.def("_repeat_stride", &repeat_stride, py::arg("map"), py::arg("z"), py::arg("n"), py::arg("jacobian") = false,
+        "n evaluations of the core ReturnMap `map` at z in one C++ loop (the GIL released once): the "
+        "baseline of the Python overhead in benchmarks/bench_strides.py. Returns the last image.");
   m.def(
       "minimize",
       [](const py::function& f, const Vec& x0, const Vec& lower, const Vec& upper, bool use_gradient,

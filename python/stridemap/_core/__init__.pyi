@@ -932,6 +932,10 @@ def _interrupt_thread(ident: typing.SupportsInt | typing.SupportsIndex) -> None:
     """
     Asks the calls running on Python thread `ident` (threading.get_ident()) to raise KeyboardInterrupt at their next poll, until _clear_thread_interrupt(ident).
     """
+def _repeat_stride(map: ..., z: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], n: typing.SupportsInt | typing.SupportsIndex, jacobian: bool = False) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+    """
+    n evaluations of the core ReturnMap `map` at z in one C++ loop (the GIL released once): the baseline of the Python overhead in benchmarks/bench_strides.py. Returns the last image.
+    """
 def analyze_stability(A: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, n]"]) -> StabilityReport:
     ...
 def dlqr(A: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, n]"], B: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, n]"], Q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, n]"], R: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, n]"]) -> DlqrResult:
