@@ -285,6 +285,52 @@ TEST(Dop853, RootExactlyAtAStepEndFires) {
   EXPECT_EQ(s.steps(), 1);
 }
 
+/// x'' = -w^2 x, y = (x, x'), with the root x - c (watched decreasing) and its rate x'.
+class OscillatorLevel final : public OdeProblem {
+ public:
+  OscillatorLevel(double w, double c) : w_(w), c_(c) {}
+  void rhs(double, const double* y, double* ydot) override {
+    ydot[0] = y[1];
+    ydot[1] = -w_ * w_ * y[0];
+  }
+  void roots(double, const double* y, double* g) override { g[0] = y[0] - c_; }
+  bool root_rates(double, const double*, const double* ydot, double* gdot) override {
+    gdot[0] = ydot[0];
+    return true;
+  }
+
+ private:
+  double w_, c_;
+};
+
+TEST(Dop853, TheStateAtAnEventHasTheAccuracyOfTheStepsAndLiesOnTheGuard) {
+  // x = cos(3 t) reaches c = 0.3 decreasing at t* = acos(0.3) / 3, where x' = -3 sin(3 t*).
+  // The event time is located on the 7th-order interpolant, the state there taken from a
+  // full-order step and its time moved by one Newton step on the guard: at every rtol =
+  // atol from 1e-8 to 1e-13 the state's error is within 10 rtol, tightening the tolerance
+  // never makes it worse (beyond 1e-15; the interpolant's state was not monotone: Scout II
+  // stride errors 1.8e-12 at 3e-12 and 1.2e-11 at 1e-12), and the state lies on the guard
+  // within the band of rounding noise, 1e-14 max(1, |g| at the step's start), below which
+  // the time is not moved.
+  const double w = 3.0, c = 0.3, ts = std::acos(c) / w, vs = -w * std::sin(w * ts);
+  double previous = 1.0;
+  for (double tol : {1e-8, 1e-9, 1e-10, 1e-11, 1e-12, 1e-13}) {
+    SCOPED_TRACE(tol);
+    OscillatorLevel osc(w, c);
+    Dop853Solver s(2, 1);
+    const double y0[2] = {1.0, 0.0};
+    const int dirs[1] = {-1};
+    s.start(osc, 0.0, y0, dirs, 10.0, tol, tol, 100000, 0.0, 2, 0.0);
+    double t = 0.0, y[2];
+    ASSERT_EQ(s.advance(false, t, y), OdeStop::kRoot);
+    const double err = std::max(std::abs(t - ts) * std::abs(vs), std::abs(y[1] - vs));
+    EXPECT_LT(err, 10.0 * tol);
+    EXPECT_LE(err, previous + 1e-15);
+    EXPECT_LE(std::abs(y[0] - c), 1e-14);
+    previous = err;
+  }
+}
+
 /// y = t with two roots: root 0 a mask, 0.6 - y watched rising (dir +1) until it
 /// crosses, then armed as the guard it stands in for, 0.8 - y (decreasing);
 /// root 1 the plain function 0.4 - y. Counts the unmask calls and where they came.

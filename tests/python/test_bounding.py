@@ -233,6 +233,24 @@ def test_default_map_meets_its_error_target_on_many_states(bounding, gaits, v, t
     assert np.max(np.abs(Z1 - R)) < 3e-9
 
 
+def test_the_default_integrators_stride_error_falls_with_its_tolerance(bounding):
+    # The stride's error must fall as rtol = atol tighten (1e-10 ... 1e-13), against the
+    # stride at 1e-14, itself within 1e-12 of the independent scipy stride at 1e-13 (scipy's
+    # own error there: ~1e-12). Measured: 4.6e-11, 8.8e-12, 2.5e-12, 1.0e-12, 1.6e-13,
+    # 5.7e-14, 9.8e-15. When the event states came from the 7th-order interpolant the error
+    # grew from 1.8e-12 at 3e-12 to 1.2e-11 at 1e-12 (its interpolation error dominated).
+    P = lambda tol: fixed_map(bounding, BOUNDING_TD, rtol=tol, atol=tol)
+    ref = P(1e-14)(BOUNDING_Z)
+    np.testing.assert_allclose(ref, ref_map_at(BOUNDING_Z, 1e-13), rtol=0, atol=1e-12)
+    errors = [np.max(np.abs(P(tol)(BOUNDING_Z) - ref)) for tol in (1e-10, 3e-11, 1e-11, 3e-12, 1e-12, 3e-13, 1e-13)]
+    assert all(b <= a for a, b in zip(errors, errors[1:])), errors
+    assert errors[0] < 3e-9 and errors[4] < 1e-12, errors
+
+
+def ref_map_at(z, tol):
+    return ref.bounding_return_map(z, *BOUNDING_TD, rtol=tol, atol=tol)
+
+
 @pytest.mark.parametrize("td, z", STATES, ids=STATE_IDS)
 def test_map_matches_scipy(bounding, td, z):
     # Independent implementation, both at rtol = atol = 1e-12: the two integrations differ

@@ -167,12 +167,14 @@ SEED_STAIRCASE = ps.speed_profile(0.35, 1.3, hold=12, ramp_strides=40, steps=5)
 
 
 @pytest.mark.parametrize("name, fell_at, pitch, gdif", [
-    ("k14_full_range", None, 10.37, 10.0), ("k7_full_range", 54, 3.29, 10.0),
+    ("k14_full_range", None, 10.38, 10.0), ("k7_full_range", 54, 3.39, 10.0),
     ("k7_full_range_10pct_model_error", 5, 3.76, 10.0)])
 def test_the_seed_law_row_of_the_table(name, fell_at, pitch, gdif):
-    # docs/tuning.md: the seed's law (18) on the seed's staircase: max |apex pitch| 10.37 deg
-    # (no fall), 3.29 deg (falls at stride 54), 3.76 deg (falls at stride 5); |gamma_dif| at
-    # its 10 deg limit.
+    # docs/tuning.md: the seed's law (18) on the seed's staircase: max |apex pitch| 10.38 deg
+    # (no fall), 3.39 deg (falls at stride 54), 3.76 deg (falls at stride 5); |gamma_dif| at
+    # its 10 deg limit. Converged in the tolerance: dop853 at 1e-10, 1e-12 and 1e-13 give
+    # 10.3803, 10.3803, 10.3803 and 3.3918, 3.3917, 3.3917; the other backends at 1e-12 differ
+    # by the run's sensitivity (CVODES 10.3804, 3.3874; ARKODE 10.3714, 3.3744; docs/pronking.md).
     model, speeds, kw = pt.tuning_scenarios("seed")[name]
     r = ps.run_scenario(model, speeds, pt.start_state(model, speeds[0]), speed_integral_gain=0.3, **kw)
     s = r.summary()
@@ -205,9 +207,9 @@ def test_the_tuned_law_row_of_the_table(tuned_runs):
 
 def test_the_worst_peak_from_tilted_starts():
     # docs/tuning.md: from initial pitches of -0.5, 0 and +0.5 deg on both staircases nothing
-    # falls, and the worst peak is 2.26 deg (2.259 printed in TUNED_X's comment).
+    # falls, and the worst peak is 2.26 deg (2.2595 printed in TUNED_X's comment).
     wide = pt.StaircasePitch(initial_pitch_deg=(-0.5, 0.0, 0.5))
-    assert wide(pt.TUNED_X) == pytest.approx(2.259, abs=5e-4)
+    assert wide(pt.TUNED_X) == pytest.approx(2.2595, abs=5e-5)
     assert not any(s["fell"] for s in wide.last.values())
 
 
@@ -283,7 +285,7 @@ def test_the_held_out_table_per_case():
     table = {
         ("TUNED_X", "k14"): (0, 63, 1.453, 3.312, 0.092), ("ROBUST_X", "k14"): (0, 63, 1.490, 3.553, 0.280),
         ("TUNED_X", "k7"): (9, 40, 4.871, 11.645, 0.631), ("ROBUST_X", "k7"): (0, 63, 1.844, 3.808, 0.425),
-        ("TUNED_X", "k7_model_error"): (9, 17, 5.539, 9.339, 0.571),
+        ("TUNED_X", "k7_model_error"): (9, 17, 5.554, 9.338, 0.571),
         ("ROBUST_X", "k7_model_error"): (0, 63, 1.821, 3.841, 0.366),
     }
     reps = {"TUNED_X": held_out_report(pt.TUNED_X, pt.GAINS, dense_dt=1e-4),
@@ -316,7 +318,7 @@ def test_the_trade_off_between_pitch_and_tracking():
     # docs/tuning.md: the points of TRADEOFF on the 189 held-out staircases: worst steady
     # speed error, worst apex pitch (three decimals: 5e-4), within 2 deg (a count of 189),
     # falls. Tighter tracking costs pitch; no point tracks within 0.2 m/s.
-    table = [(0.425, 1.844, 189, 0), (0.270, 2.877, 128, 0), (0.236, 3.973, 104, 0), (0.236, 3.974, 104, 0)]
+    table = [(0.425, 1.844, 189, 0), (0.270, 2.890, 128, 0), (0.236, 3.973, 104, 0), (0.236, 3.974, 104, 0)]
     for (bound, x), (speed, apex, within, falls) in zip(pt.TRADEOFF, table):
         rep = held_out_report(x, pt.ROBUST_NAMES)
         ran = [d for d in rep.details if not d["fell"]]

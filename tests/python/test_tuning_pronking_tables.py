@@ -38,7 +38,7 @@ def runs():
 # (deg), speeds (commanded and reached, m/s), steady speed error (m/s; None: not defined, fell).
 SCENARIOS = {
     "k14_full_range": (64, False, "10.4", "10", ("0.30", "1.56"), "0.43"),
-    "k7_full_range": (54, True, "3.3", "10", ("0.10", "1.58"), "0.22"),
+    "k7_full_range": (54, True, "3.4", "10", ("0.10", "1.58"), "0.22"),
     "k7_full_range_10pct_model_error": (5, True, "3.8", "10", ("0.19", "1.02"), None),
     "k14_full_range_no_pitch_control": (5, True, "4.1", "0", ("-0.31", "0.63"), None),
     "k14_0.6_to_1.0": (64, False, "1.80", "10", ("0.52", "1.00"), "0.021"),

@@ -162,6 +162,7 @@ Dop853Solver::Dop853Solver(int n, int nroots, Dop853Controller controller)
   scratch_.assign(un, 0.0);
   dscratch_.assign(un, 0.0);
   K_.assign(16 * un, 0.0);
+  Kroot_.assign(12 * un, 0.0);
   dense_.assign(7 * un, 0.0);
   dir_.assign(ur, 0);
   g_prev_.assign(ur, 0.0);
@@ -588,7 +589,8 @@ bool Dop853Solver::check_roots() {
   }
   if (!std::isfinite(t_first)) return false;
   t_root_ = t_first;
-  dense_at(t_root_, yroot_.data(), nullptr, n_);
+  restep_to(t_root_, yroot_.data());
+  refine_root(t_first);
   problem_->roots(t_root_, yroot_.data(), groot_.data());
   for (int i = 0; i < nroots_; ++i) {
     const auto ui = static_cast<std::size_t>(i);
@@ -599,6 +601,67 @@ bool Dop853Solver::check_roots() {
   }
   root_pending_ = true;
   return true;
+}
+
+STRIDEMAP_MULTIVERSION void Dop853Solver::restep_to(double t, double* y) {
+  // The root time is located on the dense output; the state there is taken from a
+  // step of the method itself (order 8, stage 0 shared with the accepted step), not
+  // from the interpolant: at tight tolerances the interpolant's error dominated the
+  // event state, so tightening rtol from 3e-12 to 1e-12 made the stride's error grow
+  // (1.8e-12 to 1.2e-11 on the Scout II stride).
+  const double h = t - t_prev_;
+  if (!(h > 0.0)) {
+    std::copy(y_prev_.begin(), y_prev_.end(), y);
+    return;
+  }
+  if (t >= t_) {
+    std::copy(y_.begin(), y_.end(), y);
+    return;
+  }
+  const auto n = static_cast<std::size_t>(n_);
+  double* K = Kroot_.data();
+  std::copy(stage(0), stage(0) + n_, K);
+  auto f = [this](double tt, const double* yy, double* dy) { eval_unchecked(tt, yy, dy); };
+  const auto nc = static_cast<std::size_t>(nc_);
+  const double* y0 = y_prev_.data();
+  double err;
+  switch (n_) {
+    case 4: err = attempt(f, t_prev_, h, y0, y, scratch_.data(), K, Fixed<4>{}, nc, rtol_, atol_); break;
+    case 6: err = attempt(f, t_prev_, h, y0, y, scratch_.data(), K, Fixed<6>{}, nc, rtol_, atol_); break;
+    case 8: err = attempt(f, t_prev_, h, y0, y, scratch_.data(), K, Fixed<8>{}, nc, rtol_, atol_); break;
+    default: err = attempt(f, t_prev_, h, y0, y, scratch_.data(), K, n, nc, rtol_, atol_); break;
+  }
+  // A part of an accepted step: its error is below the step's. Anything not finite
+  // (it cannot be, the step was finite) falls back to the interpolant.
+  bool finite = std::isfinite(err);
+  for (std::size_t k = 0; finite && k < n; ++k) finite = std::isfinite(y[k]);
+  if (!finite) dense_at(t, y, nullptr, n_);
+}
+
+void Dop853Solver::refine_root(double t_first) {
+  // The full-order state at the time located on the interpolant is off the guard
+  // by the interpolant's error there (1e-12 at rtol 1e-12): one Newton step on the
+  // guard of the first event, with its rate along the flow, moves the time to
+  // where the full-order solution crosses (a quadratic residual), when the
+  // problem gives rates and the new time stays in the step.
+  int first = -1;
+  for (int i = 0; i < nroots_ && first < 0; ++i) {
+    const auto ui = static_cast<std::size_t>(i);
+    if (event_[ui] != 0 && event_[ui] != 5 && t_event_[ui] == t_first) first = i;
+  }
+  if (first < 0 || !use_rates_) return;
+  const auto uf = static_cast<std::size_t>(first);
+  const double G = problem_->root(first, t_root_, yroot_.data(), groot_.data());
+  if (!(std::abs(G) > 1e-14 * std::max(1.0, std::abs(g_prev_[uf])))) return;
+  eval(t_root_, yroot_.data(), dscratch_.data());
+  if (!problem_->roots_and_rates(t_root_, yroot_.data(), dscratch_.data(), groot_.data(), gdroot_.data())) return;
+  const double rate = gdroot_[uf];
+  const double t_new = t_root_ - groot_[uf] / rate;
+  if (!(std::isfinite(t_new) && t_new > t_prev_ && t_new <= t_) ||
+      std::abs(t_new - t_root_) > 1e-6 * (t_ - t_prev_) + root_time_tolerance(t_, t_ - t_prev_))
+    return;
+  t_root_ = t_new;
+  restep_to(t_root_, yroot_.data());
 }
 
 OdeStop Dop853Solver::advance(bool one_step, double& t, double* y) {

@@ -102,6 +102,12 @@ class Dop853Solver final : public OdeSolver {
   /// size h, by the kind event_[i] of its sign pattern; +inf if it has none.
   double first_crossing(int i, double a0, double b0, double h, bool rates);
   double locate(int i, double a, double Ga, double b, double Gb, double guess);
+  /// The state at an event time t in (t_prev_, t_]: one full-order step of size
+  /// t - t_prev_ from the last accepted step's start, into @p y (the interpolant
+  /// is of order 7, the step of order 8; see check_roots).
+  void restep_to(double t, double* y);
+  /// One Newton step of the event time on the full-order state (check_roots).
+  void refine_root(double t_first);
 
   int n_, nroots_;
   Dop853Controller ctl_;
@@ -121,7 +127,7 @@ class Dop853Solver final : public OdeSolver {
 
   bool fsal_pending_ = false;  ///< stage 12 holds f at the current point, to move to stage 0
 
-  std::vector<double> y_, y_prev_, ynew_, ytmp_, yroot_, K_, dense_, scratch_, dscratch_;
+  std::vector<double> y_, y_prev_, ynew_, ytmp_, yroot_, K_, Kroot_, dense_, scratch_, dscratch_;
   std::vector<double> g_prev_, g_, gd_prev_, gd_, groot_, gdroot_;
   std::vector<int> found_;
   std::vector<char> event_;

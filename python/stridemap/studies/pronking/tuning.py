@@ -45,7 +45,8 @@ GAINS = ("seed_law_gain", "pitch_gain", "pitch_rate_gain")
 #: The tuned gains (seed_law_gain, pitch_gain, pitch_rate_gain): tune_pitch_feedback() with
 #: its defaults. Stage 1: 48 grid points, best (0.5, 0, 0.03) at 2.21 deg, then LN_BOBYQA,
 #: code 1 after 73 evaluations, 1.398 deg. Stage 2: LN_BOBYQA, code 1 after 70 evaluations,
-#: 2.259 deg worst over the six staircases from initial pitches of -0.5, 0 and 0.5 deg. At
+#: 2.259 deg worst over the six staircases from initial pitches of -0.5, 0 and 0.5 deg (2.2595 deg
+#: with event states from full-order steps; a re-run now ends elsewhere: docs/pronking.md). At
 #: these gains the nominal runs (initial pitch 0) peak at 1.74 deg on the seed's staircase.
 #: tests/python/test_pronk_tuning.py re-runs a quick version of stage 1.
 TUNED_X = (0.4994578405760039, 0.20192049729307396, 0.019910952983102165)
@@ -339,7 +340,7 @@ ROBUST_X = (0.30524880535316123, 0.3022262816400018, 0.03609153469230409, 0.0878
 #: The trade-off between pitch and speed tracking (docs/tuning.md): ``(speed_error_bound, x)``
 #: over :data:`ROBUST_NAMES`, each ``tune_robust(x_previous, speed_error_bound=bound)`` (100
 #: evaluations; the first, without a bound, is ROBUST_X). Worst held-out steady speed error /
-#: apex pitch: 0.425 m/s / 1.844 deg, 0.270 / 2.877, 0.236 / 3.973, and for the bound 0.1 the
+#: apex pitch: 0.425 m/s / 1.844 deg, 0.270 / 2.890, 0.236 / 3.973, and for the bound 0.1 the
 #: search stays at the 0.2 point (code 1): no point tracking better was found from there.
 TRADEOFF = ((None, ROBUST_X),
             (0.3, (0.35410372212435914, 0.3015771298877687, 0.03592976906461779, 0.08803157458648407,
