@@ -430,7 +430,7 @@ def bench_overhead(exe, model, policy, s, integrator=DEFAULT_INTEGRATOR):
 def bench_overhead_in_process(model, policy, s, integrator=DEFAULT_INTEGRATOR):
     """P(z*) and P.jacobian(z*) from Python minus the same core calls made in a C++ loop of the
     same module (``_core._repeat_stride``: one call, the GIL released once, the same thread
-    Workspace and result object the direct calls use). Same binary, same process: the
+    Workspace the direct calls use and a result object of its own, reused). Same binary, same process: the
     difference is the cost of the Python call alone (argument checks, the method's dispatch,
     the GIL, the new array). ``s.overhead_rounds`` rounds alternate the two loops; the overhead
     is the median over the rounds of the difference of the two medians."""

@@ -100,6 +100,19 @@ __attribute__((always_inline)) inline double attempt(Eval&& eval, double t0, dou
 template <std::size_t N>
 using Fixed = std::integral_constant<std::size_t, N>;
 
+/// attempt() with the built-in models' state sizes (4, 6, 8) as compile-time constants.
+template <class Eval>
+__attribute__((always_inline)) inline double attempt_sized(Eval&& eval, double t0, double h, const double* y,
+                                                           double* ynew, double* ytmp, double* K, std::size_t n,
+                                                           std::size_t nc, double rtol, double atol) {
+  switch (n) {
+    case 4: return attempt(eval, t0, h, y, ynew, ytmp, K, Fixed<4>{}, nc, rtol, atol);
+    case 6: return attempt(eval, t0, h, y, ynew, ytmp, K, Fixed<6>{}, nc, rtol, atol);
+    case 8: return attempt(eval, t0, h, y, ynew, ytmp, K, Fixed<8>{}, nc, rtol, atol);
+    default: return attempt(eval, t0, h, y, ynew, ytmp, K, n, nc, rtol, atol);
+  }
+}
+
 [[noreturn]] void raise_too_many_steps(long max_steps, double t) {
   StrideError::raise(StrideStatus::kIntegratorFailure,
                      "more than max_steps = " + std::to_string(max_steps) + " steps in one phase",
@@ -272,13 +285,7 @@ STRIDEMAP_MULTIVERSION void Dop853Solver::take_step() {
     double* yn = ynew_.data();
     double* yt = ytmp_.data();
     const double* y0 = y_.data();
-    double err;
-    switch (n_) {
-      case 4: err = attempt(f, t0, h, y0, yn, yt, K, Fixed<4>{}, nc, rtol_, atol_); break;
-      case 6: err = attempt(f, t0, h, y0, yn, yt, K, Fixed<6>{}, nc, rtol_, atol_); break;
-      case 8: err = attempt(f, t0, h, y0, yn, yt, K, Fixed<8>{}, nc, rtol_, atol_); break;
-      default: err = attempt(f, t0, h, y0, yn, yt, K, n, nc, rtol_, atol_); break;
-    }
+    const double err = attempt_sized(f, t0, h, y0, yn, yt, K, n, nc, rtol_, atol_);
     if (!std::isfinite(err)) {
       // The problem's verdict on a non-finite stage first (it may end the
       // integration); otherwise retry with a much smaller step.
@@ -623,14 +630,7 @@ STRIDEMAP_MULTIVERSION void Dop853Solver::restep_to(double t, double* y) {
   std::copy(stage(0), stage(0) + n_, K);
   auto f = [this](double tt, const double* yy, double* dy) { eval_unchecked(tt, yy, dy); };
   const auto nc = static_cast<std::size_t>(nc_);
-  const double* y0 = y_prev_.data();
-  double err;
-  switch (n_) {
-    case 4: err = attempt(f, t_prev_, h, y0, y, scratch_.data(), K, Fixed<4>{}, nc, rtol_, atol_); break;
-    case 6: err = attempt(f, t_prev_, h, y0, y, scratch_.data(), K, Fixed<6>{}, nc, rtol_, atol_); break;
-    case 8: err = attempt(f, t_prev_, h, y0, y, scratch_.data(), K, Fixed<8>{}, nc, rtol_, atol_); break;
-    default: err = attempt(f, t_prev_, h, y0, y, scratch_.data(), K, n, nc, rtol_, atol_); break;
-  }
+  const double err = attempt_sized(f, t_prev_, h, y_prev_.data(), y, scratch_.data(), K, n, nc, rtol_, atol_);
   // A part of an accepted step: its error is below the step's. Anything not finite
   // (it cannot be, the step was finite) falls back to the interpolant.
   bool finite = std::isfinite(err);

@@ -107,8 +107,8 @@ py::tuple trajectory_tuple(const Trajectory& traj, int nx) {
 
 /// The Python overhead's baseline in the same binary and process (benchmarks/bench_strides.py):
 /// @p n evaluations of @p P at @p z (the core call of the direct __call__, or of .jacobian when
-/// @p jacobian) in one loop with the GIL released once, on the calling thread's Workspace and
-/// result object, as the direct calls use them. Returns the last image.
+/// @p jacobian) in one loop with the GIL released once, on the calling thread's Workspace (as
+/// the direct calls) and a thread-local result object reused like theirs. Returns the last image.
 Vec repeat_stride(const ReturnMap& P, const Vec& z, long n, bool jacobian) {
   if (n < 1) throw InvalidArgument("n", "must be >= 1, got " + std::to_string(n));
   if (z.size() != P.dim())
