@@ -123,3 +123,14 @@ def strides_lasting(P, seconds, jacobian=False):
     t0 = time.perf_counter()
     P.batch(Z, jacobian=jacobian, threads=1)
     return max(1000, int(seconds * 20 / (time.perf_counter() - t0)))
+
+
+def samples_lasting(record, seconds):
+    """The trajectory samples a recording call makes in about ``seconds`` on this machine:
+    ``record()`` (a short run of the same call) returns its samples, timed here. Every step
+    and event of a recorded trajectory is a sample, so an interrupt test of a recording
+    call sets its max_samples to this (for 5 s: far past the alarm's DELAY + LATENCY, and a
+    bounded memory when the interrupt is missed) and asks for more work than that."""
+    t0 = time.perf_counter()
+    n = record()
+    return max(10 ** 4, int(seconds * n / (time.perf_counter() - t0)))

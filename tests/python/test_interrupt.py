@@ -23,7 +23,7 @@ import pytest
 import stridemap as sm
 from stridemap import _core, basin
 from stridemap.studies.pronking import scenarios as ps
-from conftest import BOUNDING_TD, BOUNDING_Z, strides_lasting
+from conftest import BOUNDING_TD, BOUNDING_Z, samples_lasting, strides_lasting
 
 #: Time between the start of the call and the signal, s.
 DELAY = 0.3
@@ -96,9 +96,11 @@ def pronk():
 
 
 def test_simulate_many_strides(pronk):
+    # 10^5 strides recorded (about 3e7 samples), the budget 5 s of this machine's samples
     z, P = pronk
     before = P(z)
-    interrupted(lambda: P.simulate(z, strides=10 ** 5))
+    budget = samples_lasting(lambda: len(P.simulate(z, strides=100).t), 5.0)
+    interrupted(lambda: P.simulate(z, strides=10 ** 5, max_samples=budget))
     np.testing.assert_array_equal(P(z), before)
 
 
@@ -131,12 +133,13 @@ def test_fixed_point(bounded):
     np.testing.assert_array_equal(P(BOUNDING_Z), before)
 
 
-def test_trajectory_of_one_long_stride():
-    # One stride sampled every 1e-6 s: 3.4e5 interpolations (the dense record runs the
-    # integrator step by step).
+def test_trajectory_of_long_strides():
+    # Strides sampled every 1e-6 s: 3.4e5 interpolations each (the dense record runs the
+    # integrator step by step); 1000 strides asked, the budget 5 s of this machine's samples.
     P = _slow_map()
     before = P(BOUNDING_Z)
-    interrupted(lambda: P.simulate(BOUNDING_Z, strides=10, dense_dt=1e-6))
+    budget = samples_lasting(lambda: len(P.simulate(BOUNDING_Z, strides=1, dense_dt=1e-6).t), 5.0)
+    interrupted(lambda: P.simulate(BOUNDING_Z, strides=1000, dense_dt=1e-6, max_samples=budget))
     np.testing.assert_array_equal(P(BOUNDING_Z), before)
 
 
@@ -169,13 +172,20 @@ def test_one_slow_stride(integrator):
 
 
 def test_core_simulate_many_events():
-    # The SLIP hopping in place, 10^6 events allowed, until t = 10^6 s.
+    # The SLIP hopping in place until t = 10^6 s (about 3e6 events). Every step and event is
+    # a trajectory sample, so the trajectory's budget, not the events, would end the call:
+    # max_samples is sized to about 5 s of this machine's samples (measured on 3000 s of
+    # hopping), which outlasts DELAY + LATENCY on a fast machine as on a slow one (10^6
+    # samples, the default, took 0.6 s here and ended the call before a late KeyboardInterrupt).
     m = sm.models.SLIP()
     opt = _core.SimulationOptions()
-    opt.max_events = 10 ** 6
+    opt.max_events = 10 ** 7
     x0 = np.array([0.0, 1.2, 0.0, 0.0])
     p0 = np.array(m.initial_p())
     res, t, _, _ = _core.simulate(m, m.phase_index("flight"), x0, p0, 3.0, opt)
+    t0 = time.perf_counter()
+    _, t_long, _, _ = _core.simulate(m, m.phase_index("flight"), x0, p0, 3000.0, opt)
+    opt.max_samples = max(10 ** 6, int(5.0 * len(t_long) / (time.perf_counter() - t0)))
     interrupted(lambda: _core.simulate(m, m.phase_index("flight"), x0, p0, 1e6, opt))
     res2, t2, _, _ = _core.simulate(m, m.phase_index("flight"), x0, p0, 3.0, opt)
     np.testing.assert_array_equal(res2.x, res.x)

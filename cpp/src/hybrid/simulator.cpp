@@ -767,11 +767,17 @@ class Run {
 
   /// Appends a trajectory sample; throws once max_samples would be exceeded.
   void push_sample(double t, const Vec& x) {
-    if (static_cast<long>(traj_->t.size()) >= opt_.max_samples)
-      throw InvalidArgument("dense_dt", "the trajectory would exceed max_samples = " +
-                                            std::to_string(opt_.max_samples) +
-                                            " samples; use a larger dense_dt (now " +
-                                            std::to_string(opt_.dense_dt) + " s)");
+    if (static_cast<long>(traj_->t.size()) >= opt_.max_samples) {
+      // Every step end and every event is a sample; dense_dt adds samples between.
+      const bool dense = opt_.dense_dt > 0.0;
+      throw InvalidArgument(
+          "max_samples",
+          "the trajectory would exceed max_samples = " + std::to_string(opt_.max_samples) +
+              " samples (one at every step and event" +
+              (dense ? ", and every dense_dt = " + format_value(opt_.dense_dt) + " s" : std::string()) +
+              "); use a larger max_samples" + (dense ? ", a larger dense_dt" : std::string()) +
+              " or a shorter simulation");
+    }
     traj_->push(t, x, phase_);
   }
 
