@@ -512,3 +512,71 @@ def test_a_stick_figure_in_expressions_is_drawn_and_pickles(Wheel, tmp_path):
         b.traits(**{k: v for k, v in b._traits.items() if k != "drawing"},
                  drawing=sy.Drawing(points={"bad": (sp.Symbol("zeta"), 0)}))
         b.build()
+
+
+def toss(name="Toss"):
+    """A ball tossed over the floor: a ballistic fall (closed form), a bounce into a second
+    ballistic phase whose guard is a square root of the position (integrated numerically:
+    the curvature bound's interval enclosure takes no roots of time), then a phase with
+    linear drag (accelerations that depend on the state: numerically) up to the apex,
+    where the stride ends. z = (y, xd) at the apex."""
+    m = sy.ModelBuilder(name)
+    x, y, xd, yd = m.states(("x", "m"), ("y", "m"), ("xd", "m/s"), ("yd", "m/s"))
+    g, c = m.parameters(("g", 9.81, "m/s^2", "positive"), ("c", 0.5, "1/s", "positive"))
+    m.phase("fall", {x: xd, y: yd, xd: 0, yd: -g})
+    m.phase("rise", {x: xd, y: yd, xd: 0, yd: -g})
+    m.phase("drag", {x: xd, y: yd, xd: -c * xd, yd: -g - c * yd})
+    m.guard("land", phase="fall", expr=y, to="rise", reset={yd: -yd})
+    m.guard("far", phase="rise", expr=sp.sqrt(x ** 2 + 1) - 2, direction=+1, to="drag")
+    m.guard("top", phase="drag", expr=yd, to="fall")
+    m.failure("floor", phase=["rise", "drag"], expr=y + 0.1)   # 0.1 m below the floor: a lost ball
+    m.section("apex", after="top", coordinates=[y, xd], lift={x: 0, y: y, xd: xd, yd: 0})
+    return m
+
+
+def _toss_stride_scipy(z, g=9.81, c=0.5):
+    """The toss stride integrated by scipy (DOP853, rtol 1e-12), phase by phase."""
+    from scipy.integrate import solve_ivp
+    ball = lambda t, s: [s[2], s[3], 0.0, -g]                          # noqa: E731
+    drag = lambda t, s: [s[2], s[3], -c * s[2], -g - c * s[3]]         # noqa: E731
+
+    def run(f, s, event):
+        event.terminal = True
+        r = solve_ivp(f, (0, 10), s, method="DOP853", rtol=1e-12, atol=1e-12, events=event)
+        return r.y_events[0][0]
+    land = lambda t, s: s[1]                                           # noqa: E731
+    land.direction = -1
+    s = run(ball, [0.0, z[0], z[1], 0.0], land)
+    s[3] = -s[3]
+    far = lambda t, s: np.sqrt(s[0] ** 2 + 1) - 2                      # noqa: E731
+    far.direction = 1
+    s = run(ball, s, far)
+    top = lambda t, s: s[3]                                            # noqa: E731
+    top.direction = -1
+    s = run(drag, s, top)
+    return np.array([s[1], s[2]])
+
+
+def test_constant_acceleration_flights_flow_in_closed_form(cache):
+    Toss = toss().build()
+    model = Toss()
+    probe = sybuild.host()
+    x0, p = np.array([0.0, 1.0, 2.0, 0.0]), np.array(model.initial_p())
+    closed = {ph: probe._probe_flow(model, model.phase_index(ph), 0.2, x0, p) is not None
+              for ph in ("fall", "rise", "drag")}
+    assert closed == {"fall": True, "rise": False, "drag": False}
+    # the closed-form fall: the landing at t = sqrt(2 y0 / g), x = xd t, to root-finding rounding
+    P = sm.ReturnMap(model, **ACCURATE)
+    ev = P.evaluate([1.0, 2.0])
+    assert [e["guard"] for e in ev.events] == ["land", "far", "top"]
+    t = np.sqrt(2.0 / 9.81)
+    assert ev.events[0]["time"] == pytest.approx(t, rel=1e-13)
+    np.testing.assert_allclose(ev.events[0]["x"], [2.0 * t, 0.0, 2.0, -9.81 * t], rtol=1e-13, atol=1e-13)
+    # the whole stride against scipy's
+    for z in ([1.0, 2.0], [1.4, 2.5], [0.8, 3.0]):
+        np.testing.assert_allclose(P(z), _toss_stride_scipy(z), rtol=1e-9, atol=1e-10)
+    # and every derivative, the closed-form flow's and its curvature bounds included
+    rep = sy.check_derivatives(model, {"fall": [x0, np.array([0.1, 0.7, -1.0, 2.0])], "drag": [x0]},
+                               sections={"apex": [[1.0, 2.0]]})
+    assert "phase 'fall': flow Jacobian in p" in rep and "guard 'land': |h''| over its curvature bound in 'fall'" in rep
+    assert not any("'rise'" in k and "flow" in k for k in rep)

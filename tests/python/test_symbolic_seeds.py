@@ -5,11 +5,10 @@ the same stride (phases, events), P(z), DP and dP/dalpha.
 Why the two should agree far below the integration tolerance: both run the same
 integrator (dop853, rtol = atol = 1e-12) with the same step-size control on the same
 equations. The stance fields differ only by rounding (the generated code evaluates
-other, CSE-factored expressions). The hand-written flights are integrated in closed
-form, the generated ones numerically; but the ballistic motion is quadratic in time,
-which an order-8 Runge-Kutta method and its order-7 dense output (where the events are
-located) reproduce exactly up to rounding, whatever the step. So P(z) differs by
-rounding amplified along the stride, not by the 1e-12 integration error.
+other, CSE-factored expressions), and both flights flow in closed form (the generator
+recognises the constant accelerations of a ballistic flight and bounds its guards'
+curvature by interval arithmetic; the hand-written models have their own bounds). So
+P(z) differs by rounding amplified along the stride, not by the 1e-12 integration error.
 """
 import numpy as np
 import pytest
@@ -145,9 +144,8 @@ def test_slip_stride_matches_the_hand_written_one(slip, gen_slip, z, gamma):
 
 @pytest.mark.parametrize("tol", [1e-6, 1e-12])
 def test_generated_flight_is_ballistic_to_rounding(gen_slip, tol):
-    # The premise of the comparisons: the generated flight, integrated numerically, is
-    # the closed form of the hand-written one whatever the tolerance (an order-8 method
-    # and its dense output are exact for motion quadratic in time). From the apex (y, xd)
+    # The premise of the comparisons: the generated flight is the closed form of the
+    # hand-written one whatever the tolerance (it flows in closed form). From the apex (y, xd)
     # the toe reaches the ground after t = sqrt(2 (y - l0 cos gamma) / g) at x = xd t,
     # yd = -g t; only root-finding rounding remains (1e-12, as for the hand-written
     # model in test_slip.py), not the integration error (~tol = 1e-6).
@@ -323,7 +321,9 @@ def test_check_derivatives_passes_on_the_generated_slip(gen_slip):
                                   policy=sm.policies.FixedTouchdown(angle=0.3))
     pieces = set(report)
     for expected in ("phase 'stance': df/dx", "phase 'stance': df/dp", "guard 'touchdown': reset Jacobian",
-                     "guard 'liftoff': dh/dx", "section 'apex': DP", "section 'apex': dP/dalpha"):
+                     "guard 'liftoff': dh/dx", "section 'apex': DP", "section 'apex': dP/dalpha",
+                     "phase 'flight': closed-form flow solves the field", "phase 'flight': flow Jacobian in x0",
+                     "phase 'flight': flow Jacobian in p", "guard 'touchdown': |h''| over its curvature bound in 'flight'"):
         assert expected in pieces, f"{expected!r} not checked (checked: {sorted(pieces)})"
 
 
@@ -344,5 +344,7 @@ def test_check_derivatives_passes_on_the_generated_bounding(bounding, gen_boundi
     for expected in ("phase 'double_stance': df/dp", "guard 'touchdown_posterior': reset Jacobian",
                      "guard 'liftoff_anterior': dh/dx", "section 'anterior_touchdown': lift Jacobian in z",
                      "section 'anterior_touchdown': DP", "section 'anterior_touchdown': dP/dalpha",
-                     "section 'apex': DP"):
+                     "section 'apex': DP", "phase 'flight': flow Jacobian in x0", "phase 'flight': flow Jacobian in p",
+                     "guard 'touchdown_anterior': |h''| over its curvature bound in 'flight'",
+                     "guard 'hip_posterior_ground': |h''| over its curvature bound in 'flight'"):
         assert expected in pieces, f"{expected!r} not checked (checked: {sorted(pieces)})"

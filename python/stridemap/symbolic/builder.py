@@ -25,7 +25,7 @@ __all__ = ["ModelBuilder", "STATUSES"]
 _HERE = Path(__file__).resolve().parent
 #: The generator's own source: a change of the generator is a new cache key.
 _GENERATOR = "\n".join((_HERE / f).read_text() for f in (
-    "builder.py", "codegen.py", "_cxx.py", "_sections.py", "model.py", "generated_model.hpp", "host.cpp", "probe.hpp"))
+    "builder.py", "codegen.py", "_cxx.py", "_sections.py", "model.py", "generated_model.hpp", "interval.hpp", "host.cpp", "probe.hpp"))
 #: The classes built in this process, by definition key.
 _CLASSES = {}
 

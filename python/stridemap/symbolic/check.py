@@ -62,6 +62,47 @@ def _samples(model, states):
     return out
 
 
+#: Time (s) at which a closed-form phase's flow and its Jacobians are checked, and the
+#: horizon (s) over which its guards' curvature bounds are sampled.
+FLOW_T, BOUND_T = 0.1, 0.5
+
+
+def _check_flow(rep, model, probe, phase, ph, x, p, flow, h, at):
+    """A closed-form phase: its flow x(t) from x is the field's (d x(t)/dt = f(x(t)) by
+    central differences in t, x(0) = x), its flow Jacobians d x(t)/d(x0, p) are the
+    central differences of the flow, and for every guard it watches the bound M of
+    |h''| along the flow over [0, BOUND_T] holds at 201 times (second central
+    differences of h(x(t)), step 1e-4 s, within their truncation and rounding)."""
+    xt, dx0, dp = flow
+    rep.compare(f"phase '{phase}': closed-form flow at t = 0", probe._probe_flow(model, ph, 0.0, x, p)[0], x,
+                rtol=1e-14, atol=1e-14, where=at)
+    dt = 1e-6
+    rate = (probe._probe_flow(model, ph, FLOW_T + dt, x, p)[0] - probe._probe_flow(model, ph, FLOW_T - dt, x, p)[0]) / (2 * dt)
+    rep.compare(f"phase '{phase}': closed-form flow solves the field", rate, model.vector_field(ph, xt, p), where=at)
+    rep.compare(f"phase '{phase}': flow Jacobian in x0", dx0,
+                _fd(lambda v: probe._probe_flow(model, ph, FLOW_T, v, p)[0], x, h), where=at)
+    rep.compare(f"phase '{phase}': flow Jacobian in p", dp,
+                _fd(lambda v: probe._probe_flow(model, ph, FLOW_T, x, v)[0], p, h), where=at)
+    d = 1e-4
+    ts = np.linspace(d, BOUND_T - d, 201)
+    for gi in probe._probe_phase_guards(model, ph):
+        M = probe._probe_curvature_bound(model, ph, gi, x, p, BOUND_T)
+        hv = np.array([[model.guard_value(gi, probe._probe_flow(model, ph, t + s, x, p)[0], p) for s in (-d, 0.0, d)]
+                       for t in ts])
+        h2 = np.abs(hv[:, 0] - 2 * hv[:, 1] + hv[:, 2]) / d ** 2
+        slack = 1e-6 * max(1.0, M) + 1e-16 * np.max(np.abs(hv)) / d ** 2 * 8
+        worst = int(np.argmax(h2))
+        if not np.isfinite(M) or h2[worst] > M + slack:
+            raise DerivativeError(f"guard '{model.guard_names[gi]}': |h''| = {h2[worst]:.6g} at t = {ts[worst]:.4g} s "
+                                  f"along the flow of '{phase}' exceeds its curvature bound {M:.6g}{at}",
+                                  piece=f"guard '{model.guard_names[gi]}': curvature bound in '{phase}'",
+                                  error=float(h2[worst]), tolerance=float(M))
+        # the report's (difference, bound): how far |h''| came above the bound, and the slack
+        piece = f"guard '{model.guard_names[gi]}': |h''| over its curvature bound in '{phase}'"
+        prev = rep.get(piece, (0.0, slack))
+        rep[piece] = (max(prev[0], max(0.0, float(h2[worst]) - M)), max(prev[1], slack))
+
+
 def check_derivatives(model, states, *, sections=None, policy=None, h=1e-6, rtol=1e-6, atol=1e-8,
                       map_h=1e-6, map_rtol=1e-5, map_atol=1e-7):
     """Checks the derivatives of ``model`` against central differences; returns
@@ -100,6 +141,9 @@ def check_derivatives(model, states, *, sections=None, policy=None, h=1e-6, rtol
             ex, ep = probe._probe_energy_gradient(model, ph, x, p)
             rep.compare(f"energy in '{phase}': dE/dx", ex, _fd(lambda v: model.energy(ph, v, p), x, h), where=at)
             rep.compare(f"energy in '{phase}': dE/dp", ep, _fd(lambda v: model.energy(ph, x, v), p, h), where=at)
+        flow = probe._probe_flow(model, ph, FLOW_T, x, p)
+        if flow is not None:
+            _check_flow(rep, model, probe, phase, ph, x, p, flow, h, at)
         for gi in probe._probe_phase_guards(model, ph):
             g = guards[gi]
             hx, hp = probe._probe_gradient(model, gi, x, p)

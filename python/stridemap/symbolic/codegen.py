@@ -12,10 +12,110 @@ from pathlib import Path
 
 import sympy as sp
 
-from ._cxx import _block, _doc, _jac_block, _Model, _status, _vec
+from ._cxx import _block, _c, _doc, _jac_block, _Model, _status, _vec
 from ._sections import _check_parameters, _energy, _section
 
 __all__ = ["generate"]
+
+
+class _NotEnclosed(Exception):
+    """An expression outside what the interval printer encloses."""
+
+
+def _interval(e, tau):
+    """C++ of an interval enclosure (interval.hpp) of ``e`` over tau in T = [0, t_max]:
+    the tau-free parts as points, sums, products, positive integer powers, sin, cos and exp
+    of intervals (all finite on a finite interval); raises _NotEnclosed otherwise."""
+    if not e.has(tau):
+        return f"Iv({_c(e)})"
+    if e == tau:
+        return "T"
+    if e.is_Add or e.is_Mul:
+        op = " + " if e.is_Add else " * "
+        return "(" + op.join(_interval(a, tau) for a in e.args) + ")"
+    if e.is_Pow and e.exp.is_Integer and int(e.exp) >= 1:
+        return f"ipow({_interval(e.base, tau)}, {int(e.exp)})"
+    for fn, name in ((sp.sin, "isin"), (sp.cos, "icos"), (sp.exp, "iexp")):
+        if isinstance(e, fn):
+            return f"{name}({_interval(e.args[0], tau)})"
+    raise _NotEnclosed(e)
+
+
+def _closed_form(m, ph, f, nq):
+    """The closed-form flow of a field phase of constant accelerations, or None.
+
+    A field (qdot, a) with the positions q = x[:nq] first, their rates x[nq:] next and
+    accelerations a free of the state (a ballistic flight: a = (0, -g, 0)) flows as
+    q(t) = q0 + qdot0 t + a t^2 / 2, qdot(t) = qdot0 + a t. The guard search of a
+    closed-form phase needs a bound of |h''| along the flow over [0, t_max] for each guard
+    it watches: h''(tau) is differentiated symbolically along the flow and enclosed by
+    interval arithmetic over tau in [0, t_max] (interval.hpp). A guard outside what the
+    enclosure handles (a quotient, root or non-smooth function of time) keeps the phase
+    integrated numerically. Returns (the flow's and flow Jacobians' C++, the bound's C++)."""
+    if nq == 0 or 2 * nq != m.nx:
+        return None
+    a = f[nq:]
+    if any(ai.has(*m.x) for ai in a):
+        return None
+    tau = sp.Symbol("tau_", real=True)
+    along = {m.x[i]: m.x[i] + m.x[nq + i] * tau + a[i] * tau ** 2 / 2 for i in range(nq)}
+    along |= {m.x[nq + i]: m.x[nq + i] + a[i] * tau for i in range(nq)}
+    cases = []
+    for gi, g in enumerate(m.b._guards):
+        if ph["name"] not in g["phases"]:
+            continue
+        h2 = sp.diff(m.e(g["expr"]).xreplace(along), tau, 2)
+        try:
+            enclosure = _interval(h2, tau)
+        except _NotEnclosed:
+            return None
+        cases.append(f"""    if (typeid(g) == typeid(Guard{gi})) {{
+      // h'' = {h2}
+      M = interval_bound({enclosure});
+    }} else""")
+    flow = "\n".join(f"    x[{i}] = x0[{i}] + t * x0[{nq + i}] + (0.5 * t * t) * a{i};\n"
+                     f"    x[{nq + i}] = x0[{nq + i}] + t * a{i};" for i in range(nq))
+    acc = _block([(f"const double a{i}", ai) for i, ai in enumerate(a)])
+    da = _jac_block(None, "da", a, m.p, True)
+    dp = "\n".join(f"    dp({r}, {c}) = (0.5 * t * t) * da_{r}_{c};\n    dp({nq + r}, {c}) = t * da_{r}_{c};"
+                    for r, c in ((int(lhs[3:-1].split(", ")[0]), int(lhs[3:-1].split(", ")[1])) for lhs, _ in da))
+    da_block = _block([(f"const double da_{lhs[3:-1].replace(', ', '_')}", e) for lhs, e in da])
+    code = f"""
+  bool has_closed_form() const override {{ return true; }}
+  void flow(double t, const CRef& x0r, const CRef& pr, VRef xr) const override {{
+    const double* x0 = x0r.data();
+    const double* p = pr.data();
+    double* x = xr.data();
+    (void)p;
+{acc}
+{flow}
+  }}
+  void flow_jacobians(double t, const CRef&, const CRef& pr, MRef dx0, MRef dp) const override {{
+    const double* p = pr.data();
+    (void)p;
+    dx0.setIdentity();
+    dx0.topRightCorner({nq}, {nq}).diagonal().setConstant(t);
+    dp.setZero();
+{da_block}
+{dp}
+  }}
+  /// A bound of |h''| along the flow over [0, t_max], for each guard of the phase.
+  double guard_curvature_bound(const Guard& g, const CRef& xr, const CRef& pr, double t_max) const override {{
+    const double* x = xr.data();
+    const double* p = pr.data();
+    (void)x, (void)p;
+    const Iv T(0.0, t_max);
+    double M;
+{chr(10).join(cases)} {{
+      throw std::logic_error("phase '{ph['name']}' does not watch guard '" + g.name() + "'");
+    }}
+    if (!std::isfinite(M))
+      throw stridemap::StrideError(stridemap::StrideStatus::kIntegratorFailure,
+                                   "the curvature bound of guard '" + g.name() + "' along the closed-form flow is not finite",
+                                   "{ph['name']}", 0.0, stridemap::Vec(xr));
+    return M;
+  }}"""
+    return code
 
 
 def _field_phase(m, ph, idx):
@@ -26,6 +126,7 @@ def _field_phase(m, ph, idx):
         if all(f[i] == m.x[k + i] for i in range(k)):
             nq = k
             break
+    closed = _closed_form(m, ph, f, nq) or ""
     body = _block([(f"f[{i}]", fi) for i, fi in enumerate(f)])
     fx = _jac_block(None, "fx", f, m.x, True)
     fp = _jac_block(None, "fp", f, m.p, True)
@@ -64,7 +165,7 @@ class {cls} final : public Phase {{
     set_zero(fx);
 {cols}
   }}
-  int kinematic_rows() const override {{ return {nq}; }}
+  int kinematic_rows() const override {{ return {nq}; }}{closed}
 }};
 """
 
@@ -235,10 +336,10 @@ def generate(builder, namespace, factory):
     m = _Model(b)
     name = b.name
     pieces = []
+    for i, g in enumerate(b._guards):     # first: a closed-form phase's bounds name them
+        pieces.append(_guard(m, g, i))
     for i, ph in enumerate(b._phases):
         pieces.append(_field_phase(m, ph, i) if ph["kind"] == "field" else _mechanical_phase(m, ph, i))
-    for i, g in enumerate(b._guards):
-        pieces.append(_guard(m, g, i))
     for i, s in enumerate(b._sections):
         pieces.append(_section(m, s, i))
     edecl, edef = _energy(m)
@@ -301,17 +402,26 @@ class {name} final : public symbolic::GeneratedModel {{
 
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 #include <string>
+#include <typeinfo>
 #include <vector>
 
 #include <Eigen/Cholesky>
 
+#include "interval.hpp"
 #include "stridemap/core/errors.hpp"
 #include "stridemap/core/sincos.hpp"
 
 namespace {namespace} {{
 
 namespace {{
+using stridemap::symbolic::Iv;
+using stridemap::symbolic::icos;
+using stridemap::symbolic::iexp;
+using stridemap::symbolic::interval_bound;
+using stridemap::symbolic::ipow;
+using stridemap::symbolic::isin;
 {''.join(pieces)}
 }}  // namespace
 
@@ -343,9 +453,10 @@ extern "C" __attribute__((visibility("default"))) stridemap::symbolic::Generated
   return new {namespace}::{name}(Eigen::Map<const stridemap::Vec>(v, n));
 }}
 """
-    return {f"{name}.hpp": hpp, f"{name}.cpp": cpp + factory, "generated_model.hpp": support_header("generated_model.hpp")}
+    return {f"{name}.hpp": hpp, f"{name}.cpp": cpp + factory, "generated_model.hpp": support_header("generated_model.hpp"),
+            "interval.hpp": support_header("interval.hpp")}
 
 
 def support_header(name):
-    """The text of one of the package's C++ files (generated_model.hpp, probe.hpp, host.cpp)."""
+    """The text of one of the package's C++ files (generated_model.hpp, interval.hpp, probe.hpp, host.cpp)."""
     return (Path(__file__).resolve().parent / name).read_text()

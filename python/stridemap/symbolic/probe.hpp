@@ -42,6 +42,22 @@ inline void bind(py::module_& m) {
     k(s.phase(ph), x.data(), p.data(), f.data());
     return py::cast(f);
   });
+  m.def("_probe_flow", [](const HybridSystem& s, int ph, double t, const Vec& x0, const Vec& p) -> py::object {
+    check(s, ph, s.num_phases(), x0, p);
+    const Phase& phase = s.phase(ph);
+    if (!phase.has_closed_form()) return py::none();
+    Vec x(s.num_states());
+    Mat dx0(s.num_states(), s.num_states()), dp(s.num_states(), s.num_p());
+    phase.flow(t, x0, p, x);
+    phase.flow_jacobians(t, x0, p, dx0, dp);
+    return py::make_tuple(x, dx0, dp);
+  });
+  m.def("_probe_curvature_bound", [](const HybridSystem& s, int ph, int g, const Vec& x0, const Vec& p,
+                                     double t_max) {
+    check(s, ph, s.num_phases(), x0, p);
+    if (g < 0 || g >= s.num_guards()) throw InvalidArgument("guard", "out of range");
+    return s.phase(ph).guard_curvature_bound(s.guard(g), x0, p, t_max);
+  });
   m.def("_probe_gradient", [](const HybridSystem& s, int g, const Vec& x, const Vec& p) {
     check(s, g, s.num_guards(), x, p);
     Vec hx(s.num_states()), hp(s.num_p());

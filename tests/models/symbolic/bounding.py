@@ -14,8 +14,8 @@ python/stridemap/models/bounding.py), piece by piece:
   toe_anterior, toe_posterior (toe x positions, written at touchdown), had_anterior,
   had_posterior (1 once the leg has had a stance in this stride);
 - hips H_i = (x + s L cos(theta), y + s L sin(theta)), s = +1 anterior, -1 posterior;
-- phases flight (ballistic; closed form in the hand-written model, integrated
-  numerically here), stance_anterior, stance_posterior, double_stance: a stance leg
+- phases flight (ballistic: in closed form in both, the generator recognises its
+  constant accelerations), stance_anterior, stance_posterior, double_stance: a stance leg
   with d = H - T, l = |d|, u = d / l, n = (-u_y, u_x) pushes the torso at its hip with
   F = k (l0 - l) u + (tau / l) n and turns it with -tau:
   m xdd = sum F_x, m ydd = sum F_y - m g, J thetadd = sum [(H - C) x F - tau];

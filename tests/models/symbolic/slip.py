@@ -11,8 +11,8 @@ python/stridemap/models/slip.py), piece by piece:
   the vertical, toe ahead positive: hip->toe = l (sin gamma, -cos gamma)), toe_x (the
   toe's position, written at touchdown), had_stance (1 once the stride has had its
   stance);
-- phases flight (ballistic; the hand-written model integrates it in closed form, this
-  one numerically) and stance, m xdd = k (l0 - l) (x - toe_x) / l,
+- phases flight (ballistic: in closed form in both, the generator recognises its
+  constant accelerations) and stance, m xdd = k (l0 - l) (x - toe_x) / l,
   m ydd = k (l0 - l) y / l - m g with l = |(x - toe_x, y)|;
 - guards (all fire + to -): touchdown (flight -> stance) h = y - l0 cos(gamma), which
   places the toe at x + l0 sin(gamma); liftoff (stance -> flight)
