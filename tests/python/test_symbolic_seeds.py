@@ -157,6 +157,20 @@ def test_generated_flight_is_ballistic_to_rounding(gen_slip, tol):
         np.testing.assert_allclose(td["x"], [xd * t, np.cos(0.3), xd, -9.81 * t], rtol=1e-12, atol=1e-12)
 
 
+@pytest.mark.parametrize("dl0", [-1e-4, -1e-6, -1e-7, 0.0, 1e-6, 1e-4])
+def test_the_touchdown_of_a_fall_is_the_closed_forms_at_perturbed_leg_lengths(slip, gen_slip, dl0):
+    # The closed-form search of either model's flight (the generated one with its interval
+    # bound g (1 + 1e-12)): at l0 = 1 - 1e-6 its Newton polish once converged onto the zero
+    # from above and returned a probe 1e-10 s past it, a wrong dP/dl0 by central differences.
+    for model in (slip, gen_slip):
+        P = sm.ReturnMap(model, sm.policies.FixedTouchdown(angle=0.3), section="apex", **TOLS)
+        alpha = np.array(P.alpha)
+        alpha[list(P.alpha_names).index("leg_length")] += dl0
+        td = [e for e in P.evaluate([1.0, 3.0], alpha).events if e["guard"] == "touchdown"][0]
+        t = np.sqrt(2.0 * (1.0 - (1.0 + dl0) * np.cos(0.3)) / 9.81)
+        assert td["time"] == pytest.approx(t, rel=1e-13, abs=0.0), type(model).__name__
+
+
 def test_slip_energy_matches(slip, gen_slip):
     # The declared energies equal the hand-written ones (the same closed form; rounding).
     Ph = sm.ReturnMap(slip, sm.policies.FixedTouchdown(angle=0.3))

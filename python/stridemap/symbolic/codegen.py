@@ -142,20 +142,21 @@ class {cls} final : public Phase {{
   explicit {cls}(std::vector<int> guards) : Phase("{ph['name']}", std::move(guards), StrideStatus::{_status(ph['timeout'])}) {{
     set_field_kernel(&kernel);
   }}
-  static void field(const double* x, const double* p, double* f) {{
+  STRIDEMAP_MULTIVERSION static void field(const double* x, const double* p, double* f) {{
     (void)x, (void)p;
 {body}
   }}
   static void kernel(const Phase&, const double* x, const double* p, double* f) {{ field(x, p, f); }}
   void vector_field(const CRef& x, const CRef& p, VRef f) const override {{ field(x.data(), p.data(), f.data()); }}
-  void jacobians(const CRef& x, const CRef& p, MRef fx, MRef fp) const override {{
+  STRIDEMAP_MULTIVERSION static void all_jacobians(const CRef& x, const CRef& p, MRef fx, MRef fp) {{
     (void)x, (void)p;
     set_zero(fx);
     set_zero(fp);
 {jac}
   }}
-  void jacobians_for_columns(const CRef& x, const CRef& p, const std::vector<int>& columns, MRef fx,
-                             MRef fp) const override {{
+  void jacobians(const CRef& x, const CRef& p, MRef fx, MRef fp) const override {{ all_jacobians(x, p, fx, fp); }}
+  STRIDEMAP_MULTIVERSION static void column_jacobians(const CRef& x, const CRef& p, const std::vector<int>& columns,
+                                                      MRef fx, MRef fp) {{
     (void)x, (void)p;
     bool want[{max(m.np, 1)}] = {{}};
     for (int c : columns) {{
@@ -164,6 +165,10 @@ class {cls} final : public Phase {{
     }}
     set_zero(fx);
 {cols}
+  }}
+  void jacobians_for_columns(const CRef& x, const CRef& p, const std::vector<int>& columns, MRef fx,
+                             MRef fp) const override {{
+    column_jacobians(x, p, columns, fx, fp);
   }}
   int kinematic_rows() const override {{ return {nq}; }}{closed}
 }};
@@ -203,7 +208,7 @@ class {cls} final : public Phase {{
     (void)x, (void)p;
 {mf}
   }}
-  static void field(const double* x, const double* p, double* f) {{
+  STRIDEMAP_MULTIVERSION static void field(const double* x, const double* p, double* f) {{
     MatQ M;
     VecQ F;
     system(x, p, M, F);
@@ -236,6 +241,31 @@ class {cls} final : public Phase {{
   int kinematic_rows() const override {{ return {kr}; }}
 }};
 """
+
+
+def _trig_form(m, h, rate):
+    """The trigonometric form of a guard whose value and rate take sin and cos of one state
+    angle x[k] only (a pitch; parameters' too): trig_state() = k and value_and_rate_trig(), which the
+    simulator calls with one sincos of x[k] shared by the phase's guards (as the
+    hand-written models' guards); "" for any other guard."""
+    trig = h.atoms(sp.sin, sp.cos) | rate.atoms(sp.sin, sp.cos)
+    args = {t.args[0] for t in trig if t.args[0].has(*m.x)}   # trigonometry of parameters stays inside
+    if len(args) != 1 or (a := args.pop()) not in m.x:
+        return ""
+    sn, cs = sp.Symbol("sn_", real=True), sp.Symbol("cs_", real=True)
+    swap = {sp.sin(a): sn, sp.cos(a): cs}
+    body = _block([("h", h.xreplace(swap)), ("hdot", rate.xreplace(swap))])
+    return f"""
+  int trig_state() const override {{ return {m.x.index(a)}; }}
+  STRIDEMAP_MULTIVERSION static void h_rate_trig(const double* x, const double* p, const double* f, double sn_,
+                                                 double cs_, double& h, double& hdot) {{
+    (void)x, (void)p, (void)f, (void)sn_, (void)cs_;
+{body}
+  }}
+  void value_and_rate_trig(const CRef& xr, const CRef& pr, const CRef& fr, double sn_, double cs_, double& h,
+                           double& hdot) const override {{
+    h_rate_trig(xr.data(), pr.data(), fr.data(), sn_, cs_, h, hdot);
+  }}"""
 
 
 def _guard(m, g, idx):
@@ -288,6 +318,7 @@ def _guard(m, g, idx):
 {zero_rows}
 {_block(jac)}
   }}"""
+    trig = _trig_form(m, h, rate)
     resets = "\n".join(f"///   {k}+ = {e}" for k, e in g["reset"].items())
     return f"""
 /// {'Failure' if g['status'] else 'Guard'} '{g['name']}' (watched in {', '.join(g['phases'])}): h = {g['expr']}
@@ -295,14 +326,13 @@ def _guard(m, g, idx):
 class {cls} final : public Guard {{
  public:
   {cls}() : Guard("{g['name']}", CrossingDirection::{direction}, StrideStatus::{status}) {{}}
-  double value(const CRef& xr, const CRef& pr) const override {{
-    const double* x = xr.data();
-    const double* p = pr.data();
+  STRIDEMAP_MULTIVERSION static double h_value(const double* x, const double* p) {{
     (void)x, (void)p;
     double h;
 {_block([("h", h)])}
     return h;
   }}
+  double value(const CRef& xr, const CRef& pr) const override {{ return h_value(xr.data(), pr.data()); }}
   void gradient(const CRef& xr, const CRef& pr, VRef hx, VRef hp) const override {{
     const double* x = xr.data();
     const double* p = pr.data();
@@ -311,14 +341,15 @@ class {cls} final : public Guard {{
     hp.setZero();
 {grad}
   }}
-  void value_and_rate(const CRef& xr, const CRef& pr, const CRef& fr, double& h, double& hdot, VRef,
-                      VRef) const override {{
-    const double* x = xr.data();
-    const double* p = pr.data();
-    const double* f = fr.data();
+  STRIDEMAP_MULTIVERSION static void h_rate(const double* x, const double* p, const double* f, double& h,
+                                            double& hdot) {{
     (void)x, (void)p, (void)f;
 {_block([("h", h), ("hdot", rate)])}
   }}
+  void value_and_rate(const CRef& xr, const CRef& pr, const CRef& fr, double& h, double& hdot, VRef,
+                      VRef) const override {{
+    h_rate(xr.data(), pr.data(), fr.data(), h, hdot);
+  }}{trig}
   int target_phase(int from) const override {{
     switch (from) {{
 {chr(10).join(cases)}
@@ -411,6 +442,7 @@ class {name} final : public symbolic::GeneratedModel {{
 
 #include "interval.hpp"
 #include "stridemap/core/errors.hpp"
+#include "stridemap/core/multiversion.hpp"
 #include "stridemap/core/sincos.hpp"
 
 namespace {namespace} {{

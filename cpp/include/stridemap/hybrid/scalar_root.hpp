@@ -119,7 +119,22 @@ double first_zero(Fn&& fn, double t_a, double t_b, double curvature, double t_to
       lo = xn;
     else
       hi = xn;
-    if ((Fx <= 0.0 && Fx > -f_noise) || step <= t_tol) break;
+    if (Fx <= 0.0 && Fx > -f_noise) break;
+    if (step <= t_tol) {
+      if (Fx > 0.0) {
+        // Newton converged onto the zero from above it (lo = xn, F(lo) > 0), so hi may
+        // still be the far end of the bracket (a probe of past_zero, 1e-10 s on): bisect
+        // it down to t_tol.
+        for (int k = 0; k < 64 && hi - lo > t_tol; ++k) {
+          const double mid = 0.5 * (lo + hi);
+          if (mid <= lo || mid >= hi) break;
+          double Fm, dFm;
+          fn(mid, Fm, dFm);
+          (Fm > 0.0 ? lo : hi) = mid;
+        }
+      }
+      break;
+    }
   }
   return hi;
 }
