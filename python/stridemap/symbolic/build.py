@@ -139,7 +139,10 @@ def _toolchain():
     """What the key hashes besides the sources, and the commands' pieces."""
     root = _PACKAGE.parent
     inc = [sysconfig.get_paths()["include"], pybind11.get_include(), str(root / "include")]
-    flags = ["-std=c++17", "-O2", "-DNDEBUG", "-fPIC", "-fvisibility=hidden"]
+    # -O3: the core's own level (CMake's Release); at -O2 the inline sincos of the generated
+    # kernels stays a call. -fno-math-errno: sqrt is then one instruction, and two of one argument
+    # are one (the values are the same; nothing reads errno)
+    flags = ["-std=c++17", "-O3", "-fno-math-errno", "-DNDEBUG", "-fPIC", "-fvisibility=hidden"]
     return dict(stridemap=getattr(sys.modules.get("stridemap"), "__version__", ""), pybind11=pybind11.__version__,
                 abi=sysconfig.get_config_var("EXT_SUFFIX") or "", python=sys.implementation.cache_tag,
                 core=_core_digest(root), flags=flags, include=inc, lib=str(root / "lib" / "libstridemap_core.a"))
