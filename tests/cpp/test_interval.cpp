@@ -13,7 +13,6 @@
 namespace {
 
 using stridemap::symbolic::icos;
-using stridemap::symbolic::iexp;
 using stridemap::symbolic::interval_bound;
 using stridemap::symbolic::ipow;
 using stridemap::symbolic::isin;
@@ -55,14 +54,13 @@ TEST(Interval, SinAndCosEncloseTheirRangeAndReachTheExtremaTheyContain) {
   EXPECT_EQ(w.hi, 1.0);
 }
 
-TEST(Interval, PowersProductsAndExpEncloseTheirRange) {
+TEST(Interval, PowersAndProductsEncloseTheirRange) {
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> centre(-3.0, 3.0), width(0.0, 4.0);
   for (int i = 0; i < 300; ++i) {
     const double a = centre(rng), b = a + width(rng);
     for (int n = 1; n <= 5; ++n)
       expect_encloses([n](double t) { return std::pow(t, n); }, [n](const Iv& x) { return ipow(x, n); }, a, b);
-    expect_encloses([](double t) { return std::exp(t); }, iexp, a, b);
     // a product of two functions of the same variable: x sin(x) - 2 x^2 + 3
     expect_encloses([](double t) { return t * std::sin(t) - 2.0 * t * t + 3.0; },
                     [](const Iv& x) { return x * isin(x) + Iv(-2.0) * ipow(x, 2) + Iv(3.0); }, a, b);

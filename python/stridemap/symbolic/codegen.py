@@ -24,8 +24,9 @@ class _NotEnclosed(Exception):
 
 def _interval(e, tau):
     """C++ of an interval enclosure (interval.hpp) of ``e`` over tau in T = [0, t_max]:
-    the tau-free parts as points, sums, products, positive integer powers, sin, cos and exp
-    of intervals (all finite on a finite interval); raises _NotEnclosed otherwise."""
+    the tau-free parts as points, sums, products, positive integer powers, sin and cos of
+    intervals (finite on any finite horizon: exp of time would overflow over a long
+    max_phase_time); raises _NotEnclosed otherwise."""
     if not e.has(tau):
         return f"Iv({_c(e)})"
     if e == tau:
@@ -35,7 +36,7 @@ def _interval(e, tau):
         return "(" + op.join(_interval(a, tau) for a in e.args) + ")"
     if e.is_Pow and e.exp.is_Integer and int(e.exp) >= 1:
         return f"ipow({_interval(e.base, tau)}, {int(e.exp)})"
-    for fn, name in ((sp.sin, "isin"), (sp.cos, "icos"), (sp.exp, "iexp")):
+    for fn, name in ((sp.sin, "isin"), (sp.cos, "icos")):
         if isinstance(e, fn):
             return f"{name}({_interval(e.args[0], tau)})"
     raise _NotEnclosed(e)
@@ -50,8 +51,8 @@ def _closed_form(m, ph, f, nq):
     closed-form phase needs a bound of |h''| along the flow over [0, t_max] for each guard
     it watches: h''(tau) is differentiated symbolically along the flow and enclosed by
     interval arithmetic over tau in [0, t_max] (interval.hpp). A guard outside what the
-    enclosure handles (a quotient, root or non-smooth function of time) keeps the phase
-    integrated numerically. Returns (the flow's and flow Jacobians' C++, the bound's C++)."""
+    enclosure handles (a quotient, root, exponential or non-smooth function of time) keeps
+    the phase integrated numerically. Returns (the flow's and flow Jacobians' C++, the bound's C++)."""
     if nq == 0 or 2 * nq != m.nx:
         return None
     a = f[nq:]
@@ -450,7 +451,6 @@ namespace {namespace} {{
 namespace {{
 using stridemap::symbolic::Iv;
 using stridemap::symbolic::icos;
-using stridemap::symbolic::iexp;
 using stridemap::symbolic::interval_bound;
 using stridemap::symbolic::ipow;
 using stridemap::symbolic::isin;

@@ -4,7 +4,7 @@
 /// (stridemap.symbolic): the second time derivative of a guard along a flow of constant
 /// accelerations, evaluated over the time interval [0, t_max], encloses every value it
 /// takes there. Only the operations the generator lets through are defined: sums,
-/// products, positive integer powers, sin, cos and exp of intervals (every one finite on a
+/// products, positive integer powers, sin and cos of intervals (every one finite on a
 /// finite interval); the time-free parts of an expression are evaluated as points.
 ///
 /// Rounding: the endpoints are computed in round-to-nearest, so an enclosure may miss the
@@ -45,8 +45,6 @@ inline Iv ipow(const Iv& a, int n) {
   if (a.hi <= 0.0) return {h, l};
   return {0.0, std::max(l, h)};
 }
-
-inline Iv iexp(const Iv& a) { return {std::exp(a.lo), std::exp(a.hi)}; }
 
 /// sin over [lo, hi]: the endpoint values, widened to +-1 where the interval holds a
 /// maximum pi/2 + 2 k pi or a minimum -pi/2 + 2 k pi.
