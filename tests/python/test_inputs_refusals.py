@@ -1,5 +1,5 @@
-"""Bad inputs refused at the door, one test per case of issue 20 (items 11-13 outside the
-sweeps, stores, tuning and gait search): each asserts the refusal -- the exception type and
+"""Bad inputs refused at the door, one test per case (those of sweeps, stores, tuning and
+gait search are in their own files): each asserts the refusal -- the exception type and
 a message that names the argument and its value -- or the corrected result, with its
 reason. The fuzz targets over the same calls are in test_robustness_inputs.py."""
 import math
@@ -319,7 +319,7 @@ def test_simulate_reports_the_real_sample_limit():
 
 
 @pytest.mark.xfail(strict=True, reason="the policy part of alpha (touchdown angles) is checked by no one: "
-                                       "return_map.py or the core's policies (issue 20, item 11)")
+                                       "return_map.py or the core's policies")
 def test_flight_map_refuses_a_touchdown_angle_of_minus_1e300():
     g = sm.find_gait(sm.models.Bounding(), 1.2, BOUNDING_TD)
     F = sm.studies.bounding.FactoredMap(g, 0.3)

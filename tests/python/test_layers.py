@@ -1,4 +1,4 @@
-"""The package's rooms (docs/architecture.md, issue 21), read from its source with ast: no
+"""The package's rooms (docs/architecture.md), read from its source with ast: no
 function imports a stridemap module (a cycle dodged inside a function hides a design
 error; lazy imports are for optional third-party packages only), the package itself is
 imported by its rooms for the C++ extension ``_core`` alone (import-linter, which checks

@@ -1,5 +1,5 @@
 """The package's public names: every name reachable from ``stridemap`` before the package
-was arranged in rooms (issue 21) must stay reachable, and every ``module.attr`` reference
+was arranged in rooms (docs/architecture.md) must stay reachable, and every ``module.attr`` reference
 inside the package to one of its own modules must exist.
 
 ``PUBLIC`` was generated once from the flat package (commit 13f91e7) and is kept literal on

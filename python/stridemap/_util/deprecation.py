@@ -1,4 +1,4 @@
-"""Names that moved when the package was arranged in rooms (issue 21), still reached at
+"""Names that moved when the package was arranged in rooms (docs/architecture.md), still reached at
 their old place through a module ``__getattr__`` (PEP 562) that warns with a
 ``DeprecationWarning`` naming the new place.
 
