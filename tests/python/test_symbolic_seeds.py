@@ -272,6 +272,29 @@ def test_bounding_apex_section_matches(bounding, gen_bounding):
         compare(bounding, gen_bounding, policy, "apex", apex + dz)
 
 
+@pytest.mark.parametrize("z", [(0.5, 0.0, 1.0, 12.0), (0.36, 0.05, 1.2, 2.0), (0.42, -0.2, 0.8, -6.0)],
+                         ids=["spin 12 rad/s", "slow pitch", "spin -6 rad/s"])
+def test_spinning_flights_match(bounding, gen_bounding, z):
+    # Flights from the apex with fast pitch rates: the pitch sweeps more than a turn over the
+    # search horizon, where the interval bound of the generated touchdown and hip guards is
+    # g + L thetad^2 (as the hand-written one), and the first crossing is a hip or a toe.
+    compare(bounding, gen_bounding, _bounding_policy((0.20, 0.26), (0.0, 0.0)), "apex", z)
+
+
+def test_a_fall_in_flight_is_found_at_the_same_time(bounding, gen_bounding):
+    # A stride that ends in a flight with the posterior hip on the ground (a fall, 1.13 s
+    # after the apex): the closed-form searches of the failure guards find it at the same
+    # time, to root-finding rounding.
+    policy = _bounding_policy((0.20, 0.26), (0.0, 0.0))
+    errors = []
+    for model in (bounding, gen_bounding):
+        with pytest.raises(sm.FallError, match="hip_posterior_ground") as e:
+            sm.ReturnMap(model, policy, section="apex", **TOLS)([0.45, 0.3, 1.5, -9.0])
+        errors.append(e.value)
+    assert errors[0].phase == errors[1].phase == "flight"
+    assert errors[1].time == pytest.approx(errors[0].time, rel=0, abs=T_TOL)
+
+
 def test_bounding_energy_matches(bounding, gen_bounding):
     policy = sm.policies.FixedTouchdown(anterior=0.20, posterior=0.26)
     Ph, Pg = sm.ReturnMap(bounding, policy), sm.ReturnMap(gen_bounding, policy)
