@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "stridemap/core/multiversion.hpp"
 #include "stridemap/hybrid/ballistic_flight.hpp"
 #include "stridemap/hybrid/common_guards.hpp"
 #include "stridemap/models/leg_length.hpp"
@@ -49,10 +50,11 @@ class Liftoff final : public Guard {
  public:
   Liftoff() : Guard("liftoff", CrossingDirection::kDecreasing) {}
   double value(const CRef& x, const CRef& p) const override {
-    return p[S::kLegLength] - std::hypot(x[0] - p[S::kToeX], x[1]);
+    const double dx = x[0] - p[S::kToeX], dy = x[1];
+    return p[S::kLegLength] - std::sqrt(dx * dx + dy * dy);
   }
   void gradient(const CRef& x, const CRef& p, VRef hx, VRef hp) const override {
-    const double dx = x[0] - p[S::kToeX], dy = x[1], l = std::hypot(dx, dy);
+    const double dx = x[0] - p[S::kToeX], dy = x[1], l = std::sqrt(dx * dx + dy * dy);
     hx.setZero();
     hp.setZero();
     hx[0] = -dx / l;
@@ -63,20 +65,31 @@ class Liftoff final : public Guard {
   int target_phase(int) const override { return S::kFlight; }
 };
 
+/// The stance field on arrays (l = |toe -> CoM|; the leg's length is far from overflow or
+/// underflow, so sqrt(dx^2 + dy^2) serves, not the slower std::hypot).
+STRIDEMAP_MULTIVERSION void stance_field(const double* x, const double* p, double* f) {
+  const double m = p[S::kMass], k = p[S::kStiffness], l0 = p[S::kLegLength], g = p[S::kGravity];
+  const double dx = x[0] - p[S::kToeX], dy = x[1], l = std::sqrt(dx * dx + dy * dy);
+  require_leg_length(l, 1e-9 * l0, "leg length", x, 4);
+  const double c = k * (l0 - l) / (m * l);
+  f[0] = x[2];
+  f[1] = x[3];
+  f[2] = c * dx;
+  f[3] = c * dy - g;
+}
+
 /// Stance: m xdd = k (l0 - l) dx / l, m ydd = k (l0 - l) y / l - m g.
 class Stance final : public Phase {
  public:
-  Stance(std::vector<int> guards) : Phase("stance", std::move(guards), StrideStatus::kNoLiftoff) {}
+  Stance(std::vector<int> guards) : Phase("stance", std::move(guards), StrideStatus::kNoLiftoff) {
+    set_field_kernel(&kernel);
+  }
   void vector_field(const CRef& x, const CRef& p, VRef f) const override {
-    const double m = p[S::kMass], k = p[S::kStiffness], l0 = p[S::kLegLength], g = p[S::kGravity];
-    const double dx = x[0] - p[S::kToeX], dy = x[1], l = std::hypot(dx, dy);
-    require_leg_length(l, 1e-9 * l0, "leg length", x.data(), 4);
-    const double c = k * (l0 - l) / (m * l);
-    f << x[2], x[3], c * dx, c * dy - g;
+    stance_field(x.data(), p.data(), f.data());
   }
   void jacobians(const CRef& x, const CRef& p, MRef fx, MRef fp) const override {
     const double m = p[S::kMass], k = p[S::kStiffness], l0 = p[S::kLegLength];
-    const double dx = x[0] - p[S::kToeX], dy = x[1], l = std::hypot(dx, dy);
+    const double dx = x[0] - p[S::kToeX], dy = x[1], l = std::sqrt(dx * dx + dy * dy);
     const double c = k * (l0 - l) / (m * l);
     // d c / d l = -k l0 / (m l^2); dl/d(dx, dy) = (dx, dy)/l.
     const double dcdl = -k * l0 / (m * l * l);
@@ -99,6 +112,9 @@ class Stance final : public Phase {
     fp(3, S::kLegLength) = k / (m * l) * dy;
     fp(3, S::kGravity) = -1.0;
   }
+
+ private:
+  static void kernel(const Phase&, const double* x, const double* p, double* f) { stance_field(x, p, f); }
 };
 
 /// Section at the flight apex: z = (y, xd), lift x0 = (0, y, xd, 0).
