@@ -27,9 +27,8 @@ struct Parabola {
 };
 
 TEST(FirstZero, FindsTheTouchdownOfABallisticFlightForEveryCurvatureBound) {
-  // the fall of a SLIP from its apex (y = 1 m) to the touchdown height l0 cos(0.3), l0 = 1 - 1e-6 m:
-  // with a bound 1e-12 above the exact curvature the search converged onto the zero from above
-  // it and returned the far end of its bracket, 1e-10 s late
+  // the fall of a SLIP from its apex (y = 1 m) to the touchdown height l0 cos(0.3), l0 = 1 - 1e-6 m,
+  // with bounds from the exact curvature up (the generated models' is 1e-12 above it)
   const Parabola fall{1.0 - (1.0 - 1e-6) * std::cos(0.3), 0.0, 9.81};
   for (double factor : {1.0, 1.0 + 1e-12, 1.0 + 1e-9, 1.001, 2.0, 10.0}) {
     const double t = first_zero(fall, 0.0, 5.0, fall.g * factor + 1e-300);
@@ -56,8 +55,9 @@ TEST(FirstZero, ConvergingOntoTheZeroFromAboveEndsAtTheZero) {
   // The touchdown of the generated SLIP's closed-form fall from its apex (y0 = 1 m, yd0 = 0)
   // with l0 = 1 - 1e-6 m, gamma = 0.3, evaluated as the flow and the guard compute it
   // (y(t) = y0 + t yd0 + (t^2 / 2) a, h = y - l0 cos(gamma)), with the generated bound
-  // g (1 + 1e-12): Newton's polish converged onto the zero from above it, and the search
-  // returned the far end of its bracket, a probe 1e-10 s past the zero.
+  // g (1 + 1e-12). In the stride this search once ended a probe 1e-10 s past the zero (its
+  // Newton polish converged onto the zero from above); alone it takes another path, so the
+  // stride itself is the regression test (test_symbolic_seeds.py, perturbed leg lengths).
   const double y0 = 1.0, yd0 = 0.0, a = -9.81, l0 = 1.0 - 1e-6, gamma = 0.3;
   auto F = [&](double t, double& h, double& dh) {
     const double y = y0 + t * yd0 + (0.5 * t * t) * a;
