@@ -11,10 +11,10 @@ the same tolerance:
 * one stride P(z)                   C++  vs  scipy ``bounding_return_map``
 * one stride at tight settings       dop853 at the loosest rtol = atol of TIGHT_TOLS
                                      whose stride error is <= TIGHT_ERROR
-* P(z) at the stride error target    dop853 at the loosest rtol = atol of LOOSE_JAC_TOLS
+* P(z) at the stride error target    dop853 at the loosest rtol = atol of LOOSE_TOLS
                                      whose stride error is <= TARGETS['stride_error'] at z*
                                      and every batch state (the floor of the 12 us target)
-* P + DP at a DP error target        dop853 at the loosest rtol = atol of LOOSE_JAC_TOLS
+* P + DP at a DP error target        dop853 at the loosest rtol = atol of LOOSE_TOLS
                                      whose DP error is <= LOOSE_JAC_ERROR at z* and at
                                      LOOSE_JAC_STATES batch states
 * one stride with the Jacobian       ``P.jacobian`` (exact)  vs  central differences (2*5 + 1 strides)
@@ -71,7 +71,7 @@ TOL = 1e-10                       #: rtol = atol of scipy; the default of sm.Ret
 TOL_REF = 1e-13                   #: rtol = atol of the reference results
 TIGHT_TOLS = (1e-10, 3e-11, 1e-11, 3e-12, 1e-12, 3e-13, 1e-13)   #: candidates of the tight dop853 setting
 TIGHT_ERROR = 1e-12               #: stride error the tight setting must reach
-LOOSE_JAC_TOLS = (1e-8, 3e-9, 1e-9, 3e-10, 1e-10)   #: candidates of the P + DP setting at a DP error target
+LOOSE_TOLS = (1e-8, 3e-9, 1e-9, 3e-10, 1e-10)   #: candidates of the settings at an error target (P, P + DP)
 LOOSE_JAC_ERROR = 1e-9            #: max |DP - DP_ref| / max |DP_ref| that setting must reach, at z* and
 LOOSE_JAC_STATES = 10             #: ... at the first this many batch states (their own references)
 PERTURBATION = 1e-3               #: size of the perturbations around Z_STAR
@@ -355,43 +355,51 @@ def bench_tight(model, policy, s, refs):
     return r
 
 
-def bench_loose_stride(model, policy, s, refs, Z_batch):
-    """dop853 P(z) at the loosest rtol = atol of LOOSE_JAC_TOLS whose stride error is <=
-    TARGETS['stride_error'] at z* and at every batch state (against the references); the
-    chosen one is timed at z*: the floor of a stride at the error target."""
-    log("C++ dop853, P(z) at the stride error target ...")
+def loosest_tolerance(model, policy, errors, target):
+    """The loosest rtol = atol of LOOSE_TOLS at which dop853 meets ``target``: ``errors(P)``
+    gives (the error at z*, the largest error over the checked states) of the map P at a
+    candidate. Returns (that map, or the tightest when none meets it; its record with every
+    candidate's errors)."""
     scan = []
-    for tol in LOOSE_JAC_TOLS:
+    for tol in LOOSE_TOLS:
         P = sm.ReturnMap(model, policy, integrator="dop853", rtol=tol, atol=tol)
+        e_star, e_max = errors(P)
+        scan.append(dict(tol=tol, error_at_z_star=e_star, max_error=e_max))
+        if e_max <= target:
+            break
+    last = scan[-1]
+    return P, dict(scan=scan, tol=last["tol"], error_at_z_star=last["error_at_z_star"],
+                   max_error=last["max_error"], reached=last["max_error"] <= target)
+
+
+def bench_loose_stride(model, policy, s, refs, Z_batch):
+    """dop853 P(z) at the loosest tolerance whose stride error is <= TARGETS['stride_error'] at
+    z* and at every batch state (against the references), timed at z*: the floor of a stride
+    at the error target."""
+    log("C++ dop853, P(z) at the stride error target ...")
+
+    def errors(P):
         Z1, status = P.batch(Z_batch, threads=0)
         e_star = max_err(P(Z_STAR), refs["z1"])
-        scan.append(dict(tol=tol, error_at_z_star=e_star,
-                         max_error=max(e_star, max_err(Z1, refs["batch"])) if not np.any(status) else np.inf))
-        if scan[-1]["max_error"] <= TARGETS["stride_error"]:
-            break
-    r = dict(scan=scan, tol=scan[-1]["tol"], error_at_z_star=scan[-1]["error_at_z_star"],
-             max_error=scan[-1]["max_error"], reached=scan[-1]["max_error"] <= TARGETS["stride_error"])
+        return e_star, (max(e_star, max_err(Z1, refs["batch"])) if not np.any(status) else np.inf)
+    P, r = loosest_tolerance(model, policy, errors, TARGETS["stride_error"])
     r["stride"], _ = timed_for(lambda: P(Z_STAR), s.repeat_s, s.repeats)
     return r
 
 
 def bench_loose_jacobian(model, policy, s, refs, Z_batch):
-    """dop853 P + DP at the loosest rtol = atol of LOOSE_JAC_TOLS whose DP error (relative to
-    max |DP_ref|) is <= LOOSE_JAC_ERROR at z* and at each of the first LOOSE_JAC_STATES batch
-    states, against their own references (CVODES at TOL_REF); the chosen one is timed at z*."""
+    """dop853 P + DP at the loosest tolerance whose DP error (relative to max |DP_ref|) is <=
+    LOOSE_JAC_ERROR at z* and at each of the first LOOSE_JAC_STATES batch states, against
+    their own references (CVODES at TOL_REF), timed at z*."""
     log("C++ dop853, P + DP at a DP error target ...")
     R = sm.ReturnMap(model, policy, integrator="cvodes", rtol=TOL_REF, atol=TOL_REF)
     states = [Z_STAR] + list(Z_batch[:LOOSE_JAC_STATES])
     ref_J = [refs["jacobian"]] + [R.jacobian(z)[1] for z in Z_batch[:LOOSE_JAC_STATES]]
-    scan = []
-    for tol in LOOSE_JAC_TOLS:
-        P = sm.ReturnMap(model, policy, integrator="dop853", rtol=tol, atol=tol)
+
+    def errors(P):
         errs = [max_err(P.jacobian(z)[1], J) / float(np.max(np.abs(J))) for z, J in zip(states, ref_J)]
-        scan.append(dict(tol=tol, error_at_z_star=errs[0], max_error=max(errs)))
-        if scan[-1]["max_error"] <= LOOSE_JAC_ERROR:
-            break
-    r = dict(scan=scan, tol=scan[-1]["tol"], error_at_z_star=scan[-1]["error_at_z_star"],
-             max_error=scan[-1]["max_error"], reached=scan[-1]["max_error"] <= LOOSE_JAC_ERROR)
+        return errs[0], max(errs)
+    P, r = loosest_tolerance(model, policy, errors, LOOSE_JAC_ERROR)
     r["jacobian"], _ = timed_for(lambda: P.jacobian(Z_STAR), s.repeat_s, s.repeats)
     return r
 
@@ -742,16 +750,20 @@ def render(results):
         row("error of P(z): max \\|P(z) − z_ref\\|", cells(lambda r: fmt_err(r["stride_error"])),
             fmt_err(s["stride_error"]), "—", f"≤ {T['stride_error']:g}", d and d["stride_error"] <= T["stride_error"]),
     ]
-    ls = results.get("loose_stride")
+    ls, lj = results.get("loose_stride"), results.get("loose_jacobian")
+
+    def loose_rows(r, what, key, target, error_target, states):
+        """The time and error rows of a setting at an error target (loosest_tolerance)."""
+        return [row(f"{what} (dop853 at rtol = atol = {r['tol']:g}), time",
+                    default_only(fmt_time(r[key]["median"])), "—", "—",
+                    f"≤ {fmt_time(target)}", r[key]["median"] <= target),
+                row(f"its error at z* / the largest at z* and {states}",
+                    default_only(f"{fmt_err(r['error_at_z_star'])} / {fmt_err(r['max_error'])}"), "—", "—",
+                    f"≤ {error_target:g}", r["reached"])]
+
     if ls:
-        rows += [
-            row(f"stride P(z) at the error target (dop853 at rtol = atol = {ls['tol']:g}), time",
-                default_only(fmt_time(ls["stride"]["median"])), "—", "—",
-                f"≤ {fmt_time(T['stride'])}", ls["stride"]["median"] <= T["stride"]),
-            row(f"its error at z* / the largest at z* and the {results['settings']['batch_n']} batch states",
-                default_only(f"{fmt_err(ls['error_at_z_star'])} / {fmt_err(ls['max_error'])}"), "—", "—",
-                f"≤ {T['stride_error']:g}", ls["reached"]),
-        ]
+        rows += loose_rows(ls, "stride P(z) at the error target", "stride", T["stride"], T["stride_error"],
+                           f"the {results['settings']['batch_n']} batch states")
     if tight:
         rows += [
             row(f"stride P(z), tight settings (dop853 at rtol = atol = {tight['tol']:g}), time",
@@ -769,16 +781,9 @@ def render(results):
             fmt_err(s["jacobian_rel_error"]), "—", f"≤ {T['jacobian_error']:g}",
             d and d["jacobian_rel_error"] <= T["jacobian_error"]),
     ]
-    lj = results.get("loose_jacobian")
     if lj:
-        rows += [
-            row(f"stride + exact DP at a DP error ≤ {LOOSE_JAC_ERROR:g} (dop853 at rtol = atol = {lj['tol']:g}), time",
-                default_only(fmt_time(lj["jacobian"]["median"])), "—", "—",
-                f"≤ {fmt_time(T['jacobian_loose'])}", lj["jacobian"]["median"] <= T["jacobian_loose"]),
-            row(f"its DP error at z* / the largest at z* and {LOOSE_JAC_STATES} batch states",
-                default_only(f"{fmt_err(lj['error_at_z_star'])} / {fmt_err(lj['max_error'])}"), "—", "—",
-                f"≤ {LOOSE_JAC_ERROR:g}", lj["reached"]),
-        ]
+        rows += loose_rows(lj, f"stride + exact DP at a DP error ≤ {LOOSE_JAC_ERROR:g}", "jacobian",
+                           T["jacobian_loose"], LOOSE_JAC_ERROR, f"{LOOSE_JAC_STATES} batch states")
     rows += [
         row("fixed-point solve from a 1e-3 guess, time", cells(lambda r: fmt_time(r["fixed_point"]["median"])),
             fmt_time(s["fixed_point"]["median"]), speedups("fixed_point"), f"≤ {fmt_time(T['fixed_point'])}",
@@ -854,20 +859,20 @@ def render(results):
         notes += ["", f"Tight settings: the loosest rtol = atol of {', '.join(f'{t:g}' for t in TIGHT_TOLS)} whose "
                       f"dop853 stride error is ≤ {TIGHT_ERROR:g}; errors measured (rtol → error): {scan}."
                       + ("" if tight["reached"] else " None reached it: the row shows the tightest.")]
+    def loose_note(r, what, condition):
+        scan = ", ".join(f"{x['tol']:g} → {x['error_at_z_star']:.1e} / {x['max_error']:.1e}" for x in r["scan"])
+        return ["", f"{what}: the loosest rtol = atol of {', '.join(f'{t:g}' for t in LOOSE_TOLS)} whose "
+                    f"{condition}; errors measured (rtol → at z* / largest): {scan}."
+                    + ("" if r["reached"] else " None reached it: the row shows the tightest.")]
+
     if ls:
-        scan = ", ".join(f"{x['tol']:g} → {x['error_at_z_star']:.1e} / {x['max_error']:.1e}" for x in ls["scan"])
-        notes += ["", f"P(z) at the error target: the loosest rtol = atol of "
-                      f"{', '.join(f'{t:g}' for t in LOOSE_JAC_TOLS)} whose dop853 stride error is ≤ "
-                      f"{T['stride_error']:g} at z* and at every batch state (the default settings are "
-                      f"rtol = atol = {TOL:g}, far inside it); errors measured (rtol → at z* / largest): {scan}."
-                      + ("" if ls["reached"] else " None reached it: the row shows the tightest.")]
+        notes += loose_note(ls, "P(z) at the error target",
+                            f"dop853 stride error is ≤ {T['stride_error']:g} at z* and at every batch state "
+                            f"(the default settings are rtol = atol = {TOL:g}, far inside it)")
     if lj:
-        scan = ", ".join(f"{x['tol']:g} → {x['error_at_z_star']:.1e} / {x['max_error']:.1e}" for x in lj["scan"])
-        notes += ["", f"P + DP at a DP error target: the loosest rtol = atol of "
-                      f"{', '.join(f'{t:g}' for t in LOOSE_JAC_TOLS)} whose dop853 DP error (relative to max \\|DP_ref\\|) "
-                      f"is ≤ {LOOSE_JAC_ERROR:g} at z* and at the first {LOOSE_JAC_STATES} batch states, each against its "
-                      f"own reference at {TOL_REF:g}; errors measured (rtol → at z* / largest): {scan}."
-                      + ("" if lj["reached"] else " None reached it: the row shows the tightest.")]
+        notes += loose_note(lj, "P + DP at a DP error target",
+                            f"dop853 DP error (relative to max \\|DP_ref\\|) is ≤ {LOOSE_JAC_ERROR:g} at z* and at "
+                            f"the first {LOOSE_JAC_STATES} batch states, each against its own reference at {TOL_REF:g}")
     if ip:
         notes += ["", f"Python overhead in process: {len(ip['rounds'])} rounds alternate "
                       f"{results['settings']['overhead_iters']} P(z) and "

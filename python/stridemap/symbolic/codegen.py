@@ -77,10 +77,10 @@ def _closed_form(m, ph, f, nq):
     flow = "\n".join(f"    x[{i}] = x0[{i}] + t * x0[{nq + i}] + (0.5 * t * t) * a{i};\n"
                      f"    x[{nq + i}] = x0[{nq + i}] + t * a{i};" for i in range(nq))
     acc = _block([(f"const double a{i}", ai) for i, ai in enumerate(a)])
-    da = _jac_block(None, "da", a, m.p, True)
+    da = [(r, c, d) for r, ai in enumerate(a) for c, pc in enumerate(m.p) if (d := sp.diff(ai, pc)) != 0]
     dp = "\n".join(f"    dp({r}, {c}) = (0.5 * t * t) * da_{r}_{c};\n    dp({nq + r}, {c}) = t * da_{r}_{c};"
-                    for r, c in ((int(lhs[3:-1].split(", ")[0]), int(lhs[3:-1].split(", ")[1])) for lhs, _ in da))
-    da_block = _block([(f"const double da_{lhs[3:-1].replace(', ', '_')}", e) for lhs, e in da])
+                    for r, c, _ in da)
+    da_block = _block([(f"const double da_{r}_{c}", d) for r, c, d in da])
     code = f"""
   bool has_closed_form() const override {{ return true; }}
   void flow(double t, const CRef& x0r, const CRef& pr, VRef xr) const override {{
