@@ -540,7 +540,7 @@ class Run {
   void apply_reset(const Guard& g) {
     if (sens_) {
       g.reset_jacobian(m_.x, m_.p, m_.D);
-      m_.DS.noalias() = m_.D.lazyProduct(m_.S.topRows(nx_ + np_));
+      m_.DS.noalias() = m_.D * m_.S.topRows(nx_ + np_);
       m_.S.topRows(nx_ + np_) = m_.DS;
     }
     g.reset(m_.x, m_.p, m_.xp, m_.pp);
@@ -551,11 +551,9 @@ class Run {
   void apply_policy(int event, int phase) {
     if (sens_) {
       policy_->apply_jacobian(event, phase, m_.x, m_.p, m_.theta, m_.px, m_.ppp, m_.pth);
-      // Coefficient-based products (lazyProduct): these are a few rows of sensitivity
-      // columns, far below the sizes at which Eigen's blocked GEMM pays for its packing.
-      m_.Sp_new.noalias() = m_.px.lazyProduct(m_.S.topRows(nx_));
-      m_.Sp_new.noalias() += m_.ppp.lazyProduct(m_.S.middleRows(nx_, np_));
-      if (nth_ > 0) m_.Sp_new.noalias() += m_.pth.lazyProduct(m_.S.bottomRows(nth_));
+      m_.Sp_new.noalias() = m_.px * m_.S.topRows(nx_);
+      m_.Sp_new.noalias() += m_.ppp * m_.S.middleRows(nx_, np_);
+      if (nth_ > 0) m_.Sp_new.noalias() += m_.pth * m_.S.bottomRows(nth_);
       m_.S.middleRows(nx_, np_) = m_.Sp_new;
     }
     policy_->apply(event, phase, m_.x, m_.p, m_.theta, m_.pp);
@@ -985,8 +983,8 @@ class Run {
     ph.flow(t_end, m_.x0, m_.p, m_.xt);
     if (sens_) {
       ph.flow_jacobians(t_end, m_.x0, m_.p, m_.Dx, m_.Dp);
-      m_.Sx.noalias() = m_.Dx.lazyProduct(m_.S.topRows(nx_));
-      m_.Sx.noalias() += m_.Dp.lazyProduct(m_.S.middleRows(nx_, np_));
+      m_.Sx.noalias() = m_.Dx * m_.S.topRows(nx_);
+      m_.Sx.noalias() += m_.Dp * m_.S.middleRows(nx_, np_);
       m_.S.topRows(nx_) = m_.Sx;
     }
     m_.x = m_.xt;
