@@ -4,6 +4,7 @@
 #include <type_traits>
 
 #include "stridemap/core/autodiff.hpp"
+#include "stridemap/core/multiversion.hpp"
 #include "stridemap/hybrid/ad_guard.hpp"
 #include "stridemap/hybrid/ballistic_flight.hpp"
 #include "stridemap/hybrid/common_guards.hpp"
@@ -109,6 +110,35 @@ void stance_rhs_t(const LegSlots& sl, bool thrust, const CRefT<T>& x, const CRef
   stance_force_t<T>(sl, x, p, thrust, F, Mz);
   f << x[3], x[4], x[5], F.x() / p[Mi::kMass], F.y() / p[Mi::kMass] - p[Mi::kGravity],
       Mz / p[Mi::kInertia];
+}
+
+/// The stance vector field of leg sl on arrays: stance_rhs_t<double> with one
+/// sincos of the pitch for the hip and the pivot (the hot path of a stride; the
+/// Jacobians stay with stance_rhs_t in AD).
+STRIDEMAP_MULTIVERSION void stance_field(const LegSlots& sl, bool thrust, const double* x, const double* p,
+                                         double* f) {
+  double sn, c;
+  sincos(x[2], sn, c);
+  const double half = 0.5 * sl.s * p[Mi::kHipSpacing];
+  const double dx = x[0] + half * c - p[sl.tx], dy = x[1] + half * sn - p[sl.ty];
+  const double l = std::sqrt(dx * dx + dy * dy);
+  require_leg_length(l, 1e-9, "virtual leg length");
+  const double sd = sl.s * p[sl.d];
+  const double wx = dx - sd * c, wy = dy - sd * sn;
+  const double uw = (dx * wx + dy * wy) / l;
+  if (!(uw > 1e-6 * l))
+    StrideError::raise(StrideStatus::kConstraintViolated,
+                       "the virtual pivot point does not lie above the toe along the leg (u . w <= 0)",
+                       "", 0.0, Vec());
+  const double k = thrust ? p[sl.thrust] * p[sl.k] : p[sl.k];
+  const double a = k * (p[sl.l] - l) / uw;
+  const double Fx = a * wx, Fy = a * wy;
+  f[0] = x[3];
+  f[1] = x[4];
+  f[2] = x[5];
+  f[3] = Fx / p[Mi::kMass];
+  f[4] = Fy / p[Mi::kMass] - p[Mi::kGravity];
+  f[5] = (half - sd) * (c * Fy - sn * Fx) / p[Mi::kInertia];
 }
 
 /// Lift (Table 2.1 -> torso state): H_p = T - R(q3) F(q1, q2), C = H_p + (L/2) e(q3),
@@ -226,6 +256,26 @@ class Touchdown final : public ad::AdGuard<Touchdown> {
     const V2<T> t = toe<T>(x, p);
     return t.y() - terrain_.at(value_of(t.x()));
   }
+  // The hot path (value, and the rate along f), from the pitch's sin and cos; the
+  // gradient stays with eval<AD>. The rate is that of the toe's height alone: the
+  // terrain under the toe is piecewise constant.
+  double value(const CRef& x, const CRef& p) const override {
+    double sn, c;
+    sincos(x[2], sn, c);
+    return value_trig(x, p, sn, c);
+  }
+  void value_and_rate(const CRef& x, const CRef& p, const CRef& f, double& h, double& hdot, VRef,
+                      VRef) const override {
+    double sn, c;
+    sincos(x[2], sn, c);
+    value_and_rate_trig(x, p, f, sn, c, h, hdot);
+  }
+  int trig_state() const override { return 2; }
+  void value_and_rate_trig(const CRef& x, const CRef& p, const CRef& f, double sn, double c, double& h,
+                           double& hdot) const override {
+    h = value_trig(x, p, sn, c);
+    hdot = f[1] + 0.5 * sl_.s * p[Mi::kHipSpacing] * c * f[2];
+  }
   int target_phase(int) const override { return target_; }
   void reset(const CRef& x, const CRef& p, VRef xp, VRef pp) const override {
     xp = x;
@@ -244,6 +294,13 @@ class Touchdown final : public ad::AdGuard<Touchdown> {
   }
 
  private:
+  double value_trig(const CRef& x, const CRef& p, double sn, double c) const {
+    double st, ct;
+    sincos(p[sl_.td], st, ct);
+    const double half = 0.5 * sl_.s * p[Mi::kHipSpacing], l = p[sl_.l];
+    const double tx = x[0] + half * c - l * ct, ty = x[1] + half * sn - l * st;
+    return ty - terrain_.at(tx);
+  }
   LegSlots sl_;
   Terrain terrain_;
   int target_;
@@ -260,9 +317,34 @@ class Liftoff final : public ad::AdGuard<Liftoff> {
     toe << p[sl_.tx], p[sl_.ty];
     return p[sl_.l] - norm2<T>(V2<T>(body_point<T>(sl_.s, x, p) - toe));
   }
+  double value(const CRef& x, const CRef& p) const override {
+    double sn, c, h, hdot;
+    sincos(x[2], sn, c);
+    trig(x, p, nullptr, sn, c, h, hdot);
+    return h;
+  }
+  void value_and_rate(const CRef& x, const CRef& p, const CRef& f, double& h, double& hdot, VRef,
+                      VRef) const override {
+    double sn, c;
+    sincos(x[2], sn, c);
+    trig(x, p, f.data(), sn, c, h, hdot);
+  }
+  int trig_state() const override { return 2; }
+  /// h = l0 - |d|, d = H - T; dh/dt = -(d . dH/dt) / |d| along f.
+  void value_and_rate_trig(const CRef& x, const CRef& p, const CRef& f, double sn, double c, double& h,
+                           double& hdot) const override {
+    trig(x, p, f.data(), sn, c, h, hdot);
+  }
   int target_phase(int) const override { return target_; }
 
  private:
+  void trig(const CRef& x, const CRef& p, const double* f, double sn, double c, double& h, double& hdot) const {
+    const double half = 0.5 * sl_.s * p[Mi::kHipSpacing];
+    const double dx = x[0] + half * c - p[sl_.tx], dy = x[1] + half * sn - p[sl_.ty];
+    const double l = std::sqrt(dx * dx + dy * dy);
+    h = p[sl_.l] - l;
+    hdot = f ? -(dx * (f[0] - half * sn * f[2]) + dy * (f[1] + half * c * f[2])) / l : 0.0;
+  }
   LegSlots sl_;
   int target_;
 };
@@ -283,9 +365,41 @@ class MaxCompression final : public ad::AdGuard<MaxCompression> {
     const V2<T> dH = v + (0.5 * sl_.s * p[Mi::kHipSpacing] * x[5]) * ep;
     return -(body_point<T>(sl_.s, x, p) - toe).dot(dH);
   }
+  double value(const CRef& x, const CRef& p) const override {
+    double sn, c, h, hdot;
+    sincos(x[2], sn, c);
+    trig(x, p, nullptr, sn, c, h, hdot);
+    return h;
+  }
+  void value_and_rate(const CRef& x, const CRef& p, const CRef& f, double& h, double& hdot, VRef,
+                      VRef) const override {
+    double sn, c;
+    sincos(x[2], sn, c);
+    trig(x, p, f.data(), sn, c, h, hdot);
+  }
+  int trig_state() const override { return 2; }
+  /// h = -d . v with d = H - T, v = dH/dt; dh/dt = -(dd . v + d . dv) along f.
+  void value_and_rate_trig(const CRef& x, const CRef& p, const CRef& f, double sn, double c, double& h,
+                           double& hdot) const override {
+    trig(x, p, f.data(), sn, c, h, hdot);
+  }
   int target_phase(int) const override { return target_; }
 
  private:
+  void trig(const CRef& x, const CRef& p, const double* f, double sn, double c, double& h, double& hdot) const {
+    const double half = 0.5 * sl_.s * p[Mi::kHipSpacing];
+    const double dx = x[0] + half * c - p[sl_.tx], dy = x[1] + half * sn - p[sl_.ty];
+    const double vx = x[3] - half * x[5] * sn, vy = x[4] + half * x[5] * c;
+    h = -(dx * vx + dy * vy);
+    if (!f) {
+      hdot = 0.0;
+      return;
+    }
+    const double ddx = f[0] - half * f[2] * sn, ddy = f[1] + half * f[2] * c;
+    const double dvx = f[3] - half * (f[5] * sn + x[5] * f[2] * c);
+    const double dvy = f[4] + half * (f[5] * c - x[5] * f[2] * sn);
+    hdot = -(ddx * vx + ddy * vy + dx * dvx + dy * dvy);
+  }
   LegSlots sl_;
   int target_;
 };
@@ -309,10 +423,13 @@ class Stance final : public Phase {
   Stance(std::string name, std::vector<int> guards, Mi::Leg leg, bool thrust)
       : Phase(std::move(name), std::move(guards), StrideStatus::kNoLiftoff),
         sl_(slots(leg)),
-        thrust_(thrust) {}
-  void vector_field(const CRef& x, const CRef& p, VRef f) const override {
-    stance_rhs_t<double>(sl_, thrust_, x, p, f);
+        thrust_(thrust) {
+    set_field_kernel(&kernel);
   }
+  void vector_field(const CRef& x, const CRef& p, VRef f) const override {
+    stance_field(sl_, thrust_, x.data(), p.data(), f.data());
+  }
+  int kinematic_rows() const override { return 3; }  // (xd, yd, thetad)
   void jacobians(const CRef& x, const CRef& p, MRef fx, MRef fp) const override {
     const ad::Seeded s(x, p);
     VecT<AD> f(kNx);
@@ -338,6 +455,10 @@ class Stance final : public Phase {
   }
 
  private:
+  static void kernel(const Phase& phase, const double* x, const double* p, double* f) {
+    const auto& st = static_cast<const Stance&>(phase);
+    stance_field(st.sl_, st.thrust_, x, p, f);
+  }
   LegSlots sl_;
   bool thrust_;
 };
