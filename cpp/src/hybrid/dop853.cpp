@@ -660,6 +660,32 @@ void Dop853Solver::refine_root(double t_first) {
   if (!(std::isfinite(t_new) && t_new > t_prev_ && t_new <= t_) ||
       std::abs(t_new - t_root_) > 1e-6 * (t_ - t_prev_) + root_time_tolerance(t_, t_ - t_prev_))
     return;
+  // The state at t_new: the Newton correction dt is of the order of the
+  // interpolant's error over the rate (1e-12 s at rtol 1e-12, 1e-9 s at 3e-9), so
+  // the second-order Taylor expansion from the full-order state at t_root_,
+  //   y(t_new) = y + dt f + dt^2/2 y'',
+  // with y'' from the secant of f over [t_prev_, t_root_], is exact to
+  // O(dt^3 y''') + O(dt^2 (t_root_ - t_prev_) y'''): far below the tolerance. It
+  // replaces a second step of the method (11 evaluations) wherever the
+  // second-order term itself is below 1e-3 of the error test's scale of each
+  // component; otherwise the state is stepped to t_new as at t_root_.
+  const double dt = t_new - t_root_, span = t_root_ - t_prev_;
+  const double* f0 = stage(0);
+  const double* fr = dscratch_.data();
+  bool taylor = span > 0.0;
+  for (int k = 0; taylor && k < n_; ++k) {
+    const auto uk = static_cast<std::size_t>(k);
+    const double second = 0.5 * dt * dt * (fr[k] - f0[k]) / span;
+    taylor = std::abs(second) <= 1e-3 * (atol_ + rtol_ * std::abs(yroot_[uk]));
+  }
+  if (taylor) {
+    for (int k = 0; k < n_; ++k) {
+      const auto uk = static_cast<std::size_t>(k);
+      yroot_[uk] += dt * (fr[k] + 0.5 * dt * (fr[k] - f0[k]) / span);
+    }
+    t_root_ = t_new;
+    return;
+  }
   t_root_ = t_new;
   restep_to(t_root_, yroot_.data());
 }
