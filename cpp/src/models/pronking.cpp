@@ -4,6 +4,7 @@
 #include <limits>
 #include <type_traits>
 
+#include "stridemap/core/multiversion.hpp"
 #include "stridemap/hybrid/ad_guard.hpp"
 #include "stridemap/hybrid/common_guards.hpp"
 #include "stridemap/models/leg_length.hpp"
@@ -17,8 +18,16 @@ using namespace pronking;
 using ad::AD;
 using P = Pronking;
 
-void check_leg_length(const StanceLeg<double>& s, const CRef& x, const CRef& p) {
-  require_leg_length(s.l, 1e-9 * p[kLegLength], "leg length", x.data(), static_cast<int>(x.size()));
+/// The vector field of a phase of kind @p kind in double on arrays (x: kNx, p:
+/// kNp), the hot path of a stride.
+STRIDEMAP_MULTIVERSION void pronk_field(int kind, bool seed_mass_form, const double* x, const double* p,
+                                        double* f) {
+  const CRef xr(Eigen::Map<const Vec>(x, kNx)), pr(Eigen::Map<const Vec>(p, kNp));
+  VRef fr(Eigen::Map<Vec>(f, kNx));
+  if (kind == P::kFlight)
+    flight_rhs<double>(xr, pr, fr);
+  else
+    stance_rhs<double>(xr, pr, P::in_stance(P::kBack, kind), P::in_stance(P::kFront, kind), seed_mass_form, fr);
 }
 
 /// A phase whose vector field is a template evaluated in double and, for the
@@ -29,7 +38,9 @@ class PronkPhase final : public Phase {
       : Phase(std::move(name), std::move(guards),
               kind == P::kFlight ? StrideStatus::kNoTouchdown : StrideStatus::kNoLiftoff),
         kind_(kind),
-        seed_(seed_mass_form) {}
+        seed_(seed_mass_form) {
+    set_field_kernel(&kernel);
+  }
 
   template <class T>
   void rhs(const CRefT<T>& x, const CRefT<T>& p, RefT<T> f) const {
@@ -40,10 +51,7 @@ class PronkPhase final : public Phase {
   }
 
   void vector_field(const CRef& x, const CRef& p, VRef f) const override {
-    for (int i = 0; i < 2; ++i)
-      if (P::in_stance(static_cast<P::Leg>(i), kind_))
-        check_leg_length(stance_leg<double>(i, x, p), x, p);
-    rhs<double>(x, p, f);
+    pronk_field(kind_, seed_, x.data(), p.data(), f.data());
   }
 
   void jacobians(const CRef& x, const CRef& p, MRef fx, MRef fp) const override {
@@ -71,8 +79,13 @@ class PronkPhase final : public Phase {
     };
     return ad::directional_derivatives(f, x, p, nc, Sx, Sp, active, dSx);
   }
+  int kinematic_rows() const override { return 3; }  // (xd, yd, thetad)
 
  private:
+  static void kernel(const Phase& phase, const double* x, const double* p, double* f) {
+    const auto& ph = static_cast<const PronkPhase&>(phase);
+    pronk_field(ph.kind_, ph.seed_, x, p, f);
+  }
   int kind_;
   bool seed_;
 };
@@ -98,6 +111,25 @@ class Touchdown final : public ad::AdResetGuard<Touchdown> {
     air_leg<T>(leg_, x, p, g, gd, gdd);
     return x[1] + leg_index(leg_).s * p[kHalfHipSpacing] * sin(x[2]) - p[kLegLength] * cos(g);
   }
+  // The hot path from the pitch's sin and cos (the gradient stays with eval<AD>):
+  // dh/dt = yd + s d cos(theta) thetad + L sin(gamma) dgamma/dclock clockd along f.
+  double value(const CRef& x, const CRef& p) const override {
+    double sn, c, h, hdot;
+    sincos(x[2], sn, c);
+    trig(x, p, nullptr, sn, c, h, hdot);
+    return h;
+  }
+  void value_and_rate(const CRef& x, const CRef& p, const CRef& f, double& h, double& hdot, VRef,
+                      VRef) const override {
+    double sn, c;
+    sincos(x[2], sn, c);
+    trig(x, p, f.data(), sn, c, h, hdot);
+  }
+  int trig_state() const override { return 2; }
+  void value_and_rate_trig(const CRef& x, const CRef& p, const CRef& f, double sn, double c, double& h,
+                           double& hdot) const override {
+    trig(x, p, f.data(), sn, c, h, hdot);
+  }
   /// toe_i = H_i,x + L sin(gamma_i), had_i = 1.
   template <class T>
   void reset_t(const CRefT<T>& x, const CRefT<T>& p, RefT<T>, RefT<T> pp) const {
@@ -114,6 +146,22 @@ class Touchdown final : public ad::AdResetGuard<Touchdown> {
   }
 
  private:
+  /// The leg's angle and its rate along f by the swing in dual numbers (the
+  /// polynomial's derivative cancels to 1e-12 near the end of the positioning: the
+  /// dual numbers round it as the gradient's automatic differentiation does).
+  void trig(const CRef& x, const CRef& p, const double* f, double sn, double c, double& h, double& hdot) const {
+    using ad::Dual;
+    const LegIndex li = leg_index(leg_);
+    const Dual clock(x[li.clock], Eigen::Matrix<double, 1, 1>(f ? f[li.clock] : 0.0));
+    Dual g, gd, gdd;
+    swing<Dual>(clock, Dual(p[li.swing_angle]), Dual(p[li.swing_rate]), Dual(p[li.gamma_td]),
+                Dual(p[kPositioningTime]), g, gd, gdd);
+    double sg, cg;
+    sincos(g.value(), sg, cg);
+    const double sd = li.s * p[kHalfHipSpacing], L = p[kLegLength];
+    h = x[1] + sd * sn - L * cg;
+    hdot = f ? f[1] + sd * c * f[2] + L * sg * g.derivatives()[0] : 0.0;
+  }
   int leg_;
 };
 
@@ -126,6 +174,24 @@ class Liftoff final : public ad::AdResetGuard<Liftoff> {
   template <class T>
   T eval(const CRefT<T>& x, const CRefT<T>& p) const {
     return axial_force<T>(stance_leg<T>(leg_, x, p), p);
+  }
+  // The hot path from the pitch's sin and cos (the gradient stays with eval<AD>).
+  double value(const CRef& x, const CRef& p) const override {
+    double sn, c, h, hdot;
+    sincos(x[2], sn, c);
+    trig(x, p, nullptr, sn, c, h, hdot);
+    return h;
+  }
+  void value_and_rate(const CRef& x, const CRef& p, const CRef& f, double& h, double& hdot, VRef,
+                      VRef) const override {
+    double sn, c;
+    sincos(x[2], sn, c);
+    trig(x, p, f.data(), sn, c, h, hdot);
+  }
+  int trig_state() const override { return 2; }
+  void value_and_rate_trig(const CRef& x, const CRef& p, const CRef& f, double sn, double c, double& h,
+                           double& hdot) const override {
+    trig(x, p, f.data(), sn, c, h, hdot);
   }
   /// swing_angle_i = gamma_i, swing_rate_i = gammad_i (stance kinematics), clock_i = 0.
   template <class T>
@@ -144,6 +210,29 @@ class Liftoff final : public ad::AdResetGuard<Liftoff> {
   }
 
  private:
+  /// h = k (L - l) - b ld with d = H - T, l = |d|, ld = d . v / l (v = dH/dt); along f,
+  /// dl/dt = d . dd / l and d(ld)/dt = (dd . v + d . dv) / l - ld (dl/dt) / l, where
+  /// dd = dH/dt along f and dv = d^2H/dt^2 along f.
+  void trig(const CRef& x, const CRef& p, const double* f, double sn, double c, double& h, double& hdot) const {
+    const LegIndex li = leg_index(leg_);
+    const double sd = li.s * p[kHalfHipSpacing], k = p[kStiffness], b = p[kDamping];
+    const double dx = x[0] + sd * c - p[li.toe], dy = x[1] + sd * sn;
+    const double l = std::sqrt(dx * dx + dy * dy);
+    const double ux = dx / l, uy = dy / l;
+    const double vx = x[3] - sd * sn * x[5], vy = x[4] + sd * c * x[5];
+    const double ld = ux * vx + uy * vy;
+    h = k * (p[kLegLength] - l) - b * ld;
+    if (!f) {
+      hdot = 0.0;
+      return;
+    }
+    const double ddx = f[0] - sd * sn * f[2], ddy = f[1] + sd * c * f[2];
+    const double dvx = f[3] - sd * (c * f[2] * x[5] + sn * f[5]);
+    const double dvy = f[4] + sd * (c * f[5] - sn * f[2] * x[5]);
+    const double ldot = ux * ddx + uy * ddy;
+    const double lddot = (ddx * vx + ddy * vy + dx * dvx + dy * dvy) / l - ld * ldot / l;
+    hdot = -k * ldot - b * lddot;
+  }
   int leg_;
 };
 
@@ -158,6 +247,12 @@ class Positioned final : public ad::AdGuard<Positioned> {
   template <class T>
   T eval(const CRefT<T>& x, const CRefT<T>& p) const {
     return p[kPositioningTime] - x[leg_index(leg_).clock];
+  }
+  void value_and_rate(const CRef& x, const CRef& p, const CRef& f, double& h, double& hdot, VRef,
+                      VRef) const override {
+    const int clock = leg_index(leg_).clock;
+    h = p[kPositioningTime] - x[clock];
+    hdot = -f[clock];
   }
   int target_phase(int from) const override { return from; }
 

@@ -10,7 +10,9 @@
 #include <cmath>
 
 #include "stridemap/core/autodiff.hpp"
+#include "stridemap/core/sincos.hpp"
 #include "stridemap/core/types.hpp"
+#include "stridemap/models/leg_length.hpp"
 
 namespace stridemap::pronking {
 
@@ -39,6 +41,26 @@ struct LegIndex {
 inline LegIndex leg_index(int leg) {
   return leg == 0 ? LegIndex{-1, 6, kGammaB, kTauB, kToeB, kHadB, kSwingAngleB, kSwingRateB}
                   : LegIndex{+1, 7, kGammaF, kTauF, kToeF, kHadF, kSwingAngleF, kSwingRateF};
+}
+
+/// s = sin(a), c = cos(a): the AD types' own sin and cos, and in double one
+/// inline call of core/sincos.hpp (the hot path of a stride).
+template <class T>
+void sin_cos(const T& a, T& s, T& c) {
+  using std::cos;
+  using std::sin;
+  s = sin(a);
+  c = cos(a);
+}
+inline void sin_cos(const double& a, double& s, double& c) { stridemap::sincos(a, s, c); }
+/// In AD: one sincos of the value for both (sin and cos of an AutoDiffScalar each
+/// evaluate the sine and the cosine of its value).
+template <class D>
+void sin_cos(const Eigen::AutoDiffScalar<D>& a, Eigen::AutoDiffScalar<D>& s, Eigen::AutoDiffScalar<D>& c) {
+  double sv, cv;
+  stridemap::sincos(a.value(), sv, cv);
+  s = Eigen::AutoDiffScalar<D>(sv, cv * a.derivatives());
+  c = Eigen::AutoDiffScalar<D>(cv, -sv * a.derivatives());
 }
 
 /// The prescribed leg trajectory in the air, a polynomial of degree 9 in the
@@ -106,12 +128,16 @@ template <class T>
 AirKinematics<T> air_kinematics(const CRefT<T>& x, const CRefT<T>& p) {
   AirKinematics<T> k;
   const T d = p[kHalfHipSpacing], l1 = p[kLegCom], ml = p[kLegMass];
-  const T c = cos(x[2]), sn = sin(x[2]), thd = x[5];
+  const T thd = x[5];
+  T sn, c;
+  sin_cos(T(x[2]), sn, c);
   k.m = p[kBodyMass] + 2.0 * ml;
   for (int i = 0; i < 2; ++i) {
     const double s = leg_index(i).s;
     air_leg<T>(i, x, p, k.g[i], k.gd[i], k.gdd[i]);
-    const T ux = sin(k.g[i]), uy = -cos(k.g[i]), upx = -uy, upy = ux;
+    T sg, cg;
+    sin_cos(k.g[i], sg, cg);
+    const T ux = sg, uy = -cg, upx = -uy, upy = ux;
     k.rx[i] = s * d * c + l1 * ux;
     k.ry[i] = s * d * sn + l1 * uy;
     k.Ax[i] = -s * d * sn;
@@ -190,7 +216,9 @@ struct StanceLeg {
 template <class T>
 StanceLeg<T> stance_leg(int leg, const CRefT<T>& x, const CRefT<T>& p) {
   const LegIndex li = leg_index(leg);
-  const T d = p[kHalfHipSpacing], c = cos(x[2]), sn = sin(x[2]);
+  const T d = p[kHalfHipSpacing];
+  T sn, c;
+  sin_cos(T(x[2]), sn, c);
   StanceLeg<T> o;
   o.rx = li.s * d * c;
   o.ry = li.s * d * sn;
@@ -201,6 +229,17 @@ StanceLeg<T> stance_leg(int leg, const CRefT<T>& x, const CRefT<T>& p) {
   const T hvx = x[3] - li.s * d * sn * x[5], hvy = x[4] + li.s * d * c * x[5];
   o.ld = o.ux * hvx + o.uy * hvy;
   return o;
+}
+
+/// Throws StrideError kFell ("leg length reached zero", with the state) unless the
+/// stance leg's length exceeds 1e-9 of the rest length.
+template <class T>
+void require_stance_leg(const StanceLeg<T>& s, const CRefT<T>& x, const CRefT<T>& p) {
+  const double floor = 1e-9 * value_of(p[kLegLength]);
+  if (value_of(s.l) > floor) return;
+  Vec xv(x.size());
+  for (Eigen::Index i = 0; i < x.size(); ++i) xv[i] = value_of(x[i]);
+  require_leg_length(value_of(s.l), floor, "leg length", xv.data(), static_cast<int>(xv.size()));
 }
 
 /// Axial force of a stance leg, k (L - l) - b ld (positive when pushing).
@@ -216,7 +255,8 @@ T axial_force(const StanceLeg<T>& s, const CRefT<T>& p) {
 /// which is (1)-(3) term by term. The seed writes (2) with the body mass m_b on
 /// the left and the total mass m = m_b + 2 m_l in the weight: @p seed_mass_form
 /// keeps that form (M_x = M_y = m_b); otherwise the legs' mass is lumped into the
-/// body (M_x = M_y = m), which is consistent with massless stance legs.
+/// body (M_x = M_y = m), which is consistent with massless stance legs. A stance
+/// leg of zero length throws (require_stance_leg).
 template <class T>
 void stance_rhs(const CRefT<T>& x, const CRefT<T>& p, bool on_b, bool on_f, bool seed_mass_form,
                 RefT<T> f) {
@@ -225,6 +265,7 @@ void stance_rhs(const CRefT<T>& x, const CRefT<T>& p, bool on_b, bool on_f, bool
   for (int i = 0; i < 2; ++i) {
     if (!on[i]) continue;
     const StanceLeg<T> s = stance_leg<T>(i, x, p);
+    require_stance_leg<T>(s, x, p);
     const T tau = p[leg_index(i).tau];
     const T fa = axial_force<T>(s, p);
     const T fx = fa * s.ux - tau / s.l * s.uy, fy = fa * s.uy + tau / s.l * s.ux;
@@ -243,7 +284,9 @@ void stance_rhs(const CRefT<T>& x, const CRefT<T>& p, bool on_b, bool on_f, bool
 template <class T>
 void stance_leg_angle(int leg, const CRefT<T>& x, const CRefT<T>& p, T& g, T& gd) {
   const LegIndex li = leg_index(leg);
-  const T d = p[kHalfHipSpacing], c = cos(x[2]), sn = sin(x[2]);
+  const T d = p[kHalfHipSpacing];
+  T sn, c;
+  sin_cos(T(x[2]), sn, c);
   const T a = p[li.toe] - x[0] - li.s * d * c, b = x[1] + li.s * d * sn;
   const T ad = -(x[3] - li.s * d * sn * x[5]), bd = x[4] + li.s * d * c * x[5];
   g = atan2(a, b);
