@@ -20,8 +20,10 @@ the same tolerance:
 * one stride with the Jacobian       ``P.jacobian`` (exact)  vs  central differences (2*5 + 1 strides)
 * a fixed-point solve, xd = 1.2      ``sm.fixed_point``  vs  ``scipy.optimize.least_squares``
 * batch throughput of N strides      ``P.batch`` (1 and 2 threads)  vs  a serial loop
-* the error of each result against a reference computed at rtol = atol = 1e-13,
-  so that the timings are compared at (roughly) equal accuracy;
+* the error of each result against a reference computed at rtol = atol = 1e-13 (C++
+  CVODES), so that the timings are compared at (roughly) equal accuracy; the tight stride's
+  against heyoka in 80-bit long double when heyoka is installed, else dop853 at 1e-14 (the
+  CVODES reference is itself about 1e-12 off);
 * the Python overhead: ``P(z)`` and ``P.jacobian(z)`` from Python minus the same core call
   made in a C++ loop of the same module (``_core._repeat_stride``), and minus the same call
   made by the ``bench_core`` executable (benchmarks/cpp), when it is built.
@@ -38,6 +40,7 @@ import argparse
 import datetime
 import gc
 import hashlib
+import importlib.util
 import json
 import os
 import platform
@@ -69,6 +72,9 @@ TOUCHDOWN = (0.20, 0.26)          #: (anterior, posterior) touchdown angles, rad
 SPEED = 1.2                       #: xd fixed in the fixed-point solves, m/s
 TOL = 1e-10                       #: rtol = atol of scipy; the default of sm.ReturnMap (checked)
 TOL_REF = 1e-13                   #: rtol = atol of the reference results
+#: rtol = atol of the scipy stride that cross-checks the reference of the tight stride (just
+#: above scipy's floor of 2.2e-14; its own error is about 1e-13).
+TOL_TIGHT_CHECK = 2.3e-14
 TIGHT_TOLS = (1e-10, 3e-11, 1e-11, 3e-12, 1e-12, 3e-13, 1e-13)   #: candidates of the tight dop853 setting
 TIGHT_ERROR = 1e-12               #: stride error the tight setting must reach
 LOOSE_TOLS = (1e-8, 3e-9, 1e-9, 3e-10, 1e-10)   #: candidates of the settings at an error target (P, P + DP)
@@ -291,7 +297,29 @@ def references(model, policy, Z_batch, integrators):
             refs[f"check_stride_{name}"] = max_err(z1, Q(Z_STAR))
             refs[f"check_jacobian_{name}"] = max_err(J, Q.jacobian(Z_STAR)[1])
             refs[f"check_batch_{name}"] = max_err(Z1, Q.batch(Z_batch, threads=0)[0])
+    refs.update(tight_reference(model, policy, z1))
     return refs
+
+
+def tight_reference(model, policy, z_cvodes):
+    """The reference of the tight stride. Errors near TIGHT_ERROR = 1e-12 need a reference
+    far below it, which the CVODES one at TOL_REF is not (it is about 1e-12 off). With heyoka
+    installed (the ``bench`` extra): heyoka in 80-bit long double at tol 1.1e-19, the
+    reference of bench_peers.py and work_precision.py. Without it: dop853 at rtol = atol =
+    1e-14 (at 1e-13 it is within 1e-14 of the heyoka reference, work_precision.py). Both
+    are cross-checked against the independent scipy stride at TOL_TIGHT_CHECK."""
+    if importlib.util.find_spec("heyoka") is not None:
+        log("reference of the tight stride (heyoka, 80-bit long double) ...")
+        import bench_peers as bp
+        z = np.asarray(bp.make_reference().stride(Z_STAR), dtype=float)
+        what = "heyoka in 80-bit long double at tol 1.1e-19 (bench_peers.py)"
+    else:
+        log("reference of the tight stride (dop853 at rtol = atol = 1e-14; heyoka not installed) ...")
+        z = sm.ReturnMap(model, policy, integrator="dop853", rtol=1e-14, atol=1e-14)(Z_STAR)
+        what = "dop853 at rtol = atol = 1e-14 (heyoka is not installed)"
+    return dict(z1_tight=z, tight_reference=what,
+                check_tight_scipy=max_err(z, ScipyMap(TOL_TIGHT_CHECK)(Z_STAR)),
+                check_tight_cvodes=max_err(z, z_cvodes))
 
 
 def time_batch(P, Z, s, label):
@@ -346,7 +374,7 @@ def bench_tight(model, policy, s, refs):
     scan = []
     for tol in TIGHT_TOLS:
         P = sm.ReturnMap(model, policy, integrator="dop853", rtol=tol, atol=tol)
-        scan.append(dict(tol=tol, stride_error=max_err(P(Z_STAR), refs["z1"])))
+        scan.append(dict(tol=tol, stride_error=max_err(P(Z_STAR), refs["z1_tight"])))
         if scan[-1]["stride_error"] <= TIGHT_ERROR:
             break
     r = dict(scan=scan, tol=scan[-1]["tol"], stride_error=scan[-1]["stride_error"],
@@ -857,7 +885,10 @@ def render(results):
     if tight:
         scan = ", ".join(f"{x['tol']:g} → {x['stride_error']:.1e}" for x in tight["scan"])
         notes += ["", f"Tight settings: the loosest rtol = atol of {', '.join(f'{t:g}' for t in TIGHT_TOLS)} whose "
-                      f"dop853 stride error is ≤ {TIGHT_ERROR:g}; errors measured (rtol → error): {scan}."
+                      f"dop853 stride error is ≤ {TIGHT_ERROR:g}, against {refs['tight_reference']} (it differs "
+                      f"from the scipy stride at rtol = atol = {TOL_TIGHT_CHECK:g} by {refs['check_tight_scipy']:.1e} "
+                      f"and from the CVODES reference above by {refs['check_tight_cvodes']:.1e}); errors measured "
+                      f"(rtol → error): {scan}."
                       + ("" if tight["reached"] else " None reached it: the row shows the tightest.")]
     def loose_note(r, what, condition):
         scan = ", ".join(f"{x['tol']:g} → {x['error_at_z_star']:.1e} / {x['max_error']:.1e}" for x in r["scan"])
