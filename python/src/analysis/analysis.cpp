@@ -2,6 +2,8 @@
 // stability and discrete LQR. Long calls release the GIL.
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
+#include <mutex>
 #include <thread>
 
 #include <pybind11/numpy.h>
@@ -278,7 +280,10 @@ void init_analysis(py::module_& m) {
           "batch",
           [](const ReturnMap& P, const Mat& Z, std::optional<Mat> alphas, bool jacobian,
              int threads) {
-            std::atomic<bool> cancel{false}, done{false};
+            std::atomic<bool> cancel{false};
+            bool done = false;  // guarded by done_mutex
+            std::mutex done_mutex;
+            std::condition_variable done_cv;
             BatchResult out;
             std::exception_ptr err;
             {
@@ -289,11 +294,21 @@ void init_analysis(py::module_& m) {
                 } catch (...) {
                   err = std::current_exception();
                 }
-                done = true;
+                {
+                  const std::lock_guard<std::mutex> lock(done_mutex);
+                  done = true;
+                }
+                done_cv.notify_one();
               });
-              // Poll for Ctrl-C (or a request to this thread: interrupt.hpp) while the workers run.
-              while (!done) {
-                std::this_thread::sleep_for(std::chrono::milliseconds(20));
+              // Poll for Ctrl-C (or a request to this thread: interrupt.hpp) every 20 ms while
+              // the workers run, and return as soon as they are done: a sleep of 20 ms between
+              // checks of a flag added its remainder (10 ms on average) to every call, 2 us a
+              // stride of a batch of 2000 Scout II strides.
+              for (;;) {
+                {
+                  std::unique_lock<std::mutex> lock(done_mutex);
+                  if (done_cv.wait_for(lock, std::chrono::milliseconds(20), [&] { return done; })) break;
+                }
                 py::gil_scoped_acquire acquire;
                 if (thread_interrupt_requested() || PyErr_CheckSignals() != 0) {
                   cancel = true;
