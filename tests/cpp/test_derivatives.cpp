@@ -622,6 +622,15 @@ TEST_P(ModelDerivatives, HotPathFormsAgreeWithTheGeneralForms) {
     // the largest entry: the same derivative arithmetic, other directions).
     Mat fx(nx(), nx()), fp(nx(), np()), fx_c(nx(), nx()), fp_c = Mat::Zero(nx(), np());
     ph.jacobians(s.x, s.p, fx, fp);
+    // A phase whose forces depend on the positions alone: rows nq.. of f_x are zero in
+    // the rate columns nq.. (the variational products skip them).
+    const int nq = ph.kinematic_rows();
+    if (ph.forces_depend_on_positions_only()) {
+      ASSERT_GT(nq, 0) << "phase " << ph.name();
+      ASSERT_EQ(2 * nq, nx()) << "phase " << ph.name();
+      EXPECT_EQ(fx.bottomRightCorner(nx() - nq, nx() - nq).cwiseAbs().maxCoeff(), 0.0)
+          << "phase " << ph.name() << ": d(forces)/d(rates)";
+    }
     std::vector<int> columns;
     for (int j = np() - 1; j >= 0; j -= 2) columns.push_back(j);
     ph.jacobians_for_columns(s.x, s.p, columns, fx_c, fp_c);

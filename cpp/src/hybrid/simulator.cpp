@@ -104,18 +104,21 @@ struct RunMemory {
 /// small products are unrolled and vectorised (a general product's dispatch
 /// costs more than the arithmetic at these sizes).
 /// The rows r >= Q of dS = f_x S + f_p S_p for N x nc blocks (column-major);
-/// rows r < Q are kinematic (f_r = x_{Q + r}): dS_r = S_{Q + r}.
-template <int N, int Q>
+/// rows r < Q are kinematic (f_r = x_{Q + r}): dS_r = S_{Q + r}. With Positions,
+/// those rows of f_x are zero beyond the first Q columns
+/// (Phase::forces_depend_on_positions_only) and the sum skips them.
+template <int N, int Q, bool Positions = false>
 __attribute__((always_inline)) inline void variational_rhs_n(
     int nc, const double* __restrict fx, const double* __restrict fp, const std::vector<int>& active,
     const Mat& Sp, const double* __restrict S, double* __restrict dS) {
   constexpr int R = N - Q;
+  constexpr int K = Positions ? Q : N;
   for (int c = 0; c < nc; ++c) {
     const double* s = S + c * N;
     double* out = dS + c * N;
     for (int r = 0; r < Q; ++r) out[r] = s[Q + r];
     double d[R] = {};
-    for (int k = 0; k < N; ++k) {
+    for (int k = 0; k < K; ++k) {
       const double a = s[k];
       for (int r = 0; r < R; ++r) d[r] += fx[k * N + Q + r] * a;
     }
@@ -127,10 +130,11 @@ __attribute__((always_inline)) inline void variational_rhs_n(
   }
 }
 
-STRIDEMAP_MULTIVERSION void variational_rhs(int nx, int nq, int nc, const double* fx, const double* fp,
-                                            const std::vector<int>& active, const Mat& Sp,
+STRIDEMAP_MULTIVERSION void variational_rhs(int nx, int nq, bool positions, int nc, const double* fx,
+                                            const double* fp, const std::vector<int>& active, const Mat& Sp,
                                             const double* S, double* dS) {
-  // Fixed sizes for the built-in models: (states, kinematic rows).
+  // Fixed sizes for the built-in models: (states, kinematic rows[, forces of the positions only]).
+  if (nx == 6 && nq == 3 && positions) return variational_rhs_n<6, 3, true>(nc, fx, fp, active, Sp, S, dS);
   if (nx == 6 && nq == 3) return variational_rhs_n<6, 3>(nc, fx, fp, active, Sp, S, dS);
   if (nx == 4 && nq == 2) return variational_rhs_n<4, 2>(nc, fx, fp, active, Sp, S, dS);
   if (nx == 8 && nq == 3) return variational_rhs_n<8, 3>(nc, fx, fp, active, Sp, S, dS);
@@ -166,6 +170,7 @@ class PhaseOde final : public OdeProblem {
         hp_(m.hp_rate),
         nx_(sys.num_states()),
         nq_(std::min(std::max(phase.kinematic_rows(), 0), sys.num_states() / 2)),
+        positions_(nq_ > 0 && 2 * nq_ == nx_ && phase.forces_depend_on_positions_only()),
         nc_(nc),
         nroots_(nroots),
         tol_(tol) {}
@@ -187,7 +192,8 @@ class PhaseOde final : public OdeProblem {
           phase_.variational_product(x, p_, nc_, y + nx_, m_.Sp, m_.active, ydot + nx_))
         return;
       phase_.jacobians_for_columns(x, p_, m_.active, fx_, fp_);
-      variational_rhs(nx_, nq_, nc_, m_.fx.data(), m_.fp.data(), m_.active, m_.Sp, y + nx_, ydot + nx_);
+      variational_rhs(nx_, nq_, positions_, nc_, m_.fx.data(), m_.fp.data(), m_.active, m_.Sp, y + nx_,
+                      ydot + nx_);
     }
   }
 
@@ -310,7 +316,9 @@ class PhaseOde final : public OdeProblem {
   RunMemory& m_;
   MRef fx_, fp_;
   VRef hx_, hp_;
-  int nx_, nq_, nc_, nroots_;
+  int nx_, nq_;
+  bool positions_;  ///< Phase::forces_depend_on_positions_only(), for a state of size 2 nq_
+  int nc_, nroots_;
   double tol_;
 };
 

@@ -197,6 +197,7 @@ class Stance final : public Phase {
     stance_jacobians(on_, x, p, &columns, fx, fp);
   }
   int kinematic_rows() const override { return 3; }  // (xd, yd, thetad)
+  bool forces_depend_on_positions_only() const override { return true; }  // springs, no damping
 
  private:
   static void field(const Phase& phase, const double* x, const double* p, double* f) {

@@ -74,6 +74,13 @@ class Phase {
   /// ordered positions then velocities); 0 when there are none. The simulator's
   /// variational products skip those rows of f_x S (they copy rows of S).
   virtual int kinematic_rows() const { return 0; }
+  /// True when, besides those kinematic rows, the field depends on the positions
+  /// x_0 .. x_{nq-1} alone (nq = kinematic_rows(), the state of size 2 nq): the
+  /// forces of a mechanism without damping. Rows nq.. of f_x are then zero in the
+  /// rate columns nq.., and the simulator's variational products skip them. The
+  /// default is false; the derivative factory checks a true claim against the
+  /// Jacobians (test_derivatives.cpp).
+  virtual bool forces_depend_on_positions_only() const { return false; }
 
   /// True when flow() and flow_jacobians() give the exact flow.
   virtual bool has_closed_form() const { return false; }
