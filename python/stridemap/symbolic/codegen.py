@@ -119,6 +119,12 @@ def _closed_form(m, ph, f, nq):
     return code
 
 
+def _positions_only(m, nq, exprs, rates):
+    """Phase::forces_depend_on_positions_only() where ``exprs`` (the accelerations) are free of the rates."""
+    free = nq > 0 and 2 * nq == m.nx and all(sp.diff(e, r) == 0 for e in exprs for r in rates)
+    return "\n  bool forces_depend_on_positions_only() const override { return true; }" if free else ""
+
+
 def _field_phase(m, ph, idx):
     cls = f"Phase{idx}"
     f = [m.e(e) for e in ph["field"]]
@@ -128,9 +134,9 @@ def _field_phase(m, ph, idx):
             nq = k
             break
     closed = _closed_form(m, ph, f, nq) or ""
+    closed += _positions_only(m, nq, f[nq:], m.x[nq:])
     body = _block([(f"f[{i}]", fi) for i, fi in enumerate(f)])
-    fx = _jac_block(None, "fx", f, m.x, True)
-    fp = _jac_block(None, "fp", f, m.p, True)
+    fx, fp = _jac_block(None, "fx", f, m.x, True), _jac_block(None, "fp", f, m.p, True)
     jac = _block(fx + fp)
     # the columns of df/dp the variational equations ask for (those of the varying parameters)
     cols = _block(fx + [(f"if (want[{lhs.split(', ')[1][:-1]}]) {lhs}", e) for lhs, e in fp])
@@ -179,8 +185,7 @@ class {cls} final : public Phase {{
 def _mechanical_phase(m, ph, idx):
     cls = f"Phase{idx}"
     nq = len(ph["q"])
-    iq = [m.state_index[n] for n in ph["q"]]
-    iv = [m.state_index[n] for n in ph["qd"]]
+    iq, iv = [m.state_index[n] for n in ph["q"]], [m.state_index[n] for n in ph["qd"]]
     Mx = [m.e(e) for e in ph["M"]]
     F = [m.e(e) for e in ph["forces"]]
     a = _vec("a", nq)
@@ -194,6 +199,7 @@ def _mechanical_phase(m, ph, idx):
     accx = "\n".join(f"    fx.row({iv[i]}) = X.row({i}).head({m.nx});\n    fp.row({iv[i]}) = X.row({i}).tail({m.np});"
                      for i in range(nq))
     kr = nq if iq == list(range(nq)) and iv == list(range(nq, 2 * nq)) else 0
+    positions_only = _positions_only(m, kr, F + Mx, [m.x[v] for v in iv])
     return f"""
 /// Phase '{ph['name']}' (mechanical): M(q) qdd = forces, q = ({', '.join(ph['q'])}), qd = ({', '.join(ph['qd'])}):
 {_doc('M = ' + str(sp.Matrix(nq, nq, ph['M']).tolist()))}
@@ -239,7 +245,7 @@ class {cls} final : public Phase {{
 {kinx}
 {accx}
   }}
-  int kinematic_rows() const override {{ return {kr}; }}
+  int kinematic_rows() const override {{ return {kr}; }}{positions_only}
 }};
 """
 
