@@ -672,17 +672,15 @@ void Dop853Solver::refine_root(double t_first) {
   const double dt = t_new - t_root_, span = t_root_ - t_prev_;
   const double* f0 = stage(0);
   const double* fr = dscratch_.data();
+  double* second = scratch_.data();  // free here: the dense output is not read again in this step
   bool taylor = span > 0.0;
   for (int k = 0; taylor && k < n_; ++k) {
     const auto uk = static_cast<std::size_t>(k);
-    const double second = 0.5 * dt * dt * (fr[k] - f0[k]) / span;
-    taylor = std::abs(second) <= 1e-3 * (atol_ + rtol_ * std::abs(yroot_[uk]));
+    second[k] = 0.5 * dt * dt * (fr[k] - f0[k]) / span;
+    taylor = std::abs(second[k]) <= 1e-3 * (atol_ + rtol_ * std::abs(yroot_[uk]));
   }
   if (taylor) {
-    for (int k = 0; k < n_; ++k) {
-      const auto uk = static_cast<std::size_t>(k);
-      yroot_[uk] += dt * (fr[k] + 0.5 * dt * (fr[k] - f0[k]) / span);
-    }
+    for (int k = 0; k < n_; ++k) yroot_[static_cast<std::size_t>(k)] += dt * fr[k] + second[k];
     t_root_ = t_new;
     return;
   }

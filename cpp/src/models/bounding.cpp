@@ -9,6 +9,7 @@
 #include "stridemap/core/sincos.hpp"
 #include "stridemap/hybrid/ballistic_flight.hpp"
 #include "stridemap/hybrid/common_guards.hpp"
+#include "stridemap/hybrid/trig_form_guard.hpp"
 #include "stridemap/models/leg_length.hpp"
 
 namespace stridemap {
@@ -214,18 +215,13 @@ int stance_phase(bool a, bool p) {
 }
 
 /// Touchdown of leg i (seed eqs 4-5): h = y + s L sin(theta) - l0 cos(gamma_i).
-class Touchdown final : public Guard {
+class Touchdown final : public TrigFormGuard<Touchdown> {
  public:
   explicit Touchdown(B::Leg leg)
-      : Guard(leg == B::kAnterior ? "touchdown_anterior" : "touchdown_posterior",
+      : TrigFormGuard(leg == B::kAnterior ? "touchdown_anterior" : "touchdown_posterior",
               CrossingDirection::kDecreasing),
         leg_(leg),
         sl_(slots(leg)) {}
-  double value(const CRef& x, const CRef& p) const override {
-    double sn, c;
-    sincos(x[2], sn, c);
-    return x[1] + sl_.s * p[B::kHipToCom] * sn - p[B::kLegLength] * cos_gamma(p);
-  }
   void gradient(const CRef& x, const CRef& p, VRef hx, VRef hp) const override {
     hx.setZero();
     hp.setZero();
@@ -235,18 +231,13 @@ class Touchdown final : public Guard {
     hp[B::kLegLength] = -std::cos(p[sl_.gamma]);
     hp[sl_.gamma] = p[B::kLegLength] * std::sin(p[sl_.gamma]);
   }
-  void value_and_rate(const CRef& x, const CRef& p, const CRef& f, double& h, double& hdot, VRef,
-                      VRef) const override {
-    double sn, c;
-    sincos(x[2], sn, c);
-    value_and_rate_trig(x, p, f, sn, c, h, hdot);
-  }
   int trig_state() const override { return 2; }
-  void value_and_rate_trig(const CRef& x, const CRef& p, const CRef& f, double sn, double c,
-                           double& h, double& hdot) const override {
+  /// The hot path (TrigFormGuard): h and dh/dt from sin and cos of the pitch.
+  void trig_form(const CRef& x, const CRef& p, const double* f, double sn, double c, double& h,
+                 double& hdot) const {
     const double sL = sl_.s * p[B::kHipToCom];
     h = x[1] + sL * sn - p[B::kLegLength] * cos_gamma(p);
-    hdot = f[1] + sL * c * f[2];
+    hdot = f ? f[1] + sL * c * f[2] : 0.0;
   }
   int target_phase(int from) const override {
     const bool a = B::in_stance(B::kAnterior, from) || leg_ == B::kAnterior;
@@ -285,20 +276,13 @@ class Touchdown final : public Guard {
 };
 
 /// Liftoff of leg i (seed eqs 2-3): h = l0 - |H_i - T_i|.
-class Liftoff final : public Guard {
+class Liftoff final : public TrigFormGuard<Liftoff> {
  public:
   explicit Liftoff(B::Leg leg)
-      : Guard(leg == B::kAnterior ? "liftoff_anterior" : "liftoff_posterior",
+      : TrigFormGuard(leg == B::kAnterior ? "liftoff_anterior" : "liftoff_posterior",
               CrossingDirection::kDecreasing),
         leg_(leg),
         sl_(slots(leg)) {}
-  double value(const CRef& x, const CRef& p) const override {
-    const double L = p[B::kHipToCom];
-    double sn, c;
-    sincos(x[2], sn, c);
-    const double dx = x[0] + sl_.s * L * c - p[sl_.toe], dy = x[1] + sl_.s * L * sn;
-    return p[B::kLegLength] - std::sqrt(dx * dx + dy * dy);
-  }
   void gradient(const CRef& x, const CRef& p, VRef hx, VRef hp) const override {
     const double L = p[B::kHipToCom], c = std::cos(x[2]), sn = std::sin(x[2]);
     const V2 d(x[0] + sl_.s * L * c - p[sl_.toe], x[1] + sl_.s * L * sn);
@@ -312,21 +296,16 @@ class Liftoff final : public Guard {
     hp[B::kLegLength] = 1.0;
     hp[sl_.toe] = u.x();
   }
-  void value_and_rate(const CRef& x, const CRef& p, const CRef& f, double& h, double& hdot, VRef,
-                      VRef) const override {
-    double sn, c;
-    sincos(x[2], sn, c);
-    value_and_rate_trig(x, p, f, sn, c, h, hdot);
-  }
   int trig_state() const override { return 2; }
-  void value_and_rate_trig(const CRef& x, const CRef& p, const CRef& f, double sn, double c,
-                           double& h, double& hdot) const override {
+  /// The hot path (TrigFormGuard): h and dh/dt from sin and cos of the pitch.
+  void trig_form(const CRef& x, const CRef& p, const double* f, double sn, double c, double& h,
+                 double& hdot) const {
     const double sL = sl_.s * p[B::kHipToCom];
     const double dx = x[0] + sL * c - p[sl_.toe], dy = x[1] + sL * sn;
     const double l = std::sqrt(dx * dx + dy * dy);
     h = p[B::kLegLength] - l;
     // d|d|/dt = u . d(d)/dt with d(d)/dt = (f_x - s L sin(theta) f_theta, f_y + s L cos(theta) f_theta).
-    hdot = -(dx * (f[0] - sL * sn * f[2]) + dy * (f[1] + sL * c * f[2])) / l;
+    hdot = f ? -(dx * (f[0] - sL * sn * f[2]) + dy * (f[1] + sL * c * f[2])) / l : 0.0;
   }
   int target_phase(int from) const override {
     const bool a = B::in_stance(B::kAnterior, from) && leg_ != B::kAnterior;

@@ -8,6 +8,7 @@
 #include "stridemap/hybrid/ad_guard.hpp"
 #include "stridemap/hybrid/ballistic_flight.hpp"
 #include "stridemap/hybrid/common_guards.hpp"
+#include "stridemap/hybrid/trig_form_guard.hpp"
 #include "stridemap/models/leg_length.hpp"
 
 namespace stridemap {
@@ -239,11 +240,11 @@ T energy_t(int phase, const CRefT<T>& x, const CRefT<T>& p) {
 }
 
 /// Touchdown of leg i: h = H_y - l sin(theta_td) - terrain(T_x), T = H - l e(theta_td).
-class Touchdown final : public ad::AdGuard<Touchdown> {
+class Touchdown final : public TrigFormGuard<Touchdown, ad::AdGuard<Touchdown>> {
  public:
   Touchdown(std::string name, Mi::Leg leg, const Terrain& terrain, int target,
             StrideStatus failure = StrideStatus::kOk)
-      : AdGuard(std::move(name), CrossingDirection::kDecreasing, failure),
+      : TrigFormGuard(std::move(name), CrossingDirection::kDecreasing, failure),
         sl_(slots(leg)),
         terrain_(terrain),
         target_(target) {}
@@ -256,25 +257,18 @@ class Touchdown final : public ad::AdGuard<Touchdown> {
     const V2<T> t = toe<T>(x, p);
     return t.y() - terrain_.at(value_of(t.x()));
   }
-  // The hot path (value, and the rate along f), from the pitch's sin and cos; the
-  // gradient stays with eval<AD>. The rate is that of the toe's height alone: the
-  // terrain under the toe is piecewise constant.
-  double value(const CRef& x, const CRef& p) const override {
-    double sn, c;
-    sincos(x[2], sn, c);
-    return value_trig(x, p, sn, c);
-  }
-  void value_and_rate(const CRef& x, const CRef& p, const CRef& f, double& h, double& hdot, VRef,
-                      VRef) const override {
-    double sn, c;
-    sincos(x[2], sn, c);
-    value_and_rate_trig(x, p, f, sn, c, h, hdot);
-  }
+  // The hot path (TrigFormGuard), from the pitch's sin and cos; the gradient stays with
+  // eval<AD>. The rate is that of the toe's height alone: the terrain under the toe is
+  // piecewise constant.
   int trig_state() const override { return 2; }
-  void value_and_rate_trig(const CRef& x, const CRef& p, const CRef& f, double sn, double c, double& h,
-                           double& hdot) const override {
-    h = value_trig(x, p, sn, c);
-    hdot = f[1] + 0.5 * sl_.s * p[Mi::kHipSpacing] * c * f[2];
+  void trig_form(const CRef& x, const CRef& p, const double* f, double sn, double c, double& h,
+                 double& hdot) const {
+    double st, ct;
+    sincos(p[sl_.td], st, ct);
+    const double half = 0.5 * sl_.s * p[Mi::kHipSpacing], l = p[sl_.l];
+    const double tx = x[0] + half * c - l * ct, ty = x[1] + half * sn - l * st;
+    h = ty - terrain_.at(tx);
+    hdot = f ? f[1] + half * c * f[2] : 0.0;
   }
   int target_phase(int) const override { return target_; }
   void reset(const CRef& x, const CRef& p, VRef xp, VRef pp) const override {
@@ -294,67 +288,45 @@ class Touchdown final : public ad::AdGuard<Touchdown> {
   }
 
  private:
-  double value_trig(const CRef& x, const CRef& p, double sn, double c) const {
-    double st, ct;
-    sincos(p[sl_.td], st, ct);
-    const double half = 0.5 * sl_.s * p[Mi::kHipSpacing], l = p[sl_.l];
-    const double tx = x[0] + half * c - l * ct, ty = x[1] + half * sn - l * st;
-    return ty - terrain_.at(tx);
-  }
   LegSlots sl_;
   Terrain terrain_;
   int target_;
 };
 
 /// Liftoff of leg i: h = l - |H - T|.
-class Liftoff final : public ad::AdGuard<Liftoff> {
+class Liftoff final : public TrigFormGuard<Liftoff, ad::AdGuard<Liftoff>> {
  public:
   Liftoff(std::string name, Mi::Leg leg, int target)
-      : AdGuard(std::move(name), CrossingDirection::kDecreasing), sl_(slots(leg)), target_(target) {}
+      : TrigFormGuard(std::move(name), CrossingDirection::kDecreasing), sl_(slots(leg)), target_(target) {}
   template <class T>
   T eval(const CRefT<T>& x, const CRefT<T>& p) const {
     V2<T> toe;
     toe << p[sl_.tx], p[sl_.ty];
     return p[sl_.l] - norm2<T>(V2<T>(body_point<T>(sl_.s, x, p) - toe));
   }
-  double value(const CRef& x, const CRef& p) const override {
-    double sn, c, h, hdot;
-    sincos(x[2], sn, c);
-    trig(x, p, nullptr, sn, c, h, hdot);
-    return h;
-  }
-  void value_and_rate(const CRef& x, const CRef& p, const CRef& f, double& h, double& hdot, VRef,
-                      VRef) const override {
-    double sn, c;
-    sincos(x[2], sn, c);
-    trig(x, p, f.data(), sn, c, h, hdot);
-  }
   int trig_state() const override { return 2; }
   /// h = l0 - |d|, d = H - T; dh/dt = -(d . dH/dt) / |d| along f.
-  void value_and_rate_trig(const CRef& x, const CRef& p, const CRef& f, double sn, double c, double& h,
-                           double& hdot) const override {
-    trig(x, p, f.data(), sn, c, h, hdot);
-  }
-  int target_phase(int) const override { return target_; }
-
- private:
-  void trig(const CRef& x, const CRef& p, const double* f, double sn, double c, double& h, double& hdot) const {
+  void trig_form(const CRef& x, const CRef& p, const double* f, double sn, double c, double& h,
+                 double& hdot) const {
     const double half = 0.5 * sl_.s * p[Mi::kHipSpacing];
     const double dx = x[0] + half * c - p[sl_.tx], dy = x[1] + half * sn - p[sl_.ty];
     const double l = std::sqrt(dx * dx + dy * dy);
     h = p[sl_.l] - l;
     hdot = f ? -(dx * (f[0] - half * sn * f[2]) + dy * (f[1] + half * c * f[2])) / l : 0.0;
   }
+  int target_phase(int) const override { return target_; }
+
+ private:
   LegSlots sl_;
   int target_;
 };
 
 /// Maximum compression of leg i: h = -(H - T) . dH/dt (positive while the leg
 /// shortens), dH/dt = (xd, yd) + (s L/2) thetad e_perp(theta).
-class MaxCompression final : public ad::AdGuard<MaxCompression> {
+class MaxCompression final : public TrigFormGuard<MaxCompression, ad::AdGuard<MaxCompression>> {
  public:
   MaxCompression(std::string name, Mi::Leg leg, int target)
-      : AdGuard(std::move(name), CrossingDirection::kDecreasing), sl_(slots(leg)), target_(target) {}
+      : TrigFormGuard(std::move(name), CrossingDirection::kDecreasing), sl_(slots(leg)), target_(target) {}
   template <class T>
   T eval(const CRefT<T>& x, const CRefT<T>& p) const {
     V2<T> toe, ep, v;
@@ -365,28 +337,10 @@ class MaxCompression final : public ad::AdGuard<MaxCompression> {
     const V2<T> dH = v + (0.5 * sl_.s * p[Mi::kHipSpacing] * x[5]) * ep;
     return -(body_point<T>(sl_.s, x, p) - toe).dot(dH);
   }
-  double value(const CRef& x, const CRef& p) const override {
-    double sn, c, h, hdot;
-    sincos(x[2], sn, c);
-    trig(x, p, nullptr, sn, c, h, hdot);
-    return h;
-  }
-  void value_and_rate(const CRef& x, const CRef& p, const CRef& f, double& h, double& hdot, VRef,
-                      VRef) const override {
-    double sn, c;
-    sincos(x[2], sn, c);
-    trig(x, p, f.data(), sn, c, h, hdot);
-  }
   int trig_state() const override { return 2; }
   /// h = -d . v with d = H - T, v = dH/dt; dh/dt = -(dd . v + d . dv) along f.
-  void value_and_rate_trig(const CRef& x, const CRef& p, const CRef& f, double sn, double c, double& h,
-                           double& hdot) const override {
-    trig(x, p, f.data(), sn, c, h, hdot);
-  }
-  int target_phase(int) const override { return target_; }
-
- private:
-  void trig(const CRef& x, const CRef& p, const double* f, double sn, double c, double& h, double& hdot) const {
+  void trig_form(const CRef& x, const CRef& p, const double* f, double sn, double c, double& h,
+                 double& hdot) const {
     const double half = 0.5 * sl_.s * p[Mi::kHipSpacing];
     const double dx = x[0] + half * c - p[sl_.tx], dy = x[1] + half * sn - p[sl_.ty];
     const double vx = x[3] - half * x[5] * sn, vy = x[4] + half * x[5] * c;
@@ -400,6 +354,9 @@ class MaxCompression final : public ad::AdGuard<MaxCompression> {
     const double dvy = f[4] + half * (f[5] * c - x[5] * f[2] * sn);
     hdot = -(ddx * vx + ddy * vy + dx * dvx + dy * dvy);
   }
+  int target_phase(int) const override { return target_; }
+
+ private:
   LegSlots sl_;
   int target_;
 };

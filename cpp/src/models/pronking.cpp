@@ -7,6 +7,7 @@
 #include "stridemap/core/multiversion.hpp"
 #include "stridemap/hybrid/ad_guard.hpp"
 #include "stridemap/hybrid/common_guards.hpp"
+#include "stridemap/hybrid/trig_form_guard.hpp"
 #include "stridemap/models/leg_length.hpp"
 #include "stridemap/models/pronking_terms.hpp"
 
@@ -100,10 +101,10 @@ int stance_phase(bool b, bool f) {
 const char* leg_name(int leg) { return leg == 0 ? "back" : "front"; }
 
 /// Touchdown of leg i: h = H_i,y - L cos(gamma_i(clock_i)).
-class Touchdown final : public ad::AdResetGuard<Touchdown> {
+class Touchdown final : public TrigFormGuard<Touchdown, ad::AdResetGuard<Touchdown>> {
  public:
   explicit Touchdown(int leg)
-      : AdResetGuard(std::string("touchdown_") + leg_name(leg), CrossingDirection::kDecreasing),
+      : TrigFormGuard(std::string("touchdown_") + leg_name(leg), CrossingDirection::kDecreasing),
         leg_(leg) {}
   template <class T>
   T eval(const CRefT<T>& x, const CRefT<T>& p) const {
@@ -111,25 +112,9 @@ class Touchdown final : public ad::AdResetGuard<Touchdown> {
     air_leg<T>(leg_, x, p, g, gd, gdd);
     return x[1] + leg_index(leg_).s * p[kHalfHipSpacing] * sin(x[2]) - p[kLegLength] * cos(g);
   }
-  // The hot path from the pitch's sin and cos (the gradient stays with eval<AD>):
-  // dh/dt = yd + s d cos(theta) thetad + L sin(gamma) dgamma/dclock clockd along f.
-  double value(const CRef& x, const CRef& p) const override {
-    double sn, c, h, hdot;
-    sincos(x[2], sn, c);
-    trig(x, p, nullptr, sn, c, h, hdot);
-    return h;
-  }
-  void value_and_rate(const CRef& x, const CRef& p, const CRef& f, double& h, double& hdot, VRef,
-                      VRef) const override {
-    double sn, c;
-    sincos(x[2], sn, c);
-    trig(x, p, f.data(), sn, c, h, hdot);
-  }
+  // The hot path (TrigFormGuard) from the pitch's sin and cos (the gradient stays with
+  // eval<AD>): dh/dt = yd + s d cos(theta) thetad + L sin(gamma) dgamma/dclock clockd along f.
   int trig_state() const override { return 2; }
-  void value_and_rate_trig(const CRef& x, const CRef& p, const CRef& f, double sn, double c, double& h,
-                           double& hdot) const override {
-    trig(x, p, f.data(), sn, c, h, hdot);
-  }
   /// toe_i = H_i,x + L sin(gamma_i), had_i = 1.
   template <class T>
   void reset_t(const CRefT<T>& x, const CRefT<T>& p, RefT<T>, RefT<T> pp) const {
@@ -144,12 +129,11 @@ class Touchdown final : public ad::AdResetGuard<Touchdown> {
     const bool f = P::in_stance(P::kFront, from) || leg_ == 1;
     return stance_phase(b, f);
   }
-
- private:
   /// The leg's angle and its rate along f by the swing in dual numbers (the
   /// polynomial's derivative cancels to 1e-12 near the end of the positioning: the
   /// dual numbers round it as the gradient's automatic differentiation does).
-  void trig(const CRef& x, const CRef& p, const double* f, double sn, double c, double& h, double& hdot) const {
+  void trig_form(const CRef& x, const CRef& p, const double* f, double sn, double c, double& h,
+                 double& hdot) const {
     using ad::Dual;
     const LegIndex li = leg_index(leg_);
     const Dual clock(x[li.clock], Eigen::Matrix<double, 1, 1>(f ? f[li.clock] : 0.0));
@@ -162,37 +146,23 @@ class Touchdown final : public ad::AdResetGuard<Touchdown> {
     h = x[1] + sd * sn - L * cg;
     hdot = f ? f[1] + sd * c * f[2] + L * sg * g.derivatives()[0] : 0.0;
   }
+
+ private:
   int leg_;
 };
 
 /// Liftoff of leg i: h = k (L - l_i) - b ld_i (axial force; see the header).
-class Liftoff final : public ad::AdResetGuard<Liftoff> {
+class Liftoff final : public TrigFormGuard<Liftoff, ad::AdResetGuard<Liftoff>> {
  public:
   explicit Liftoff(int leg)
-      : AdResetGuard(std::string("liftoff_") + leg_name(leg), CrossingDirection::kDecreasing),
+      : TrigFormGuard(std::string("liftoff_") + leg_name(leg), CrossingDirection::kDecreasing),
         leg_(leg) {}
   template <class T>
   T eval(const CRefT<T>& x, const CRefT<T>& p) const {
     return axial_force<T>(stance_leg<T>(leg_, x, p), p);
   }
-  // The hot path from the pitch's sin and cos (the gradient stays with eval<AD>).
-  double value(const CRef& x, const CRef& p) const override {
-    double sn, c, h, hdot;
-    sincos(x[2], sn, c);
-    trig(x, p, nullptr, sn, c, h, hdot);
-    return h;
-  }
-  void value_and_rate(const CRef& x, const CRef& p, const CRef& f, double& h, double& hdot, VRef,
-                      VRef) const override {
-    double sn, c;
-    sincos(x[2], sn, c);
-    trig(x, p, f.data(), sn, c, h, hdot);
-  }
+  // The hot path (TrigFormGuard) from the pitch's sin and cos (the gradient stays with eval<AD>).
   int trig_state() const override { return 2; }
-  void value_and_rate_trig(const CRef& x, const CRef& p, const CRef& f, double sn, double c, double& h,
-                           double& hdot) const override {
-    trig(x, p, f.data(), sn, c, h, hdot);
-  }
   /// swing_angle_i = gamma_i, swing_rate_i = gammad_i (stance kinematics), clock_i = 0.
   template <class T>
   void reset_t(const CRefT<T>& x, const CRefT<T>& p, RefT<T> xp, RefT<T> pp) const {
@@ -208,12 +178,11 @@ class Liftoff final : public ad::AdResetGuard<Liftoff> {
     const bool f = P::in_stance(P::kFront, from) && leg_ != 1;
     return stance_phase(b, f);
   }
-
- private:
   /// h = k (L - l) - b ld with d = H - T, l = |d|, ld = d . v / l (v = dH/dt); along f,
   /// dl/dt = d . dd / l and d(ld)/dt = (dd . v + d . dv) / l - ld (dl/dt) / l, where
   /// dd = dH/dt along f and dv = d^2H/dt^2 along f.
-  void trig(const CRef& x, const CRef& p, const double* f, double sn, double c, double& h, double& hdot) const {
+  void trig_form(const CRef& x, const CRef& p, const double* f, double sn, double c, double& h,
+                 double& hdot) const {
     const LegIndex li = leg_index(leg_);
     const double sd = li.s * p[kHalfHipSpacing], k = p[kStiffness], b = p[kDamping];
     const double dx = x[0] + sd * c - p[li.toe], dy = x[1] + sd * sn;
@@ -233,6 +202,8 @@ class Liftoff final : public ad::AdResetGuard<Liftoff> {
     const double lddot = (ddx * vx + ddy * vy + dx * dvx + dy * dvy) / l - ld * ldot / l;
     hdot = -k * ldot - b * lddot;
   }
+
+ private:
   int leg_;
 };
 

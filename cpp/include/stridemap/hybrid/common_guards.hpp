@@ -11,6 +11,7 @@
 
 #include "stridemap/core/sincos.hpp"
 #include "stridemap/hybrid/guard.hpp"
+#include "stridemap/hybrid/trig_form_guard.hpp"
 
 namespace stridemap {
 
@@ -63,19 +64,13 @@ class GroundGuard final : public CoordinateGuard {
 /// counter-clockwise: h = x[y] + s d sin(theta) - ground(x[0] + s d cos(theta)).
 /// ``ground`` is the height of the ground at a horizontal position, piecewise constant
 /// (a terrain of steps: its slope is taken as 0); empty, the ground is flat at 0.
-class BodyPointGroundGuard final : public Guard {
+class BodyPointGroundGuard final : public TrigFormGuard<BodyPointGroundGuard> {
  public:
   using Height = std::function<double(double)>;
   BodyPointGroundGuard(std::string name, int y, int theta, int offset, double s,
                        StrideStatus status = StrideStatus::kFell, Height ground = {})
-      : Guard(std::move(name), CrossingDirection::kDecreasing, status),
+      : TrigFormGuard(std::move(name), CrossingDirection::kDecreasing, status),
         y_(y), th_(theta), d_(offset), s_(s), ground_(std::move(ground)) {}
-  double value(const CRef& x, const CRef& p) const override {
-    double sn, c;
-    sincos(x[th_], sn, c);
-    const double sd = s_ * p[d_];
-    return x[y_] + sd * sn - (ground_ ? ground_(x[0] + sd * c) : 0.0);
-  }
   void gradient(const CRef& x, const CRef& p, VRef hx, VRef hp) const override {
     double sn, c;
     sincos(x[th_], sn, c);
@@ -85,18 +80,13 @@ class BodyPointGroundGuard final : public Guard {
     hx[th_] = s_ * p[d_] * c;
     hp[d_] = s_ * sn;
   }
-  void value_and_rate(const CRef& x, const CRef& p, const CRef& f, double& h, double& hdot, VRef,
-                      VRef) const override {
-    double sn, c;
-    sincos(x[th_], sn, c);
-    value_and_rate_trig(x, p, f, sn, c, h, hdot);
-  }
   int trig_state() const override { return th_; }
-  void value_and_rate_trig(const CRef& x, const CRef& p, const CRef& f, double sn, double c,
-                           double& h, double& hdot) const override {
+  /// The hot path (TrigFormGuard): h and dh/dt from sin and cos of theta.
+  void trig_form(const CRef& x, const CRef& p, const double* f, double sn, double c, double& h,
+                 double& hdot) const {
     const double sd = s_ * p[d_];
     h = x[y_] + sd * sn - (ground_ ? ground_(x[0] + sd * c) : 0.0);
-    hdot = f[y_] + sd * c * f[th_];
+    hdot = f ? f[y_] + sd * c * f[th_] : 0.0;
   }
   int target_phase(int) const override { return -1; }
 
